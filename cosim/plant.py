@@ -1,0 +1,247 @@
+"""The plant adapter: one FMU behind the contract of DESIGN.md.
+
+Contract names: inputs ``u1``, ``u2`` [V]; outputs ``theta1``, ``theta2``,
+``theta_m1``, ``theta_m2`` [rad] and, for full-state scenarios, the four
+rates [rad/s]. ``mapping`` renames contract names to the FMU's own.
+
+The hot path (``set_inputs``, ``do_step``, ``read``) calls the FMU's C
+functions directly with value references resolved once and ctypes buffers
+allocated once; nothing is allocated per step.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from controller.model import STATE_NAMES
+
+from .errors import InputError, RunAborted
+
+__all__ = ["FmuPlant", "PlantError", "INPUT_NAMES", "OUTPUT_NAMES", "REQUIRED_OUTPUTS"]
+
+INPUT_NAMES = ("u1", "u2")
+OUTPUT_NAMES = STATE_NAMES
+REQUIRED_OUTPUTS = STATE_NAMES[:4]
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+class PlantError(RunAborted):
+    """The FMU returned Discard, Error or Fatal, or produced a non-finite value."""
+
+
+class FmuPlant:
+    """An FMI 2.0 Co-Simulation FMU driven through its C API.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.fmu`` file.
+    mapping : dict, optional
+        Contract name -> FMU variable name, for FMUs whose names differ.
+    full_state : bool
+        Require the four rates as well as the four angles.
+    instance_name : str
+        FMI instance name.
+    """
+
+    def __init__(
+        self, path, mapping: dict[str, str] | None = None, full_state: bool = False, instance_name: str = "plant"
+    ) -> None:
+        from fmpy import extract, read_model_description
+
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise InputError(f"FMU file not found: {self.path}", key="plant.fmu")
+        try:
+            self.md = read_model_description(str(self.path), validate=False)
+        except Exception as exc:  # fmpy raises bare Exceptions for bad archives
+            raise InputError(f"cannot read the model description of {self.path}: {exc}", key="plant.fmu") from None
+        if self.md.coSimulation is None:
+            raise InputError(f"{self.path.name} has no Co-Simulation interface (Model Exchange only?)", key="plant.fmu")
+        if self.md.fmiVersion != "2.0":
+            raise InputError(
+                f"{self.path.name}: FMI {self.md.fmiVersion} is not supported yet (need 2.0)", key="plant.fmu"
+            )
+        self.mapping = {name: name for name in INPUT_NAMES + OUTPUT_NAMES}
+        self.mapping.update(mapping or {})
+        self.by_name = {v.name: v for v in self.md.modelVariables}
+        need = INPUT_NAMES + (OUTPUT_NAMES if full_state else REQUIRED_OUTPUTS)
+        for contract in need:
+            fmu_name = self.mapping[contract]
+            if fmu_name not in self.by_name:
+                raise InputError(
+                    f"the FMU has no variable {fmu_name!r} for contract {contract!r}", key=f"plant.variables.{contract}"
+                )
+        self.out_names = tuple(c for c in OUTPUT_NAMES if self.mapping[c] in self.by_name)
+        self.log_lines: list[str] = []
+        self._unzipdir = tempfile.mkdtemp(prefix="scara-plant-")
+        extract(str(self.path), self._unzipdir)
+        self._instance_name = instance_name
+        self._fmu = None
+        self.time = 0.0
+
+        vr_in = [self.by_name[self.mapping[c]].valueReference for c in INPUT_NAMES]
+        vr_out = [self.by_name[self.mapping[c]].valueReference for c in self.out_names]
+        self._vr_in = (ctypes.c_uint * 2)(*vr_in)
+        self._u = (ctypes.c_double * 2)()
+        self._vr_out = (ctypes.c_uint * len(vr_out))(*vr_out)
+        self._y = (ctypes.c_double * len(vr_out))()
+        self._y_np = np.ctypeslib.as_array(self._y)
+        self.outputs = np.zeros(len(OUTPUT_NAMES))  # contract order; NaN where absent
+        self._out_index = np.array([OUTPUT_NAMES.index(c) for c in self.out_names])
+        if len(self.out_names) < len(OUTPUT_NAMES):
+            self.outputs[:] = np.nan
+
+    # -- life cycle ------------------------------------------------------
+    def _logger(self, env, instance, status, category, message) -> None:
+        try:
+            text = message.decode("utf-8", "replace") if message else ""
+            label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+            self.log_lines.append(f"[{label}] {text}")
+        except Exception:  # a logger must never raise into C
+            pass
+
+    def instantiate(
+        self, parameters: dict[str, float] | None = None, start: dict[str, float] | None = None, t0: float = 0.0
+    ) -> None:
+        """Instantiate, set start values and parameters, initialise.
+
+        ``parameters`` are by the FMU's own names; ``start`` by contract
+        names (initial state through the state outputs' start values).
+        """
+        from fmpy.fmi2 import (
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        self._callbacks = fmi2CallbackFunctions()
+        self._logger_c = fmi2CallbackLoggerTYPE(self._logger)
+        self._callbacks.logger = self._logger_c
+        libc = ctypes.CDLL(None)
+        libc.calloc.restype = ctypes.c_void_p
+        self._calloc = fmi2CallbackAllocateMemoryTYPE(lambda n, s: libc.calloc(n, s))
+        self._free = fmi2CallbackFreeMemoryTYPE(lambda p: libc.free(ctypes.c_void_p(p)))
+        self._callbacks.allocateMemory = self._calloc
+        self._callbacks.freeMemory = self._free
+        fmu = FMU2Slave(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self._instance_name,
+        )
+        try:
+            fmu.instantiate(callbacks=self._callbacks)
+        except Exception:
+            raise PlantError(self._with_log(f"{self.path.name}: instantiation failed")) from None
+        self._fmu = fmu
+        self._c = fmu.component
+        dll = fmu.dll
+        self._set_real = dll.fmi2SetReal
+        self._get_real = dll.fmi2GetReal
+        self._do_step = dll.fmi2DoStep
+        self._call("setupExperiment", lambda: fmu.setupExperiment(startTime=t0))
+        self._call("enterInitializationMode", fmu.enterInitializationMode)
+        for name, value in (parameters or {}).items():
+            self._set_start(name, value, f"plant.parameters.{name}")
+        for contract, value in (start or {}).items():
+            self._set_start(self.mapping[contract], value, f"initial state {contract}")
+        self._call("exitInitializationMode", fmu.exitInitializationMode)
+        self.time = t0
+        self.read()
+
+    def _set_start(self, name: str, value, key: str) -> None:
+        v = self.by_name.get(name)
+        if v is None:
+            raise InputError(f"the FMU has no variable {name!r}", key=key)
+        vr = [v.valueReference]
+        if v.type in ("Real", "Float64", "Float32"):
+            self._call(f"set {name}", lambda: self._fmu.setReal(vr, [float(value)]))
+        elif v.type in ("Integer", "Enumeration", "Int32"):
+            if v.type == "Enumeration" and isinstance(value, str):
+                items = {i.name: i.value for i in v.declaredType.items} if v.declaredType else {}
+                if value not in items:
+                    raise InputError(f"value {value!r} is not one of {sorted(items)}", key=key)
+                value = items[value]
+            self._call(f"set {name}", lambda: self._fmu.setInteger(vr, [int(value)]))
+        elif v.type == "Boolean":
+            self._call(f"set {name}", lambda: self._fmu.setBoolean(vr, [bool(value)]))
+        else:
+            raise InputError(f"variables of type {v.type} cannot be set", key=key)
+
+    def _with_log(self, msg: str) -> str:
+        tail = "; ".join(self.log_lines[-3:])
+        return f"{msg} (FMU log: {tail})" if tail else msg
+
+    def _call(self, what: str, fn) -> None:
+        try:
+            fn()
+        except Exception as exc:
+            raise PlantError(self._with_log(f"{self.path.name}: {what} failed: {exc}")) from None
+
+    def terminate(self) -> None:
+        """Terminate and free the instance (safe to call twice)."""
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            try:
+                fmu.terminate()
+            except Exception:
+                pass
+            try:
+                fmu.freeInstance()
+            except Exception:
+                pass
+        shutil.rmtree(self._unzipdir, ignore_errors=True)
+
+    def __enter__(self) -> FmuPlant:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.terminate()
+
+    # -- hot path --------------------------------------------------------
+    def set_inputs(self, u1: float, u2: float) -> None:
+        self._u[0] = u1
+        self._u[1] = u2
+        status = self._set_real(self._c, self._vr_in, 2, self._u)
+        if status > 1:
+            raise PlantError(self._with_log(f"fmi2SetReal(u1={u1}, u2={u2}) returned {_STATUS[status]}"))
+
+    def do_step(self, t: float, h: float) -> None:
+        status = self._do_step(self._c, t, h, 1)
+        if status > 1:
+            raise PlantError(self._with_log(f"fmi2DoStep at t = {t:.6g} s returned {_STATUS[min(status, 5)]}"))
+        self.time = t + h
+
+    def read(self) -> np.ndarray:
+        """Read the outputs into ``self.outputs`` (contract order, SI) and return it."""
+        status = self._get_real(self._c, self._vr_out, len(self._y), self._y)
+        if status > 1:
+            raise PlantError(self._with_log(f"fmi2GetReal returned {_STATUS[status]}"))
+        self.outputs[self._out_index] = self._y_np
+        if not np.all(np.isfinite(self._y_np)):
+            raise PlantError(self._with_log(f"non-finite plant output at t = {self.time:.6g} s"))
+        return self.outputs
+
+    # -- conveniences (not for the hot path) -------------------------------
+    def get(self, names: list[str]) -> list[float]:
+        """Values of FMU variables by their own names."""
+        return self._fmu.getReal([self.by_name[n].valueReference for n in names])
+
+    def get_state(self):
+        """Opaque FMU state (``fmi2GetFMUstate``)."""
+        return self._fmu.getFMUState()
+
+    def set_state(self, state) -> None:
+        self._fmu.setFMUState(state)
+        self.read()
+
+    def free_state(self, state) -> None:
+        self._fmu.freeFMUState(state)

@@ -1,0 +1,201 @@
+"""Build the SCARA plant into an FMU with fmpy's own build tooling.
+
+The C sources and the generated files are hashed; the FMU is cached under
+that hash, so the built-in FMU is rebuilt only when something that goes into
+it changes. Warnings are errors (``-Wall -Wextra -Wpedantic -Werror``) and
+only the FMI functions are exported (``-fvisibility=hidden``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+from . import codegen
+from .variables import variables
+
+__all__ = ["BuildError", "build_fmu", "builtin_fmu", "cache_dir"]
+
+HERE = Path(__file__).resolve().parent
+C_SOURCES = {
+    "scara.c": HERE / "model" / "scara.c",
+    "scara.h": HERE / "model" / "scara.h",
+    "instance.c": HERE / "common" / "instance.c",
+    "instance.h": HERE / "common" / "instance.h",
+}
+GLUE = {
+    2: ("fmi2Functions.c", HERE / "fmi2" / "fmi2Functions.c"),
+    3: ("fmi3Functions.c", HERE / "fmi3" / "fmi3Functions.c"),
+}
+C_FLAGS = "-Werror -fvisibility=hidden"
+# libm explicitly: the importer process may not have it loaded already.
+CMAKE_OPTIONS = {"CMAKE_C_FLAGS:STRING": C_FLAGS, "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm"}
+
+
+class BuildError(RuntimeError):
+    """The FMU could not be built; the message says what to install or fix."""
+
+
+def cache_dir() -> Path:
+    """Where built FMUs are kept (``$SCARA_COSIM_CACHE`` or ``~/.cache/scara-cosim``)."""
+    root = os.environ.get("SCARA_COSIM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "scara-cosim")
+    return Path(root) / "fmu"
+
+
+def _sources(fmi: int, variant: str) -> dict[str, bytes]:
+    """Every file of the source FMU except modelDescription (which carries the GUID)."""
+    if fmi not in GLUE:
+        raise BuildError(f"--fmi: expected 2 or 3, got {fmi!r}")
+    files = {name: path.read_bytes() for name, path in C_SOURCES.items()}
+    glue_name, glue_path = GLUE[fmi]
+    files[glue_name] = glue_path.read_bytes()
+    vs = variables(variant)
+    # The GUID is a hash of everything but itself: rebuilding identical
+    # sources gives an identical FMU, and any change gives a new GUID.
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(name.encode() + b"\0" + files[name] + b"\0")
+    h.update(
+        repr(
+            (
+                fmi,
+                variant,
+                vs,
+                codegen.model_description_fmi2.__code__.co_code,
+                codegen.model_description_fmi3.__code__.co_code,
+            )
+        ).encode()
+    )
+    for tool in ("codegen.py", "variables.py", "build.py"):
+        h.update((HERE / tool).read_bytes())
+    guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
+    files["scara_vars.h"] = codegen.c_header(vs, guid).encode()
+    files["__guid__"] = guid.encode()
+    return files
+
+
+def _check_tools() -> None:
+    if shutil.which("cmake") is None:
+        raise BuildError("cmake not found: install it (apt-get install cmake, or pip install cmake)")
+    if not any(shutil.which(cc) for cc in ("cc", "gcc", "clang")):
+        raise BuildError("no C compiler found: install one (apt-get install gcc)")
+
+
+def build_fmu(
+    out: str | os.PathLike | None = None,
+    fmi: int = 2,
+    variant: str = "builtin",
+    force: bool = False,
+    quiet: bool = True,
+) -> Path:
+    """Build (or fetch from the cache) the SCARA FMU.
+
+    Parameters
+    ----------
+    out : path, optional
+        Copy the FMU here. Without it the cached file's path is returned.
+    fmi : {2, 3}
+        FMI version.
+    variant : str
+        ``builtin`` or ``vendor-demo`` (other names, angles in degrees).
+    force : bool
+        Rebuild even if the cache holds this FMU.
+    quiet : bool
+        Hide cmake's output unless the build fails.
+
+    Returns
+    -------
+    pathlib.Path
+        The FMU file.
+    """
+    files = _sources(fmi, variant)
+    guid = files.pop("__guid__").decode()
+    key = guid.strip("{}")
+    cached = cache_dir() / f"SCARA-fmi{fmi}-{variant}-{key}.fmu"
+    if force or not cached.exists():
+        _build_into(cached, files, guid, fmi, variant, quiet)
+    if out is None:
+        return cached
+    out = Path(out)
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(cached, out)
+    return out
+
+
+def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, variant: str, quiet: bool) -> None:
+    _check_tools()
+    from fmpy.build import build_platform_binary
+    from fmpy.validation import validate_fmu
+
+    vs = variables(variant)
+    with tempfile.TemporaryDirectory(prefix="scara-fmu-") as tmp:
+        root = Path(tmp).resolve() / "fmu"
+        (root / "sources").mkdir(parents=True)
+        for name, data in files.items():
+            (root / "sources" / name).write_bytes(data)
+        if fmi == 2:
+            md = codegen.model_description_fmi2(vs, guid)
+        else:
+            md = codegen.model_description_fmi3(vs, guid)
+            (root / "sources" / "buildDescription.xml").write_text(codegen.build_description_fmi3())
+        (root / "modelDescription.xml").write_text(md)
+        build_dir = Path(tmp) / "build"
+        build_dir.mkdir()
+        log = Path(tmp) / "build.log"
+        try:
+            with open(log, "w") as fh:
+                _run_quietly(build_platform_binary, root, build_dir, fh if quiet else None)
+        except (subprocess.CalledProcessError, OSError) as exc:
+            detail = log.read_text()[-3000:] if log.exists() else ""
+            raise BuildError(f"building the FMU failed ({exc}):\n{detail}") from None
+        fmu_tmp = Path(tmp) / "SCARA.fmu"
+        with zipfile.ZipFile(fmu_tmp, "w", zipfile.ZIP_DEFLATED) as z:
+            for path in sorted(root.rglob("*")):
+                if path.is_file():
+                    # fixed timestamps: same sources, same archive bytes
+                    info = zipfile.ZipInfo(path.relative_to(root).as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
+                    info.compress_type = zipfile.ZIP_DEFLATED
+                    info.external_attr = 0o644 << 16
+                    z.writestr(info, path.read_bytes())
+        problems = validate_fmu(str(fmu_tmp))
+        if problems:
+            raise BuildError("the built FMU does not validate:\n  " + "\n  ".join(problems))
+        target.parent.mkdir(parents=True, exist_ok=True)
+        part = target.with_suffix(".part")
+        shutil.copyfile(fmu_tmp, part)
+        os.replace(part, target)  # atomic: parallel sweeps never see half a file
+
+
+def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink) -> None:
+    """Run fmpy's build with cmake's stdout/stderr sent to ``sink``."""
+    if sink is None:
+        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=CMAKE_OPTIONS)
+        return
+    real_check_call = subprocess.check_call
+
+    def check_call(cmd, **kw):
+        kw.setdefault("stdout", sink)
+        kw.setdefault("stderr", subprocess.STDOUT)
+        return real_check_call(cmd, **kw)
+
+    subprocess.check_call = check_call
+    try:
+        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=CMAKE_OPTIONS)
+    finally:
+        subprocess.check_call = real_check_call
+
+
+def builtin_fmu(fmi: int = 2) -> Path:
+    """Path of the built-in FMU, built on demand."""
+    return build_fmu(fmi=fmi)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(build_fmu())

@@ -1,0 +1,212 @@
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "instance.h"
+#include "scara_vars.h"
+
+void instance_log(ScaraInstance *inst, Status status, const char *fmt, ...) {
+    char buf[512];
+    va_list ap;
+    if (!inst->log) return;
+    if (!inst->logging_on && status == ST_OK) return;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    /* The importer may treat the message as a printf format: no '%' in it. */
+    {
+        char *c;
+        for (c = buf; *c; c++)
+            if (*c == '%') *c = ' ';
+    }
+    inst->log(inst->log_env, inst->name, status,
+              status >= ST_ERROR ? "logStatusError" : (status == ST_WARNING ? "logStatusWarning" : "logAll"),
+              buf);
+}
+
+static void set_defaults(ScaraData *d) {
+    memset(d, 0, sizeof *d);
+    scara_default_params(&d->p);
+    scara_vars_default_state(d->st.x);
+    d->mode = MODE_INSTANTIATED;
+}
+
+ScaraInstance *instance_new(const char *name, ScaraLogFn log, void *log_env, int logging_on) {
+    ScaraInstance *inst = (ScaraInstance *)calloc(1, sizeof(ScaraInstance));
+    if (!inst) return NULL;
+    strncpy(inst->name, name ? name : "SCARA", sizeof inst->name - 1);
+    inst->log = log;
+    inst->log_env = log_env;
+    inst->logging_on = logging_on;
+    set_defaults(&inst->d);
+    return inst;
+}
+
+void instance_free(ScaraInstance *inst) { free(inst); }
+
+void instance_reset(ScaraInstance *inst) { set_defaults(&inst->d); }
+
+static void update_outputs(ScaraData *d) {
+    scara_load_position(&d->p, d->st.x, &d->x_load, &d->y_load);
+}
+
+Status instance_enter_init(ScaraInstance *inst) {
+    if (inst->d.mode != MODE_INSTANTIATED) {
+        instance_log(inst, ST_ERROR, "enterInitializationMode: called in the wrong state");
+        return ST_ERROR;
+    }
+    inst->d.mode = MODE_INIT;
+    return ST_OK;
+}
+
+/* Parameters that would make the equations meaningless are refused here,
+ * once, rather than producing NaN somewhere in the first step. */
+static const char *check_params(const ScaraParams *p) {
+    if (!(p->L > 0.0)) return "L must be > 0";
+    if (!(p->n1 > 0.0 && p->n2 > 0.0)) return "n1, n2 must be > 0";
+    if (!(p->Jm1 > 0.0 && p->Jm2 > 0.0)) return "Jm1, Jm2 must be > 0";
+    if (!(p->k1 >= 0.0 && p->k2 >= 0.0 && p->d1 >= 0.0 && p->d2 >= 0.0)) return "k, d must be >= 0";
+    if (!(p->F_c1 >= 0.0 && p->F_c2 >= 0.0)) return "F_c1, F_c2 must be >= 0";
+    if (!(p->stiction_ratio >= 1.0)) return "stiction_ratio must be >= 1";
+    if (!(p->u_m < p->u_M)) return "u_m must be < u_M";
+    if (!(p->sub_step > 0.0 && p->sub_step <= 1e-3)) return "sub_step must be in (0, 1e-3] s";
+    if (p->friction_model != SCARA_FRICTION_NONE && p->friction_model != SCARA_FRICTION_KARNOPP)
+        return "friction_model must be 0 (none) or 1 (karnopp)";
+    return NULL;
+}
+
+Status instance_exit_init(ScaraInstance *inst) {
+    const char *err;
+    ScaraInertia *in = &inst->d.in;
+    if (inst->d.mode != MODE_INIT) {
+        instance_log(inst, ST_ERROR, "exitInitializationMode: called in the wrong state");
+        return ST_ERROR;
+    }
+    err = check_params(&inst->d.p);
+    if (err) {
+        instance_log(inst, ST_ERROR, "invalid parameters: %s", err);
+        inst->d.mode = MODE_FAILED;
+        return ST_ERROR;
+    }
+    scara_inertia(&inst->d.p, in);
+    if (in->a1 + in->j <= 0.0 || in->a2 + in->j <= 0.0) {
+        instance_log(inst, ST_ERROR, "invalid parameters: mass matrix not positive definite");
+        inst->d.mode = MODE_FAILED;
+        return ST_ERROR;
+    }
+    scara_init_modes(&inst->d.p, &inst->d.st);
+    scara_saturate(&inst->d.p, inst->d.u_in, inst->d.u);
+    update_outputs(&inst->d);
+    inst->d.mode = MODE_STEP;
+    return ST_OK;
+}
+
+Status instance_terminate(ScaraInstance *inst) {
+    inst->d.mode = MODE_TERMINATED;
+    return ST_OK;
+}
+
+static int settable(const ScaraData *d, VarKind kind) {
+    switch (kind) {
+    case VK_INPUT: return d->mode != MODE_TERMINATED && d->mode != MODE_FAILED;
+    case VK_PARAMETER:
+    case VK_STATE: return d->mode == MODE_INSTANTIATED || d->mode == MODE_INIT;
+    default: return 0;
+    }
+}
+
+Status instance_set_real(ScaraInstance *inst, const unsigned *vr, size_t n, const double *value) {
+    size_t i;
+    int input_set = 0;
+    for (i = 0; i < n; i++) {
+        VarKind kind = scara_vars_kind(vr[i]);
+        if (!settable(&inst->d, kind)) {
+            instance_log(inst, ST_ERROR, "setReal: value reference %u is not a settable Real here", vr[i]);
+            return ST_ERROR;
+        }
+        if (!isfinite(value[i])) {
+            instance_log(inst, ST_ERROR, "setReal: non-finite value for value reference %u", vr[i]);
+            return ST_ERROR;
+        }
+        if (scara_vars_set_real(&inst->d, vr[i], value[i]) != 0) {
+            instance_log(inst, ST_ERROR, "setReal: value reference %u is not a Real", vr[i]);
+            return ST_ERROR;
+        }
+        if (kind == VK_INPUT) input_set = 1;
+        if (kind == VK_STATE) update_outputs(&inst->d);
+    }
+    if (input_set && scara_saturate(&inst->d.p, inst->d.u_in, inst->d.u) && !inst->d.saturation_logged) {
+        instance_log(inst, ST_WARNING,
+                     "input u = (%g, %g) V saturated to the amplifier limits [%g, %g] V (reported once)",
+                     inst->d.u_in[0], inst->d.u_in[1], inst->d.p.u_m, inst->d.p.u_M);
+        inst->d.saturation_logged = 1;
+    }
+    return ST_OK;
+}
+
+Status instance_get_real(ScaraInstance *inst, const unsigned *vr, size_t n, double *value) {
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (scara_vars_get_real(&inst->d, vr[i], &value[i]) != 0) {
+            instance_log(inst, ST_ERROR, "getReal: unknown value reference %u", vr[i]);
+            return ST_ERROR;
+        }
+    }
+    return ST_OK;
+}
+
+Status instance_set_int(ScaraInstance *inst, const unsigned *vr, size_t n, const int *value) {
+    size_t i;
+    for (i = 0; i < n; i++) {
+        int *ref = scara_vars_int(&inst->d, vr[i]);
+        if (!ref || !settable(&inst->d, scara_vars_kind(vr[i]))) {
+            instance_log(inst, ST_ERROR, "setInteger: value reference %u is not a settable Integer here", vr[i]);
+            return ST_ERROR;
+        }
+        *ref = value[i];
+    }
+    return ST_OK;
+}
+
+Status instance_get_int(ScaraInstance *inst, const unsigned *vr, size_t n, int *value) {
+    size_t i;
+    for (i = 0; i < n; i++) {
+        const int *ref = scara_vars_int(&inst->d, vr[i]);
+        if (!ref) {
+            instance_log(inst, ST_ERROR, "getInteger: unknown value reference %u", vr[i]);
+            return ST_ERROR;
+        }
+        value[i] = *ref;
+    }
+    return ST_OK;
+}
+
+Status instance_do_step(ScaraInstance *inst, double t, double h) {
+    long n_sub;
+    ScaraData *d = &inst->d;
+    if (d->mode != MODE_STEP) {
+        instance_log(inst, ST_ERROR, "doStep: called in the wrong state (not initialized, terminated or failed)");
+        return ST_ERROR;
+    }
+    if (!(h >= 0.0) || !isfinite(h) || !isfinite(t)) {
+        instance_log(inst, ST_ERROR, "doStep: communication step %g s at t = %g s is negative or not finite", h, t);
+        return ST_ERROR;
+    }
+    n_sub = scara_substeps(&d->p, h);
+    if (n_sub < 0) {
+        instance_log(inst, ST_ERROR,
+                     "doStep: communication step %g s is not a whole number of sub-steps of %g s", h,
+                     d->p.sub_step);
+        return ST_ERROR;
+    }
+    if (scara_advance(&d->p, &d->in, &d->st, d->u, n_sub) != 0) {
+        instance_log(inst, ST_ERROR, "doStep: state became non-finite at t = %g s", t);
+        d->mode = MODE_FAILED;
+        return ST_ERROR;
+    }
+    d->time = t + h;
+    update_outputs(d);
+    return ST_OK;
+}
