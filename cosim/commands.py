@@ -1,11 +1,111 @@
-"""Sub-commands beyond build-fmu: run, report, sweep, compare, check-fmu, bench."""
+"""Sub-commands beyond build-fmu: run, report (sweep, compare, check-fmu, bench live in their modules)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+import time
+from pathlib import Path
 
-__all__ = ["register"]
+from .errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+
+__all__ = ["register", "run_file"]
+
+
+def run_file(
+    path: str | Path,
+    overrides: list[str] | None = None,
+    out: str | Path | None = None,
+    junit: str | Path | None = None,
+    progress: bool = False,
+) -> tuple[int, dict, Path]:
+    """Validate, run and write one scenario. Returns ``(exit_code, summary, out_dir)``."""
+    from .results import write_results
+    from .runner import execute, prepare
+    from .scenario import load_scenario
+
+    wall = time.perf_counter()
+    scn, base = load_scenario(path, overrides)
+    out_dir = Path(out) if out else Path("results") / scn.name
+    ctx = prepare(scn, base, str(path))
+    rec = execute(ctx, progress=progress)
+    summary = write_results(ctx, rec, out_dir, wall, Path(junit) if junit else None)
+    if summary["status"] != "completed":
+        code = EXIT_ABORTED
+    else:
+        code = EXIT_OK if summary["passed"] else EXIT_SPEC_FAILED
+    return code, summary, out_dir
+
+
+def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
+    print(
+        f"{summary['name']}: {summary['status']}, {'PASSED' if summary['passed'] else 'FAILED'}"
+        f"  ({summary['timing']['wall_s']:.1f} s wall for {summary['timing']['sim_s']:.2f} s simulated)",
+        file=stream,
+    )
+    for s in summary["specs"]:
+        verdict = "skipped" if s["skipped"] else ("pass" if s["passed"] else "FAIL")
+        value = "-" if s["value"] is None else f"{s['value']:.3e}"
+        print(f"  {s['name']:<24} {value:>10} <= {s['limit']:.1e}  {verdict}", file=stream)
+    m = summary["metrics"]
+    print(
+        f"  mean |e_abs| {m['abs_error_mean_m']:.3e} m, sharing violations {m['sharing_violations']}, "
+        f"switches {m['switches']}, fallbacks {m['solver_fallbacks']}",
+        file=stream,
+    )
+    if summary["error"]:
+        print(f"  aborted: {summary['error']}", file=stream)
+    print(f"  results: {out_dir}", file=stream)
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    code, summary, out_dir = run_file(args.scenario, args.set, args.out, args.junit, progress=not args.quiet)
+    if not args.quiet or code == EXIT_ABORTED:
+        _print_verdict(summary, out_dir, sys.stdout if code != EXIT_ABORTED else sys.stderr)
+    return code
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from .report import compare_runs
+
+    dirs = [Path(d) for d in args.dirs]
+    for d in dirs:
+        if not d.is_dir():
+            raise InputError("results directory not found", file=str(d))
+    fmt = args.format or ("html" if args.out and str(args.out).endswith(".html") else "md")
+    text = compare_runs(dirs, fmt)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text)
+        print(args.out)
+    else:
+        sys.stdout.write(text)
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the co-simulation sub-commands to the ``cosim`` parser."""
+    r = sub.add_parser(
+        "run",
+        help="run one scenario; exit 0 if every spec holds, 1 if one fails",
+        description="Run a scenario file. Exit 0: every spec holds; 1: a spec failed; "
+        "2: bad input; 3: the run was aborted (after writing what it had).",
+    )
+    r.add_argument("scenario", help="scenario YAML file")
+    r.add_argument("--out", metavar="DIR", help="results directory (default results/<name>/)")
+    r.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario key, e.g. --set controller.mpc.Ns=5 (repeatable)",
+    )
+    r.add_argument("--junit", metavar="FILE", help="also write a JUnit XML file (one test case per spec)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar, no summary on success")
+    r.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
+    p.add_argument("dirs", nargs="+", metavar="DIR")
+    p.add_argument("--format", choices=("md", "html"), help="default: md, or html when --out ends in .html")
+    p.add_argument("--out", metavar="FILE", help="write here instead of stdout")
+    p.set_defaults(func=_cmd_report)

@@ -152,7 +152,11 @@ class FmuPlant:
         for name, value in (parameters or {}).items():
             self._set_start(name, value, f"plant.parameters.{name}")
         for contract, value in (start or {}).items():
-            self._set_start(self.mapping[contract], value, f"initial state {contract}")
+            if contract.startswith("__param__"):  # a parameter that sets the initial state
+                name = contract.removeprefix("__param__")
+                self._set_start(name, value, f"plant.initial ({name})")
+            else:
+                self._set_start(self.mapping[contract], value, f"initial state {contract}")
         self._call("exitInitializationMode", fmu.exitInitializationMode)
         self.time = t0
         self.read()

@@ -18,7 +18,7 @@ import zipfile
 from pathlib import Path
 
 from . import codegen
-from .variables import variables
+from .variables import VARIANT_DEFINES, variables
 
 __all__ = ["BuildError", "build_fmu", "builtin_fmu", "cache_dir"]
 
@@ -75,7 +75,7 @@ def _sources(fmi: int, variant: str) -> dict[str, bytes]:
     for tool in ("codegen.py", "variables.py", "build.py"):
         h.update((HERE / tool).read_bytes())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
-    files["scara_vars.h"] = codegen.c_header(vs, guid).encode()
+    files["scara_vars.h"] = codegen.c_header(vs, guid, VARIANT_DEFINES.get(variant)).encode()
     files["__guid__"] = guid.encode()
     return files
 

@@ -209,7 +209,12 @@ def _vendor_demo() -> list[Variable]:
     return out
 
 
-VARIANTS = {"builtin": _builtin, "vendor-demo": _vendor_demo}
+VARIANTS = {"builtin": _builtin, "vendor-demo": _vendor_demo, "fault-demo": _builtin}
+
+# Compile-time defines per variant, written into the generated header.
+# fault-demo stands for a vendor FMU that fails mid-run: doStep returns an
+# error once the time passes 0.5 s.
+VARIANT_DEFINES = {"fault-demo": {"SCARA_FAULT_TIME": "0.5"}}
 
 
 def variables(variant: str = "builtin") -> list[Variable]:

@@ -194,6 +194,13 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
         instance_log(inst, ST_ERROR, "doStep: communication step %g s at t = %g s is negative or not finite", h, t);
         return ST_ERROR;
     }
+#ifdef SCARA_FAULT_TIME
+    if (t + h > SCARA_FAULT_TIME + 1e-12) {
+        instance_log(inst, ST_ERROR, "doStep: injected fault at t = %g s (fault-demo variant)", t);
+        d->mode = MODE_FAILED;
+        return ST_ERROR;
+    }
+#endif
     n_sub = scara_substeps(&d->p, h);
     if (n_sub < 0) {
         instance_log(inst, ST_ERROR,

@@ -50,7 +50,8 @@ void scara_deriv(const ScaraParams *p, const ScaraInertia *in, const double x[SC
                  const double u[2], const double F[2], const int stuck[2], double dx[SCARA_NX]) {
     const double D = x[0] - x[1];
     const double cH = cos(0.5 * D), sH = sin(0.5 * D);
-    const double cD = cos(D), sD = sin(D);
+    /* double-angle identities: one sincos per evaluation instead of two */
+    const double cD = 2.0 * cH * cH - 1.0, sD = 2.0 * sH * cH;
     const double M11 = in->a1 + in->s * cH + in->j;
     const double M22 = in->a2 + in->s * cH + in->j;
     const double M12 = in->b * cD + in->s * cH + in->j;

@@ -1,0 +1,52 @@
+"""The controller protocol and the data that crosses it (DESIGN.md contracts)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Measurement", "Command", "Controller"]
+
+
+@dataclass
+class Measurement:
+    """What the controller sees at its sample ``j``.
+
+    Attributes
+    ----------
+    t : float
+        Time [s], ``j / rate_hz``.
+    y : ndarray, shape (2,)
+        Quantised motor angles [rad].
+    x_true : ndarray, shape (8,) or None
+        The plant's true state, only in full-state scenarios.
+    """
+
+    t: float
+    y: np.ndarray
+    x_true: np.ndarray | None = None
+
+
+@dataclass
+class Command:
+    """What the controller applies until its next sample.
+
+    ``sigma`` is 1 when the amplifier serves motor 1 (so ``u[1] == 0``), 0
+    when it serves motor 2, and None when the motors do not share one.
+    ``info`` holds per-step figures (``solve_time_s``, ``cost``, ``status``...).
+    """
+
+    u: np.ndarray
+    sigma: int | None = None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@runtime_checkable
+class Controller(Protocol):
+    rate_hz: float
+
+    def reset(self) -> None: ...
+
+    def step(self, j: int, meas: Measurement) -> Command: ...

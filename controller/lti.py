@@ -1,0 +1,169 @@
+"""The industrial LTI baseline (paper section 4.1, MODEL.md section 12).
+
+Per joint, on the motor error ``e = theta_m* - y``::
+
+    C(s) = kp (s + wi)/s * (s/wz + 1)/(s/wp + 1) * notch(s) * lowpass(s)
+
+each section discretised on its own with Tustin (the notch pre-warped at its
+centre), because one high-order realisation is ill-conditioned. The command
+is ``u* + C e``. With sharing, both loops run every sample and the served
+motor gets ``2 (u* + C e)``, the other exactly 0, alternating every sample.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .base import Command, Measurement
+from .reference import ReferenceTable
+
+__all__ = ["LtiTuning", "LtiController", "tustin", "controller_sections"]
+
+
+@dataclass(frozen=True)
+class LtiTuning:
+    """Tuning of MODEL.md section 12 (frequencies in Hz, gains in V per motor rad)."""
+
+    kp: tuple[float, float] = (1.26, 0.81)
+    integrator_hz: float = 2.5
+    lead_zero_hz: float = 3.0
+    lead_pole_hz: float = 75.0
+    notch_hz: float = 48.5
+    notch_zeta_zero: float = 0.05
+    notch_zeta_pole: float = 0.3
+    lowpass_hz: float = 150.0
+    lowpass_zeta: float = 0.7
+    gain_scale: float = 1.0  # e.g. (K/0.18) compensations or deliberate detuning
+
+
+def tustin(b: np.ndarray, a: np.ndarray, T: float, prewarp_rad_s: float | None = None):
+    """Bilinear transform of ``b(s)/a(s)`` (highest power first), optionally pre-warped.
+
+    Returns ``(bz, az)`` normalised so that ``az[0] == 1``.
+    """
+    b = np.atleast_1d(np.asarray(b, dtype=float))
+    a = np.atleast_1d(np.asarray(a, dtype=float))
+    n = max(len(a), len(b)) - 1
+    c = 2.0 / T if prewarp_rad_s is None else prewarp_rad_s / math.tan(prewarp_rad_s * T / 2.0)
+
+    def sub(poly):
+        poly = np.concatenate([np.zeros(n + 1 - len(poly)), poly])
+        out = np.zeros(n + 1)
+        for i, coef in enumerate(poly):  # coef of s^(n-i) -> c^p (z-1)^p (z+1)^(n-p)
+            p = n - i
+            term = np.array([1.0])
+            for _ in range(p):
+                term = np.polymul(term, [1.0, -1.0])
+            for _ in range(n - p):
+                term = np.polymul(term, [1.0, 1.0])
+            out += float(coef) * c**p * term
+        return out
+
+    bz, az = sub(b), sub(a)
+    return bz / az[0], az / az[0]
+
+
+def controller_sections(tuning: LtiTuning, kp: float, T: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The discrete sections (``bz``, ``az``) of one joint's controller at step ``T``."""
+    w = 2 * math.pi
+    wi, wz, wp = w * tuning.integrator_hz, w * tuning.lead_zero_hz, w * tuning.lead_pole_hz
+    wn, wl = w * tuning.notch_hz, w * tuning.lowpass_hz
+    k = kp * tuning.gain_scale
+    return [
+        tustin([k, k * wi], [1.0, 0.0], T),
+        tustin([1.0 / wz, 1.0], [1.0 / wp, 1.0], T),
+        tustin(
+            [1.0, 2 * tuning.notch_zeta_zero * wn, wn**2],
+            [1.0, 2 * tuning.notch_zeta_pole * wn, wn**2],
+            T,
+            prewarp_rad_s=wn,
+        ),
+        tustin([wl**2], [1.0, 2 * tuning.lowpass_zeta * wl, wl**2], T),
+    ]
+
+
+class _Cascade:
+    """Second-order sections in transposed direct form II, allocation-free per sample."""
+
+    def __init__(self, sections):
+        self.b = np.zeros((len(sections), 3))
+        self.a = np.zeros((len(sections), 3))
+        for i, (bz, az) in enumerate(sections):
+            self.b[i, 3 - len(bz) :] = bz
+            self.a[i, 3 - len(az) :] = az
+            # sections of order 1 are padded in front: shift to (b0, b1, 0)
+            if len(bz) == 2:
+                self.b[i] = [bz[0], bz[1], 0.0]
+                self.a[i] = [az[0], az[1], 0.0]
+        self.bl = self.b.tolist()
+        self.al = self.a.tolist()
+        self.z = [[0.0, 0.0] for _ in sections]
+
+    def reset(self) -> None:
+        for z in self.z:
+            z[0] = z[1] = 0.0
+
+    def __call__(self, e: float) -> float:
+        x = e
+        for b, a, z in zip(self.bl, self.al, self.z, strict=True):
+            y = b[0] * x + z[0]
+            z[0] = b[1] * x - a[1] * y + z[1]
+            z[1] = b[2] * x - a[2] * y
+            x = y
+        return x
+
+
+class LtiController:
+    """Two SISO loops on the motor angles plus feed-forward ``u*``.
+
+    Parameters
+    ----------
+    ref : ReferenceTable
+        The reference at the controller's own rate (``ref.dt == 1 / rate_hz``).
+    tuning : LtiTuning
+    sharing : bool
+        Periodic switching: the served motor gets twice its command.
+    u_limits : (float, float)
+        Amplifier limits the command is clipped to.
+    """
+
+    def __init__(
+        self,
+        ref: ReferenceTable,
+        tuning: LtiTuning | None = None,
+        sharing: bool = False,
+        u_limits: tuple[float, float] = (-10.0, 10.0),
+    ) -> None:
+        self.ref = ref
+        self.rate_hz = 1.0 / ref.dt
+        self.tuning = tuning or LtiTuning()
+        self.sharing = sharing
+        self.u_limits = u_limits
+        self.loops = [_Cascade(controller_sections(self.tuning, kp, ref.dt)) for kp in self.tuning.kp]
+        self._theta_m = ref.theta_m.tolist()
+        self._u_star = ref.u_star.tolist()
+        self._last = len(self._theta_m) - 1
+
+    def reset(self) -> None:
+        for loop in self.loops:
+            loop.reset()
+
+    def step(self, j: int, meas: Measurement) -> Command:
+        t0 = time.perf_counter()
+        r = min(j, self._last)
+        tm, us = self._theta_m[r], self._u_star[r]
+        y = meas.y
+        lo, hi = self.u_limits
+        v1 = us[0] + self.loops[0](tm[0] - float(y[0]))
+        v2 = us[1] + self.loops[1](tm[1] - float(y[1]))
+        if self.sharing:
+            sigma = 1 if j % 2 == 0 else 0
+            u = np.array([min(max(2.0 * v1, lo), hi), 0.0] if sigma else [0.0, min(max(2.0 * v2, lo), hi)])
+        else:
+            sigma = None
+            u = np.array([min(max(v1, lo), hi), min(max(v2, lo), hi)])
+        return Command(u=u, sigma=sigma, info={"solve_time_s": time.perf_counter() - t0})

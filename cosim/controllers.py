@@ -1,0 +1,32 @@
+"""Make the scenario's controller (the only place ``cosim`` names controller classes)."""
+
+from __future__ import annotations
+
+from controller.lti import LtiController, LtiTuning
+from controller.model import ScaraParams
+from controller.reference import ReferenceTable
+
+from .errors import InputError
+from .scenario import Scenario
+
+__all__ = ["make_controller"]
+
+
+def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str = "<scenario>"):
+    c = scn.controller
+    if c.kind == "lti":
+        cfg = c.lti
+        tuning = LtiTuning(
+            kp=tuple(cfg.kp),
+            integrator_hz=cfg.integrator_hz,
+            lead_zero_hz=cfg.lead_zero_hz,
+            lead_pole_hz=cfg.lead_pole_hz,
+            notch_hz=cfg.notch_hz,
+            notch_zeta_zero=cfg.notch_zeta_zero,
+            notch_zeta_pole=cfg.notch_zeta_pole,
+            lowpass_hz=cfg.lowpass_hz,
+            lowpass_zeta=cfg.lowpass_zeta,
+            gain_scale=cfg.gain_scale,
+        )
+        return LtiController(ref, tuning, sharing=c.sharing, u_limits=(params.u_m, params.u_M))
+    raise InputError("kind 'mpc' is not available yet in this build", file=file, key="controller.kind")

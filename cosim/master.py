@@ -1,0 +1,153 @@
+"""The co-simulation master (DESIGN.md "Master timing").
+
+Integer tick counter, ``t = i dt``. At each tick ``i``: read the plant
+outputs at ``t_i``; on a controller tick quantise, call the controller and
+set the command, held until the next controller tick; record the row for
+``t_i`` (state at ``t_i``, command applied over ``[t_i, t_i+1)``); step.
+The last row is at ``t = duration``: ``n_ticks + 1`` rows.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from controller.base import Controller, Measurement
+
+from .errors import CosimError, RunAborted
+from .plant import FmuPlant
+from .sensors import Encoder
+
+__all__ = ["Recording", "simulate"]
+
+
+@dataclass
+class Recording:
+    """Everything a run recorded, up to where it stopped."""
+
+    t: np.ndarray
+    x: np.ndarray  # (rows, 8) true state, contract order
+    y: np.ndarray  # (rows, 2) quantised motor angles seen at the last controller tick
+    u: np.ndarray  # (rows, 2) applied command
+    sigma: np.ndarray  # (rows,) NaN when not sharing
+    rows: int  # rows actually recorded
+    ctrl_t: list = field(default_factory=list)
+    ctrl_info: list = field(default_factory=list)
+    step_time_s: np.ndarray | None = None
+    sharing_violations: int = 0
+    error: str | None = None
+    loop_s: float = 0.0
+
+    def trimmed(self) -> Recording:
+        n = self.rows
+        return Recording(
+            self.t[:n],
+            self.x[:n],
+            self.y[:n],
+            self.u[:n],
+            self.sigma[:n],
+            n,
+            self.ctrl_t,
+            self.ctrl_info,
+            self.step_time_s[: len(self.ctrl_t)] if self.step_time_s is not None else None,
+            self.sharing_violations,
+            self.error,
+            self.loop_s,
+        )
+
+
+def simulate(
+    plant: FmuPlant,
+    controller: Controller,
+    encoder: Encoder,
+    n_ticks: int,
+    dt: float,
+    ratio: int,
+    full_state: bool = False,
+    sharing: bool = False,
+    fatal_sharing_violation: bool = False,
+    command_delay: bool = False,
+    progress: bool = False,
+    label: str = "",
+) -> Recording:
+    """Run the closed loop for ``n_ticks`` plant steps of ``dt``.
+
+    Never raises for a failure inside the loop: the error is stored in the
+    returned recording, together with everything recorded up to it.
+    """
+    rows = n_ticks + 1
+    n_ctrl = n_ticks // ratio + 1
+    rec = Recording(
+        t=np.arange(rows) * dt,
+        x=np.full((rows, 8), np.nan),
+        y=np.full((rows, 2), np.nan),
+        u=np.full((rows, 2), np.nan),
+        sigma=np.full(rows, np.nan),
+        rows=0,
+        step_time_s=np.zeros(n_ctrl),
+    )
+    bar = _progress(progress, rows, label)
+    u1 = u2 = 0.0
+    pending = None  # command waiting one sample (command_delay)
+    sigma = np.nan
+    y = np.full(2, np.nan)
+    X, Y, U, S = rec.x, rec.y, rec.u, rec.sigma
+    perf = time.perf_counter
+    t_loop = perf()
+    i = 0
+    try:
+        for i in range(rows):
+            t = i * dt
+            x = plant.outputs  # read after the previous step (or at initialisation)
+            if i % ratio == 0:
+                j = i // ratio
+                y = encoder(x[2:4])
+                meas = Measurement(t=t, y=y, x_true=x.copy() if full_state else None)
+                t0 = perf()
+                cmd = controller.step(j, meas)
+                rec.step_time_s[j] = perf() - t0
+                rec.ctrl_t.append(t)
+                rec.ctrl_info.append(cmd.info)
+                if command_delay:
+                    cmd, pending = (pending, cmd) if pending is not None else (None, cmd)
+                if cmd is not None:
+                    u1, u2 = float(cmd.u[0]), float(cmd.u[1])
+                    sigma = np.nan if cmd.sigma is None else float(cmd.sigma)
+                else:
+                    u1 = u2 = 0.0
+                if sharing and u1 != 0.0 and u2 != 0.0:
+                    rec.sharing_violations += 1
+                    if fatal_sharing_violation:
+                        raise RunAborted(f"sharing violation at t = {t:.6g} s: u1 = {u1:g} V and u2 = {u2:g} V")
+                plant.set_inputs(u1, u2)
+            X[i] = x
+            Y[i] = y
+            U[i, 0] = u1
+            U[i, 1] = u2
+            S[i] = sigma
+            rec.rows = i + 1
+            if i < n_ticks:
+                plant.do_step(t, dt)
+                plant.read()
+            if bar is not None and i % 500 == 0:
+                bar.update(500 if i else 1)
+    except CosimError as exc:
+        rec.error = str(exc)
+    except Exception as exc:  # a controller bug must not lose the run's data
+        rec.error = f"{type(exc).__name__} at t = {i * dt:.6g} s: {exc}"
+    finally:
+        rec.loop_s = perf() - t_loop
+        if bar is not None:
+            bar.close()
+    return rec.trimmed()
+
+
+def _progress(enabled: bool, total: int, label: str):
+    if not enabled or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=label or "cosim", unit="tick", unit_scale=True, leave=False, file=sys.stderr)

@@ -1,0 +1,88 @@
+"""Tracking errors and spec verdicts (paper eqs. 5-7, MODEL.md section 7).
+
+Errors come from the plant's TRUE arm angles, never from estimates, with the
+geometry (``L``, ``E``) of the scenario's nominal model.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+__all__ = ["load_errors", "SpecResult", "evaluate_specs", "count_switches"]
+
+
+def load_errors(theta1, theta2, theta1_ref, theta2_ref, L: float, E: float) -> dict[str, np.ndarray]:
+    """Load positions and the line and absolute errors.
+
+    Returns a dict with ``x_load, y_load, x_load_ref, y_load_ref, e_line, e_abs`` [m].
+    """
+
+    def pos(t1, t2):
+        R = 2.0 * L * np.cos(0.5 * (t1 - t2)) + E
+        phi = 0.5 * (t1 + t2)
+        return R * np.cos(phi), R * np.sin(phi)
+
+    x, y = pos(np.asarray(theta1), np.asarray(theta2))
+    xr, yr = pos(np.asarray(theta1_ref), np.asarray(theta2_ref))
+    e_line = (y * xr - x * yr) / np.sqrt(xr**2 + yr**2)
+    e_abs = np.hypot(xr - x, yr - y)
+    return {"x_load": x, "y_load": y, "x_load_ref": xr, "y_load_ref": yr, "e_line": e_line, "e_abs": e_abs}
+
+
+@dataclass
+class SpecResult:
+    name: str
+    signal: str
+    value: float | None
+    limit: float
+    passed: bool | None
+    skipped: bool
+    window: list[float] | None
+    at_t: float | None  # time of the worst sample
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: float) -> list[SpecResult]:
+    """Evaluate each spec over its window of the recorded run.
+
+    A spec whose window lies outside ``[0, t_end]`` (the run ended before it,
+    or was aborted) is ``skipped``: neither passed nor failed. A window that
+    the run covers only in part is evaluated on the part it covers only if
+    the run completed (``t_end`` equals the planned duration); callers pass the
+    time actually recorded.
+    """
+    out = []
+    for spec in specs:
+        sig = signals[spec.signal]
+        if spec.window is None:
+            mask = np.ones(t.shape, dtype=bool)
+            window = None
+        else:
+            a, b = spec.window
+            window = [float(a), float(b)]
+            mask = (t >= a - 1e-12) & (t <= b + 1e-12)
+            if b > t_end + 1e-12:
+                mask[:] = False
+        if not mask.any():
+            out.append(SpecResult(spec.name, spec.signal, None, spec.limit, None, True, window, None))
+            continue
+        vals = np.abs(sig[mask]) if spec.abs_max is not None else sig[mask]
+        i = int(np.argmax(vals))
+        value = float(vals[i])
+        out.append(
+            SpecResult(
+                spec.name, spec.signal, value, spec.limit, bool(value <= spec.limit), False, window, float(t[mask][i])
+            )
+        )
+    return out
+
+
+def count_switches(sigma: np.ndarray) -> int:
+    """Changes of the served motor between consecutive controller samples."""
+    s = np.asarray(sigma, dtype=float)
+    s = s[np.isfinite(s)]
+    return int(np.count_nonzero(np.diff(s) != 0)) if s.size > 1 else 0

@@ -1,0 +1,300 @@
+"""Reports: figures, Markdown, self-contained HTML, JUnit; for one run or several.
+
+The figures are those an engineer looks at first: the absolute error with
+zooms on the spec windows and the spec line (paper Fig. 7a), the line error
+(Fig. 7b), and the two amplifier commands with the switching pattern.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["write_report", "write_junit", "markdown", "html_page", "figures", "compare_runs"]
+
+UM = 1e6
+MM = 1e3
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _windows(summary: dict) -> list[tuple[str, list[float], float]]:
+    return [(s["name"], s["window"], s["limit"]) for s in summary["specs"] if s["signal"] == "e_abs" and s["window"]]
+
+
+def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
+    """PNG figures (name -> bytes) overlaying one or more runs."""
+    plt = _plt()
+    out = {}
+    windows = _windows(runs[0][1])
+    ncol = max(1, len(windows))
+
+    # absolute error, full run on top, one zoom per spec window below
+    fig = plt.figure(figsize=(10, 6.5), constrained_layout=True)
+    grid = fig.add_gridspec(2, ncol)
+    ax = fig.add_subplot(grid[0, :])
+    for label, _, ts in runs:
+        ax.plot(ts["t"], ts["e_abs"] * UM, lw=0.8, label=label)
+    for _, (a, b), _lim in windows:
+        ax.axvspan(a, b, color="0.9", zorder=0)
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=1e-3)  # the exact start (e = 0) would stretch the log axis
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("absolute error [um]")
+    ax.set_title("Absolute error of the load (shaded: spec windows)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    for k, (name, (a, b), lim) in enumerate(windows):
+        axz = fig.add_subplot(grid[1, k])
+        top = lim * UM
+        for label, _, ts in runs:
+            m = (ts["t"] >= a) & (ts["t"] <= b)
+            axz.plot(ts["t"][m], ts["e_abs"][m] * UM, lw=0.8, label=label)
+            if m.any():
+                top = max(top, float(ts["e_abs"][m].max() * UM))
+        axz.axhline(lim * UM, color="r", ls="--", lw=1, label=f"spec {lim * UM:g} um")
+        axz.set_ylim(0, 1.1 * top)
+        axz.set_xlim(a, b)
+        axz.set_title(f"zoom: {name} [{a:g}, {b:g}] s")
+        axz.set_xlabel("t [s]")
+        axz.set_ylabel("absolute error [um]")
+        axz.grid(True, alpha=0.3)
+    out["abs_error"] = _png(fig)
+
+    fig, ax = plt.subplots(figsize=(10, 3.5), constrained_layout=True)
+    for label, _, ts in runs:
+        ax.plot(ts["t"], ts["e_line"] * MM, lw=0.8, label=label)
+    lims = [s["limit"] for s in runs[0][1]["specs"] if s["signal"] == "e_line"]
+    for lim in lims:
+        ax.axhline(lim * MM, color="r", ls="--", lw=1)
+        ax.axhline(-lim * MM, color="r", ls="--", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("line error [mm]")
+    peak = max(float(np.nanmax(np.abs(ts["e_line"]))) for _, _, ts in runs) * MM
+    ax.set_ylim(-1.2 * max(peak, 1e-6), 1.2 * max(peak, 1e-6))
+    ax.set_title(
+        f"Line error (spec +-{lims[0] * MM:g} mm, off scale: peak {peak:.3g} mm)"
+        if lims and lims[0] * MM > 1.2 * peak
+        else "Line error"
+    )
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    out["line_error"] = _png(fig)
+
+    label, summary, ts = runs[0]
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7), constrained_layout=True, gridspec_kw={"height_ratios": [3, 3, 1.4]})
+    axes[0].plot(ts["t"], ts["u1"], lw=0.6, label="u1")
+    axes[0].plot(ts["t"], ts["u2"], lw=0.6, label="u2", alpha=0.8)
+    axes[0].set_ylabel("command [V]")
+    axes[0].set_title(f"Amplifier commands ({label})")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].grid(True, alpha=0.3)
+    t_mid = float(ts["t"].iloc[len(ts) // 3]) if len(ts) else 0.0
+    m = (ts["t"] >= t_mid) & (ts["t"] <= t_mid + 0.02)
+    axes[1].step(ts["t"][m], ts["u1"][m], where="post", lw=0.9, label="u1")
+    axes[1].step(ts["t"][m], ts["u2"][m], where="post", lw=0.9, label="u2")
+    axes[1].set_ylabel("command [V]")
+    axes[1].set_title(f"zoom: 20 ms from t = {t_mid:.3f} s")
+    axes[1].grid(True, alpha=0.3)
+    axes[1].legend(loc="upper right", fontsize=8)
+    if np.isfinite(ts["sigma"]).any():
+        axes[2].step(ts["t"][m], ts["sigma"][m], where="post", color="k", lw=0.9)
+        axes[2].set_yticks([0, 1], ["motor 2", "motor 1"])
+        axes[2].set_title("served motor (sigma)")
+    else:
+        axes[2].text(
+            0.5, 0.5, "no sharing: both amplifiers active", ha="center", va="center", transform=axes[2].transAxes
+        )
+        axes[2].set_yticks([])
+    axes[2].set_xlabel("t [s]")
+    out["commands"] = _png(fig)
+    return out
+
+
+def _png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    _plt().close(fig)
+    return buf.getvalue()
+
+
+def _fmt(v, scale=1.0, unit=""):
+    return "-" if v is None else f"{v * scale:.4g}{unit}"
+
+
+def _verdict(s: dict) -> str:
+    return "skipped" if s["skipped"] else ("PASS" if s["passed"] else "FAIL")
+
+
+def _spec_value(s: dict) -> str:
+    scale, unit = (UM, " um") if s["limit"] < 1e-4 else (MM, " mm")
+    return f"{_fmt(s['value'], scale, unit)} / {_fmt(s['limit'], scale, unit)}"
+
+
+def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None) -> str:
+    """A compact Markdown summary (fits a CI job summary)."""
+    lines = []
+    if len(summaries) == 1:
+        s = summaries[0]
+        verdict = "PASSED" if s["passed"] else ("ABORTED" if s["status"] == "aborted" else "FAILED")
+        lines += [f"## {s['name']}: {verdict}", ""]
+        if s["error"]:
+            lines += [f"**Run aborted:** {s['error']}", ""]
+        lines += ["| spec | value / limit | verdict |", "|---|---|---|"]
+        lines += [f"| {x['name']} | {_spec_value(x)} | {_verdict(x)} |" for x in s["specs"]]
+        m, tm = s["metrics"], s["timing"]
+        lines += [
+            "",
+            "| metric | value |",
+            "|---|---|",
+            f"| mean absolute error | {_fmt(m['abs_error_mean_m'], UM, ' um')} |",
+            f"| max line error | {_fmt(m['line_error_max_m'], MM, ' mm')} |",
+            f"| sharing violations | {m['sharing_violations']} |",
+            f"| switches | {m['switches']} |",
+            f"| solver fallbacks | {m['solver_fallbacks']} |",
+            f"| controller step p50 / p99 / max | {tm['controller_step']['p50_us']:.0f} / "
+            f"{tm['controller_step']['p99_us']:.0f} / {tm['controller_step']['max_us']:.0f} us |",
+            f"| deadline misses | {tm['deadline_misses']} |",
+            f"| wall / simulated time | {tm['wall_s']:.2f} s / {tm['sim_s']:.2f} s |",
+        ]
+    else:
+        names = [x["name"] for x in summaries[0]["specs"]]
+        lines += [
+            "## Comparison",
+            "",
+            "| run | status | " + " | ".join(names) + " | mean abs error |",
+            "|---|---|" + "---|" * len(names) + "---|",
+        ]
+        for s in summaries:
+            by = {x["name"]: x for x in s["specs"]}
+            cells = [f"{_spec_value(by[n])} {_verdict(by[n])}" if n in by else "-" for n in names]
+            lines.append(
+                f"| {s['name']} | {'PASS' if s['passed'] else s['status'].upper() if s['error'] else 'FAIL'}"
+                f" | " + " | ".join(cells) + f" | {_fmt(s['metrics']['abs_error_mean_m'], UM, ' um')} |"
+            )
+    if figure_links:
+        lines += [""] + [f"![{k}]({v})" for k, v in figure_links.items()]
+    return "\n".join(lines) + "\n"
+
+
+def html_page(summaries: list[dict], figs: dict[str, bytes]) -> str:
+    """A self-contained HTML page (figures embedded)."""
+    import re
+
+    md = markdown(summaries)
+    body = []
+    in_table = False
+    for line in md.splitlines():
+        if line.startswith("|"):
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            if set("".join(cells)) <= set("-"):
+                continue
+            if not in_table:
+                body.append("<table>")
+                in_table = True
+                tag = "th"
+            else:
+                tag = "td"
+            row = "".join(f"<{tag} class='{_cls(c)}'>{html.escape(c)}</{tag}>" for c in cells)
+            body.append(f"<tr>{row}</tr>")
+            continue
+        if in_table:
+            body.append("</table>")
+            in_table = False
+        if line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.strip():
+            text = re.sub(r"[*][*](.*?)[*][*]", r"<b>\1</b>", html.escape(line))
+            body.append(f"<p>{text}</p>")
+    if in_table:
+        body.append("</table>")
+    for name, png in figs.items():
+        data = base64.b64encode(png).decode()
+        body.append(f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{data}'/>")
+    title = html.escape(summaries[0]["name"] if len(summaries) == 1 else "comparison")
+    style = (
+        "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;"
+        "margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px}.PASS{background:#dfd}.FAIL{background:#fdd}"
+        "img{max-width:100%}"
+    )
+    return (
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style>"
+        f"</head><body>{''.join(body)}</body></html>\n"
+    )
+
+
+def _cls(cell: str) -> str:
+    return "PASS" if cell.endswith("PASS") else ("FAIL" if cell.endswith("FAIL") else "")
+
+
+def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame) -> None:
+    """``figures/*.png``, ``report.md`` and ``report.html`` of one run."""
+    figs = figures([(summary["name"], summary, ts)]) if len(ts) else {}
+    (out_dir / "figures").mkdir(exist_ok=True)
+    for name, png in figs.items():
+        (out_dir / "figures" / f"{name}.png").write_bytes(png)
+    links = {k: f"figures/{k}.png" for k in figs}
+    (out_dir / "report.md").write_text(markdown([summary], links))
+    (out_dir / "report.html").write_text(html_page([summary], figs))
+
+
+def compare_runs(run_dirs: list[Path], fmt: str = "md") -> str:
+    """The report of one run, or the comparison of several, as Markdown or HTML text."""
+    from .results import load_run
+
+    runs = []
+    for d in run_dirs:
+        summary, ts = load_run(d)
+        runs.append((summary["name"], summary, ts))
+    summaries = [r[1] for r in runs]
+    if fmt == "md":
+        return markdown(summaries)
+    return html_page(summaries, figures(runs))
+
+
+def write_junit(path: Path, summary: dict) -> None:
+    """One test case per spec (the figures in the message); an aborted run adds a failing case."""
+    cases = []
+    failures = skipped = 0
+    for s in summary["specs"]:
+        msg = f"{s['signal']} = {s['value']} (limit {s['limit']}"
+        msg += f", worst at t = {s['at_t']} s)" if s.get("at_t") is not None else ")"
+        if s["skipped"]:
+            skipped += 1
+            inner = f"<skipped message={quoteattr('window outside the recorded run')}/>"
+        elif not s["passed"]:
+            failures += 1
+            inner = f"<failure message={quoteattr(msg)}/>"
+        else:
+            inner = f"<system-out>{html.escape(msg)}</system-out>"
+        cases.append(
+            f"  <testcase classname={quoteattr(summary['name'])} name={quoteattr(s['name'])}>{inner}</testcase>"
+        )
+    errors = 0
+    if summary["status"] != "completed":
+        errors = 1
+        cases.append(
+            f'  <testcase classname={quoteattr(summary["name"])} name="run">'
+            f"<error message={quoteattr(summary['error'] or 'aborted')}/></testcase>"
+        )
+    xml = (
+        f'<?xml version="1.0" encoding="UTF-8"?>\n<testsuite name={quoteattr(summary["name"])} '
+        f'tests="{len(cases)}" failures="{failures}" errors="{errors}" skipped="{skipped}" '
+        f'time="{summary["timing"]["wall_s"]:.3f}">\n' + "\n".join(cases) + "\n</testsuite>\n"
+    )
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(xml)

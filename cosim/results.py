@@ -1,0 +1,154 @@
+"""Turn a recording into the results directory of DESIGN.md, and read one back."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from controller.model import STATE_NAMES
+
+from .master import Recording
+from .metrics import count_switches, evaluate_specs, load_errors
+from .runner import RunContext
+from .scenario import scenario_hash
+
+__all__ = ["timeseries_frame", "controller_frame", "summarise", "write_results", "load_run"]
+
+
+def timeseries_frame(ctx: RunContext, rec: Recording) -> pd.DataFrame:
+    n = rec.rows
+    ref = ctx.ref_plant
+    cols: dict[str, np.ndarray] = {"t": rec.t}
+    for i, name in enumerate(STATE_NAMES):
+        cols[name] = rec.x[:, i]
+    cols["theta1_ref"], cols["theta2_ref"] = ref.theta[:n, 0], ref.theta[:n, 1]
+    cols["theta_m1_ref"], cols["theta_m2_ref"] = ref.theta_m[:n, 0], ref.theta_m[:n, 1]
+    cols["y1"], cols["y2"] = rec.y[:, 0], rec.y[:, 1]
+    cols["u1"], cols["u2"] = rec.u[:, 0], rec.u[:, 1]
+    cols["sigma"] = rec.sigma
+    cols.update(load_errors(rec.x[:, 0], rec.x[:, 1], ref.theta[:n, 0], ref.theta[:n, 1], ctx.params.L, ctx.params.E))
+    return pd.DataFrame(cols)
+
+
+def controller_frame(rec: Recording) -> pd.DataFrame:
+    """Per controller step: time, compute time and the controller's own figures."""
+    n = len(rec.ctrl_t)
+    cols: dict[str, list] = {
+        "t": list(rec.ctrl_t),
+        "j": list(range(n)),
+        "step_time_s": list(rec.step_time_s[:n]) if rec.step_time_s is not None else [],
+    }
+    keys: list[str] = []
+    for info in rec.ctrl_info:
+        for k in info:
+            if k not in keys:
+                keys.append(k)
+    for k in keys:
+        if k == "solve_time_s":
+            continue
+        vals = [info.get(k) for info in rec.ctrl_info]
+        sample = next((v for v in vals if v is not None), None)
+        if isinstance(sample, (np.ndarray, list, tuple)):
+            width = len(sample)
+            for c in range(width):
+                cols[f"{k}_{c}"] = [float(v[c]) if v is not None else np.nan for v in vals]
+        else:
+            cols[k] = vals
+    return pd.DataFrame(cols)
+
+
+def _versions() -> dict[str, str]:
+    from .cli import versions
+
+    return versions()
+
+
+def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
+    scn = ctx.scn
+    completed = rec.error is None and rec.rows == scn.n_ticks + 1
+    t_end = float(ts["t"].iloc[-1]) if len(ts) else 0.0
+    specs = evaluate_specs(
+        scn.specs, ts["t"].to_numpy(), {"e_line": ts["e_line"].to_numpy(), "e_abs": ts["e_abs"].to_numpy()}, t_end
+    )
+    step = rec.step_time_s[: len(rec.ctrl_t)] if rec.step_time_s is not None else np.zeros(0)
+    period = 1.0 / scn.controller.rate_hz
+    fallbacks = sum(1 for info in rec.ctrl_info if info.get("fallback"))
+    passed = completed and all(s.passed for s in specs if not s.skipped)
+    resolved = scn.resolved()
+    md_version = ctx.plant.md.fmiVersion if ctx.plant.md is not None else None
+
+    def us(q):
+        return float(np.percentile(step, q) * 1e6) if step.size else 0.0
+
+    return {
+        "name": scn.name,
+        "status": "completed" if completed else "aborted",
+        "passed": bool(passed),
+        "error": rec.error,
+        "specs": [s.as_dict() for s in specs],
+        "metrics": {
+            "abs_error_mean_m": float(ts["e_abs"].mean()) if len(ts) else None,
+            "abs_error_max_m": float(ts["e_abs"].max()) if len(ts) else None,
+            "line_error_max_m": float(ts["e_line"].abs().max()) if len(ts) else None,
+            "sharing_violations": int(rec.sharing_violations),
+            "switches": count_switches(ts["sigma"].to_numpy()[:: scn.ratio]),
+            "solver_fallbacks": int(fallbacks),
+            "u_abs_max_v": float(np.nanmax(np.abs(ts[["u1", "u2"]].to_numpy()))) if len(ts) else None,
+        },
+        "timing": {
+            "wall_s": wall_s,
+            "precompute_s": ctx.precompute_s,
+            "loop_s": rec.loop_s,
+            "sim_s": t_end,
+            "controller_step": {
+                "p50_us": us(50),
+                "p99_us": us(99),
+                "max_us": float(step.max() * 1e6) if step.size else 0.0,
+            },
+            "deadline_misses": int(np.count_nonzero(step > period)),
+        },
+        "deterministic": not scn.options.hold_on_overrun,
+        "provenance": {
+            "fmu": str(ctx.fmu_path),
+            "fmu_sha256": ctx.fmu_sha256,
+            "fmi_version": md_version,
+            "versions": _versions(),
+            "scenario_sha256": scenario_hash(resolved),
+        },
+        "plant_log": ctx.plant.log_lines[-50:],
+    }
+
+
+def write_results(ctx: RunContext, rec: Recording, out_dir: Path, wall_start: float, junit: Path | None = None) -> dict:
+    """Write every result file; returns the summary. Works for aborted runs too."""
+    from .report import write_junit, write_report
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    ts = timeseries_frame(ctx, rec)
+    ts.to_parquet(out_dir / "timeseries.parquet", index=False)
+    controller_frame(rec).to_parquet(out_dir / "controller.parquet", index=False)
+    (out_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(ctx.scn.resolved(), sort_keys=False))
+    summary = summarise(ctx, rec, ts, time.perf_counter() - wall_start)
+    write_report(out_dir, summary, ts)
+    summary["timing"]["wall_s"] = time.perf_counter() - wall_start
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    if junit is not None:
+        write_junit(junit, summary)
+    return summary
+
+
+def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
+    """Read back a results directory: its summary and time series."""
+    run_dir = Path(run_dir)
+    from .errors import InputError
+
+    if not (run_dir / "summary.json").is_file():
+        raise InputError("not a results directory (no summary.json)", file=str(run_dir))
+    summary = json.loads((run_dir / "summary.json").read_text())
+    ts = pd.read_parquet(run_dir / "timeseries.parquet")
+    return summary, ts

@@ -1,0 +1,172 @@
+"""Assemble a validated scenario into a run: FMU, reference, controller, master, results."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from controller.model import ParameterError, ScaraParams
+from controller.reference import Pose, ReferenceTable, Trajectory, build_reference, polar_to_joint
+
+from .errors import InputError
+from .master import Recording, simulate
+from .plant import OUTPUT_NAMES, FmuPlant
+from .scenario import Scenario
+from .sensors import Encoder
+
+__all__ = ["RunContext", "prepare", "execute", "nominal_params", "make_trajectory", "resolve_fmu"]
+
+
+def nominal_params(scn: Scenario, file: str = "<scenario>") -> ScaraParams:
+    """The controller's nominal model: MODEL.md defaults plus ``controller.model.parameters``.
+
+    It does not follow ``plant.parameters``: a plant change the controller is
+    not told about is model-plant mismatch, which is what robustness studies need.
+    """
+    try:
+        return ScaraParams().replace(**scn.controller.model.parameters)
+    except ParameterError as exc:
+        raise InputError(str(exc), file=file, key="controller.model.parameters") from None
+
+
+def make_trajectory(scn: Scenario, params: ScaraParams, file: str = "<scenario>") -> Trajectory:
+    tr = scn.trajectory
+    if tr.kind == "extend_retract":
+        return Trajectory.extend_retract(
+            math.radians(tr.alpha_retracted_deg),
+            math.radians(tr.alpha_extended_deg),
+            math.radians(tr.phi_deg),
+            tr.move_s,
+            tr.dwell_s,
+        )
+    poses = []
+    for i, pt in enumerate(tr.points):
+        if hasattr(pt, "R"):
+            try:
+                th1, th2 = polar_to_joint(pt.R, math.radians(pt.phi_deg), params)
+            except ValueError as exc:
+                raise InputError(str(exc), file=file, key=f"trajectory.points[{i}].R") from None
+        else:
+            th1, th2 = math.radians(pt.theta1_deg), math.radians(pt.theta2_deg)
+        poses.append(Pose(pt.t, th1, th2))
+    return Trajectory(poses)
+
+
+def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path:
+    """The FMU file: the built-in one (built on demand) or a path relative to the scenario."""
+    if scn.plant.fmu == "builtin":
+        from fmu_plant.build import BuildError, builtin_fmu
+
+        try:
+            return builtin_fmu(fmi=scn.plant.fmi)
+        except BuildError as exc:
+            raise InputError(str(exc).splitlines()[0], file=file, key="plant.fmu") from None
+    path = Path(scn.plant.fmu)
+    if not path.is_absolute():
+        path = base_dir / path
+    if not path.is_file():
+        raise InputError(f"FMU file not found: {path}", file=file, key="plant.fmu")
+    return path
+
+
+@dataclass
+class RunContext:
+    """Everything prepared before the loop (the ``precompute`` phase)."""
+
+    scn: Scenario
+    file: str
+    fmu_path: Path
+    params: ScaraParams
+    ref_plant: ReferenceTable  # plant rate, padded
+    ref_ctrl: ReferenceTable  # controller rate, padded
+    plant: FmuPlant
+    controller: object
+    encoder: Encoder
+    precompute_s: float
+    fmu_sha256: str
+
+
+def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunContext:
+    """Build the reference, instantiate the plant at ``x*(0)`` and make the controller."""
+    from .controllers import make_controller
+
+    t0 = time.perf_counter()
+    fmu_path = resolve_fmu(scn, base_dir, file)
+    params = nominal_params(scn, file)
+    traj = make_trajectory(scn, params, file)
+    pad_ctrl = 64  # controller samples past the end: prediction horizons read ahead
+    ratio = scn.ratio
+    n_plant = scn.n_ticks + 1 + pad_ctrl * ratio
+    ref_plant = build_reference(traj, params, scn.plant.step, n_plant)
+    ref_ctrl = ref_plant.every(ratio)
+    full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
+    plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state)
+    try:
+        start = _initial_state(plant, scn, ref_plant.x_star[0], file)
+        plant.instantiate(parameters=scn.plant.parameters, start=start)
+        controller = make_controller(scn, ref_ctrl, params, file)
+    except BaseException:
+        plant.terminate()
+        raise
+    encoder = Encoder(scn.sensors.resolution, scn.sensors.zero_offset_rad)
+    sha = hashlib.sha256(fmu_path.read_bytes()).hexdigest()
+    return RunContext(
+        scn, file, fmu_path, params, ref_plant, ref_ctrl, plant, controller, encoder, time.perf_counter() - t0, sha
+    )
+
+
+def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) -> dict[str, float]:
+    """Start values that put the plant at ``x*(0)`` (DESIGN.md plant contract)."""
+    start = {}
+    for i, contract in enumerate(OUTPUT_NAMES):
+        fmu_name = plant.mapping[contract]
+        v = plant.by_name.get(fmu_name)
+        if v is None:
+            continue
+        if contract in scn.plant.initial:
+            continue
+        if getattr(v, "initial", None) == "exact" or v.causality in ("parameter", "input"):
+            start[contract] = float(x0[i])
+        elif i < 4 or x0[i] != 0.0:
+            raise InputError(
+                f"output {fmu_name!r} cannot take a start value (initial={v.initial!r}); name a parameter "
+                f"that sets it under plant.initial.{contract}",
+                file=file,
+                key=f"plant.initial.{contract}",
+            )
+    for contract, param in scn.plant.initial.items():
+        if contract not in OUTPUT_NAMES:
+            raise InputError(f"expected one of {', '.join(OUTPUT_NAMES)}", file=file, key=f"plant.initial.{contract}")
+        if param not in plant.by_name:
+            raise InputError(f"the FMU has no parameter {param!r}", file=file, key=f"plant.initial.{contract}")
+        start[f"__param__{param}"] = float(x0[OUTPUT_NAMES.index(contract)])
+    return start
+
+
+def execute(ctx: RunContext, progress: bool = False) -> Recording:
+    """Run the loop; the plant is freed afterwards whatever happens."""
+    scn = ctx.scn
+    try:
+        return simulate(
+            ctx.plant,
+            ctx.controller,
+            ctx.encoder,
+            scn.n_ticks,
+            scn.plant.step,
+            scn.ratio,
+            full_state=ctx.plant.mapping is not None
+            and scn.controller.kind == "mpc"
+            and scn.controller.estimator.kind == "full_state",
+            sharing=scn.controller.sharing,
+            fatal_sharing_violation=scn.options.fatal_sharing_violation,
+            command_delay=scn.controller.command_delay,
+            progress=progress,
+            label=scn.name,
+        )
+    finally:
+        ctx.plant.terminate()

@@ -1,0 +1,24 @@
+import pytest
+
+from cosim.cli import main
+
+
+def test_help_prints_versions(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "versions:" in out and "fmpy" in out and "numpy" in out
+
+
+def test_no_command_and_bad_argument_exit_2(capsys):
+    assert main([]) == 2
+    with pytest.raises(SystemExit) as e:
+        main(["run"])
+    assert e.value.code == 2
+    assert "cosim: error:" in capsys.readouterr().err
+
+
+def test_build_fmu_bad_variant_exits_2(capsys):
+    assert main(["build-fmu", "--variant", "nope"]) == 2
+    assert "unknown FMU variant 'nope'" in capsys.readouterr().err

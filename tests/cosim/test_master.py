@@ -1,0 +1,78 @@
+"""Master timing: rows, held commands, delay, sharing checks."""
+
+import numpy as np
+import pytest
+
+from controller.base import Command
+from cosim.master import simulate
+from cosim.plant import FmuPlant
+from cosim.sensors import Encoder
+
+
+class Counter:
+    """Commands its own sample index, so the recording shows when each was applied."""
+
+    rate_hz = 1000.0
+
+    def __init__(self, both=False):
+        self.both = both
+        self.seen = []
+
+    def reset(self):
+        pass
+
+    def step(self, j, meas):
+        self.seen.append((j, meas.t, meas.x_true is not None))
+        v = 1e-3 * j
+        return Command(u=np.array([v, v if self.both else 0.0]), sigma=1, info={"j": j})
+
+
+@pytest.fixture
+def plant(fmu_path):
+    p = FmuPlant(fmu_path)
+    p.instantiate()
+    yield p
+    p.terminate()
+
+
+def test_rows_times_and_held_commands(plant):
+    c = Counter()
+    rec = simulate(plant, c, Encoder(1e-3), n_ticks=50, dt=2e-4, ratio=5)
+    assert rec.rows == 51 and rec.error is None
+    assert np.array_equal(rec.t, np.arange(51) * 2e-4)  # t = i dt, never accumulated
+    assert [s[0] for s in c.seen] == list(range(11))
+    assert all(t == j * 5 * 2e-4 for j, t, _ in c.seen)
+    assert np.array_equal(rec.u[:, 0], 1e-3 * (np.arange(51) // 5))  # held between controller ticks
+
+
+def test_command_delay_shifts_by_one_sample(plant):
+    rec = simulate(plant, Counter(), Encoder(1e-3), n_ticks=50, dt=2e-4, ratio=5, command_delay=True)
+    expected = 1e-3 * np.maximum(np.arange(51) // 5 - 1, 0)
+    assert np.array_equal(rec.u[:, 0], expected)
+
+
+def test_full_state_only_when_asked(plant):
+    c = Counter()
+    simulate(plant, c, Encoder(1e-3), n_ticks=10, dt=2e-4, ratio=5, full_state=True)
+    assert all(full for _, _, full in c.seen)
+
+
+def test_sharing_violations_counted_and_optionally_fatal(fmu_path):
+    for fatal in (False, True):
+        p = FmuPlant(fmu_path)
+        p.instantiate()
+        rec = simulate(
+            p,
+            Counter(both=True),
+            Encoder(1e-3),
+            n_ticks=50,
+            dt=2e-4,
+            ratio=5,
+            sharing=True,
+            fatal_sharing_violation=fatal,
+        )
+        p.terminate()
+        if fatal:
+            assert rec.error.startswith("sharing violation at t = 0.001 s") and rec.rows == 5
+        else:
+            assert rec.sharing_violations == 10 and rec.error is None  # j = 1..10 (j = 0 commands 0 V)

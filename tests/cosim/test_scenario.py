@@ -1,0 +1,97 @@
+"""Scenario validation: every bad input is one line naming file, key and value."""
+
+import pytest
+
+from cosim.errors import InputError
+from cosim.scenario import apply_overrides, load_scenario, parse_scenario, scenario_hash
+
+BASE = {
+    "name": "t",
+    "duration": 1.0,
+    "trajectory": {"kind": "extend_retract"},
+    "controller": {"kind": "lti", "sharing": True},
+}
+
+
+def err(data, match):
+    with pytest.raises(InputError, match=match) as info:
+        parse_scenario(data, file="x.yaml")
+    msg = str(info.value)
+    assert msg.startswith("x.yaml: ") and "\n" not in msg
+    return msg
+
+
+def test_defaults_resolved():
+    s = parse_scenario(BASE)
+    assert s.controller.rate_hz == 5000 and s.controller.lti.kp == (1.26, 0.81)
+    assert s.sensors.encoder_bits == 12 and s.plant.step == 2e-4
+    mpc = parse_scenario(apply_overrides(BASE, {"controller": {"kind": "mpc"}}))
+    assert (
+        mpc.controller.rate_hz == 1000 and mpc.controller.mpc.N == 10 and mpc.controller.estimator.kind == "full_state"
+    )
+
+
+def test_resolved_scenario_round_trips_and_hash_is_stable():
+    s = parse_scenario(BASE)
+    again = parse_scenario(s.resolved())
+    assert again.resolved() == s.resolved()
+    assert scenario_hash(s.resolved()) == scenario_hash(again.resolved())
+    other = parse_scenario(apply_overrides(BASE, {"duration": 2.0}))
+    assert scenario_hash(other.resolved()) != scenario_hash(s.resolved())
+
+
+def test_misspelt_key():
+    msg = err(apply_overrides(BASE, {"controller.sharring": True}), "controller.sharring: unknown key")
+    assert "x.yaml: controller.sharring" in msg
+
+
+def test_rate_that_does_not_divide():
+    err(
+        apply_overrides(BASE, {"controller.rate_hz": 3000}),
+        r"controller.rate_hz: 3000 does not divide the plant rate 5000 Hz.*expected one of 5000, 2500",
+    )
+
+
+def test_block_that_does_not_apply():
+    err(apply_overrides(BASE, {"controller.mpc": {"N": 5}}), "controller.mpc: this block does not apply")
+
+
+def test_wrong_types_and_ranges():
+    err(apply_overrides(BASE, {"duration": "long"}), r"duration: .*number.*\(got 'long'\)")
+    err(apply_overrides(BASE, {"duration": -1}), r"duration: .*greater than 0 \(got -1\)")
+    err(apply_overrides(BASE, {"sensors.encoder_bits": 0}), "sensors.encoder_bits")
+    err(
+        apply_overrides(BASE, {"sensors": {"encoder_bits": 16, "resolution_rad": 1e-4}}),
+        "sensors.resolution_rad: give encoder_bits or",
+    )
+    assert parse_scenario(apply_overrides(BASE, {"sensors.resolution_rad": 1e-4})).sensors.resolution == 1e-4
+    err(apply_overrides(BASE, {"specs": [{"name": "a", "signal": "e_abs"}]}), r"specs\[0\]: give exactly one")
+    err(apply_overrides(BASE, {"specs": [{"name": "a", "signal": "e_foo", "max": 1}]}), r"specs\[0\].signal")
+    err({k: v for k, v in BASE.items() if k != "duration"}, "duration: required key is missing")
+
+
+def test_waypoint_errors_name_the_point():
+    tr = {"kind": "waypoints", "points": [{"t": 0, "R": 0.5, "phi_deg": 180}, {"t": 0.5, "R": 0.6}]}
+    err(apply_overrides(BASE, {"trajectory": tr}), r"trajectory.points\[1\].phi_deg: required key is missing")
+    tr["points"][1] = {"t": 0.0, "R": 0.6, "phi_deg": 180}
+    err(apply_overrides(BASE, {"trajectory": tr}), r"trajectory.points\[1\].t: 0.0 must be greater")
+
+
+def test_set_overrides_are_validated_the_same_way(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("name: t\nduration: 1.0\ntrajectory: {kind: extend_retract}\ncontroller: {kind: lti}\n")
+    s, _ = load_scenario(f, ["controller.rate_hz=1000", "sensors.encoder_bits=16"])
+    assert s.controller.rate_hz == 1000 and s.sensors.encoder_bits == 16
+    with pytest.raises(InputError, match="controller.rate_hz: 3000"):
+        load_scenario(f, ["controller.rate_hz=3000"])
+    with pytest.raises(InputError, match="expected KEY=VALUE"):
+        load_scenario(f, ["controller.rate_hz"])
+
+
+def test_bad_yaml_and_missing_file(tmp_path):
+    with pytest.raises(InputError, match="file not found"):
+        load_scenario(tmp_path / "nope.yaml")
+    f = tmp_path / "bad.yaml"
+    f.write_text("name: [unclosed\n")
+    with pytest.raises(InputError, match="not valid YAML"):
+        load_scenario(f)
