@@ -29,4 +29,33 @@ def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, fil
             gain_scale=cfg.gain_scale,
         )
         return LtiController(ref, tuning, sharing=c.sharing, u_limits=(params.u_m, params.u_M))
-    raise InputError("kind 'mpc' is not available yet in this build", file=file, key="controller.kind")
+    from controller.mpc import FullStateEstimator, MpcController
+    from controller.mpc_data import MpcOptions
+
+    m = c.mpc
+    try:
+        opts = MpcOptions(
+            N=m.N,
+            Ns=m.Ns,
+            form=m.form,
+            backend=m.backend,
+            solver=m.solver,
+            Q=tuple(m.Q),
+            P=tuple(m.P),
+            R=tuple(m.R),
+            sharing=c.sharing,
+        )
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, key="controller.mpc") from None
+    n_samples = scn.n_ticks // scn.ratio + 1
+    estimator = FullStateEstimator() if c.estimator.kind == "full_state" else _ukf(scn, ref, params, file)
+    try:
+        return MpcController(ref, params, opts, n_samples, estimator)
+    except ValueError as exc:  # e.g. an MIQP solver that is not installed
+        raise InputError(str(exc), file=file, key="controller.mpc.solver") from None
+
+
+def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str):
+    raise InputError(
+        "estimator kind 'ukf' is not available yet in this build", file=file, key="controller.estimator.kind"
+    )

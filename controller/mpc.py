@@ -1,0 +1,147 @@
+"""Offset-free velocity-form LTV MPC for one shared amplifier (paper section 3).
+
+At each sample ``k`` the controller takes the state estimate ``x_k`` (true
+state or UKF), forms ``x~_k = x_k - x*_k``, the velocity-form features
+``[x~_k - x~_{k-1}, x~_{k-1}, u~_{k-1}, y~_k]`` (or ``x~_k`` for the
+standard form), solves the MIQP over the switching set ``S(N, Ns)`` with
+the configured backend, and applies the first input and ``sigma``
+(receding horizon, eq. 29) with the unserved input exactly 0 V.
+
+A solver failure never crashes a run: the step falls back to the previous
+plan shifted by one sample, or else to the feed-forward on the first
+sequence of ``S`` (feasible by construction); the status is recorded.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .backends import Solution, make_backend
+from .base import Command, Measurement
+from .model import ScaraParams
+from .mpc_data import C_MOTOR, MpcData, MpcOptions
+from .reference import ReferenceTable
+from .status import SolverStatus
+from .switching import switching_set
+
+__all__ = ["MpcController", "FullStateEstimator"]
+
+
+class FullStateEstimator:
+    """The paper's first experiments: the true plant state at each controller tick."""
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
+        if meas.x_true is None:
+            raise RuntimeError("full_state estimator needs the true state (a full-state scenario)")
+        return meas.x_true
+
+    def info(self) -> dict:
+        return {}
+
+
+class MpcController:
+    """The MPC of problem (28).
+
+    Parameters
+    ----------
+    ref : ReferenceTable
+        Reference at the controller rate, padded by at least ``N`` samples.
+    params : ScaraParams
+        Nominal model (prediction, voltage limits).
+    opts : MpcOptions
+    n_samples : int
+        Controller samples in the run.
+    estimator : object
+        ``update(j, meas, u_prev) -> x_hat`` and ``info() -> dict``.
+    """
+
+    def __init__(
+        self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int, estimator=None
+    ) -> None:
+        self.opts = opts
+        self.rate_hz = 1.0 / ref.dt
+        t0 = time.perf_counter()
+        self.data = MpcData(ref, params, opts, n_samples)
+        self.backend = make_backend(self.data)
+        self.precompute_s = time.perf_counter() - t0
+        self.estimator = estimator or FullStateEstimator()
+        self.n_samples = n_samples
+        N = opts.N
+        if opts.sharing:
+            self.sets = {last: switching_set(N, opts.Ns, last) for last in (0, 1)}
+        else:
+            self.sets = {0: np.ones((1, N), np.int8), 1: np.ones((1, N), np.int8)}
+        self.reset()
+
+    def reset(self) -> None:
+        self.xt_prev = None
+        self.ut_prev = np.zeros(2)
+        self.u_prev = np.zeros(2)
+        self.last_sigma = 0  # so that Ns = 0 starts by serving motor 1
+        self.plan = None
+        self.plan_seq = None
+        self.estimator.reset()
+
+    def step(self, j: int, meas: Measurement) -> Command:
+        t0 = time.perf_counter()
+        d = self.data
+        k = min(j, self.n_samples - 1)
+        x = self.estimator.update(j, meas, self.u_prev)
+        xt = x - d.x_star[k]
+        if self.xt_prev is None:
+            self.xt_prev = xt  # k = 0: x~_{-1} = x~_0, u~_{-1} = 0
+        e_k = C_MOTOR @ xt
+        if self.opts.form == "velocity":
+            v = np.concatenate([xt - self.xt_prev, self.xt_prev, self.ut_prev, e_k])
+        else:
+            v = xt
+        c, f, const = d.linear_term(k, v, self.ut_prev, e_k)
+        seqs = self.sets[self.last_sigma]
+        try:
+            sol = self.backend.solve(k, f, const, c, self.ut_prev, seqs, self.last_sigma)
+        except Exception:  # a backend bug or solver crash must not end the run
+            sol = Solution(np.zeros(2 * d.N), -1, np.inf, 0, SolverStatus.FAILED)
+        solver_status = sol.status
+        if sol.status != SolverStatus.OPTIMAL:
+            sol = self._fallback(k, seqs)
+        seq = seqs[sol.seq_index] if sol.seq_index >= 0 else self.plan_seq
+        u = d.u_star[k] + sol.z[:2]
+        if self.opts.sharing:
+            sigma = int(seq[0])
+            u[sigma] = 0.0  # sigma = 1 serves motor 1, so u2 (index 1) is exactly 0 V, and vice versa
+        else:
+            sigma = None
+        u = np.clip(u, d.params.u_m, d.params.u_M)
+        self.plan, self.plan_seq = sol.z, seq
+        self.xt_prev = xt
+        self.ut_prev = u - d.u_star[k]
+        self.u_prev = u
+        if sigma is not None:
+            self.last_sigma = sigma
+        info = {
+            "solve_time_s": time.perf_counter() - t0,
+            "cost": sol.cost,
+            "status": int(sol.status),
+            "solver_status": int(solver_status),
+            "n_qp": sol.n_qp,
+            "fallback": sol.status != SolverStatus.OPTIMAL,
+            "seq": sol.seq_index,
+        }
+        info.update(self.estimator.info())
+        return Command(u=u, sigma=sigma, info=info)
+
+    def _fallback(self, k: int, seqs: np.ndarray) -> Solution:
+        d = self.data
+        if self.plan is not None and self.plan_seq is not None:
+            z = np.concatenate([self.plan[2:], self.plan[-2:]])
+            seq = np.concatenate([self.plan_seq[1:], [1 - self.plan_seq[-1]]])
+            self.plan_seq = seq.astype(np.int8)
+            return Solution(np.clip(z, d.lb[k], d.ub[k]), -1, np.nan, 0, SolverStatus.FALLBACK_SHIFTED)
+        self.plan_seq = seqs[0]
+        z = np.clip(np.zeros(2 * d.N), d.lb[k], d.ub[k])  # feed-forward only: always feasible
+        return Solution(z, 0, np.nan, 0, SolverStatus.FALLBACK_CANDIDATE)

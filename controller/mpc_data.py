@@ -1,0 +1,121 @@
+"""MPC options and everything that depends only on the reference (precomputed once).
+
+For a switching sequence the problem is a dense QP in the stacked input
+deviations ``z = [u~_k; ...; u~_{k+N-1}]`` (``2N``)::
+
+    Y = Sz z + c,  c = G_k v   (velocity: v = [x^v_k, x~_{k-1}, u~_{k-1}, y~_k]; standard: v = x~_k)
+    U^v = D z - E u~_{k-1}
+    J = Y' Qbar Y + U^v' Rbar U^v + e_k' Q e_k = z' H_k z + 2 f' z + const
+
+``H_k = Sz' Qbar Sz + D' Rbar D`` is precomputed per sample; online only
+``c``, ``f = Sz' Qbar c - D' Rbar E u~_{k-1}`` and the constant change.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import block_diag
+
+from .ltv import ltv_along
+from .model import ScaraModel, ScaraParams
+from .prediction import standard_form, velocity_form
+from .reference import ReferenceTable
+
+__all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
+
+C_MOTOR = np.zeros((2, 8))
+C_MOTOR[0, 2] = C_MOTOR[1, 3] = 1.0  # the cost is on the MOTOR position error (MODEL.md section 10)
+
+BACKENDS = ("fast", "cvxpy", "cvxpy_enum")
+
+
+@dataclass(frozen=True)
+class MpcOptions:
+    """Validated when built: a bad option fails here, not in the first step."""
+
+    N: int = 10
+    Ns: int = 3
+    form: str = "velocity"
+    backend: str = "fast"
+    solver: str | None = None
+    Q: tuple[float, float] = (100.0, 80.0)
+    P: tuple[float, float] = (100.0, 80.0)
+    R: tuple[float, float] = (7.0e-5, 8.0e-5)
+    sharing: bool = True
+
+    def __post_init__(self):
+        if not (isinstance(self.N, int) and 1 <= self.N <= 30):
+            raise ValueError(f"N: expected an integer in 1..30, got {self.N!r}")
+        if not (isinstance(self.Ns, int) and 0 <= self.Ns <= self.N):
+            raise ValueError(f"Ns: expected an integer in 0..N = {self.N}, got {self.Ns!r}")
+        if self.form not in ("velocity", "standard"):
+            raise ValueError(f"form: expected velocity or standard, got {self.form!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend: expected one of {BACKENDS}, got {self.backend!r}")
+        for name in ("Q", "P", "R"):
+            v = getattr(self, name)
+            if len(v) != 2 or not all(x > 0 for x in v):
+                raise ValueError(f"{name}: expected two positive weights, got {v!r}")
+
+
+class MpcData:
+    """Prediction and QP data for every controller sample of a run.
+
+    Parameters
+    ----------
+    ref : ReferenceTable
+        The reference at the controller rate, padded past the run by at least ``N`` samples.
+    params : ScaraParams
+        Nominal model.
+    opts : MpcOptions
+    n_samples : int
+        Controller samples of the run (``k = 0 .. n_samples - 1``).
+    """
+
+    def __init__(self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int) -> None:
+        N = opts.N
+        if len(ref.t) < n_samples + N:
+            raise ValueError(f"reference too short: {len(ref.t)} samples for {n_samples} + N = {N}")
+        self.opts, self.params, self.Ts, self.N = opts, params, ref.dt, N
+        model = ScaraModel(params, "none")
+        Ad, Bd = ltv_along(model, ref.x_star, ref.dt)
+        self.Ad, self.Bd = Ad, Bd
+        ks = np.arange(n_samples)
+        n2 = 2 * N
+        self.D = np.eye(n2) - np.eye(n2, k=-2)
+        self.E = np.zeros((n2, 2))
+        self.E[:2] = np.eye(2)
+        self.Qbar = block_diag(*([np.diag(opts.Q)] * (N - 1) + [np.diag(opts.P)]))
+        self.Rbar = block_diag(*([np.diag(opts.R)] * N))
+        self.Q0 = np.diag(opts.Q)
+        self.R0 = np.diag(opts.R)
+        if opts.form == "velocity":
+            # A_{-1} := A_0 at k = 0 (with x~_{-1} = x~_0, u~_{-1} = 0): prepend one copy
+            A_ext = np.concatenate([Ad[:1], Ad])
+            B_ext = np.concatenate([Bd[:1], Bd])
+            Tb, Sb, Mb, Lb, Nb = velocity_form(A_ext, B_ext, C_MOTOR, ks + 1, N)
+            self.Sz = Sb @ self.D
+            self.G = np.concatenate([Tb, Mb, Lb - Sb @ self.E, Nb], axis=2)
+        else:
+            Phi, Gam = standard_form(Ad, Bd, C_MOTOR, ks, N)
+            self.Sz, self.G = Gam, Phi
+        self.SzQ = np.ascontiguousarray(np.swapaxes(self.Sz, 1, 2) @ self.Qbar)
+        self.H = self.SzQ @ self.Sz + self.D.T @ self.Rbar @ self.D
+        self.H = 0.5 * (self.H + np.swapaxes(self.H, 1, 2))
+        self.DRE = self.D.T @ self.Rbar @ self.E
+        u_star = ref.u_star
+        idx = ks[:, None] + np.arange(N)[None, :]
+        self.u_star_stack = np.ascontiguousarray(u_star[idx].reshape(n_samples, n2))
+        self.lb = params.u_m - self.u_star_stack
+        self.ub = params.u_M - self.u_star_stack
+        self.x_star = ref.x_star
+        self.u_star = u_star
+
+    def linear_term(self, k: int, v: np.ndarray, u_prev: np.ndarray, e_k: np.ndarray):
+        """``(c, f, const)`` at sample ``k`` for feature vector ``v`` (see the module docstring)."""
+        c = self.G[k] @ v
+        f = self.SzQ[k] @ c - self.DRE @ u_prev
+        const = float(c @ self.Qbar @ c + u_prev @ self.R0 @ u_prev + e_k @ self.Q0 @ e_k)
+        return c, f, const
