@@ -62,7 +62,8 @@ def _solver_kwargs(name: str) -> dict:
     if name == "CLARABEL":
         return {"tol_gap_abs": 1e-14, "tol_gap_rel": 1e-14, "tol_feas": 1e-12}
     if name == "SCIP":
-        return {"scip_params": {"limits/gap": 1e-12, "limits/absgap": 1e-14, "numerics/feastol": 1e-9}}
+        # a tight gap only: tightening numerics/feastol makes SCIP stall on this problem
+        return {"scip_params": {"limits/gap": 1e-10}}
     if name == "GUROBI":
         return {"MIPGap": 1e-12, "MIPGapAbs": 1e-14, "FeasibilityTol": 1e-9, "OptimalityTol": 1e-9}
     return {}
@@ -152,9 +153,11 @@ class CvxpyMiqpBackend:
         self.c0 = cp.Parameter(n2)
         self.u_base = cp.Parameter(n2)  # u* stacked plus u~_{k-1} on every step
         self.last = cp.Parameter()
-        self.scale = cp.Parameter(nonneg=True)
-        Qh = np.sqrt(np.diag(data.Qbar))
-        Rh = np.sqrt(np.diag(data.Rbar))
+        # the cost is scaled to O(1) per sample (solver tolerances are absolute); the scale
+        # enters through parameter values only, so the problem stays DPP
+        self.Qh = np.sqrt(np.diag(data.Qbar))
+        self.Rh = np.sqrt(np.diag(data.Rbar))
+        self.Rh_s = cp.Parameter(n2, nonneg=True)
         Lc = np.kron(np.tril(np.ones((N, N))), np.eye(2))  # cumulative sum of increments
         u = self.u_base + Lc @ self.Uv
         um, uM = data.params.u_m, data.params.u_M
@@ -172,9 +175,7 @@ class CvxpyMiqpBackend:
                 cons.append(self.sigma[0] == 1 - self.last)
         else:
             cons.append(self.sigma == 1)  # unused without sharing
-        obj = self.scale * (
-            cp.sum_squares(cp.multiply(Qh, self.S_uv @ self.Uv + self.c0)) + cp.sum_squares(cp.multiply(Rh, self.Uv))
-        )
+        obj = cp.sum_squares(self.S_uv @ self.Uv + self.c0) + cp.sum_squares(cp.multiply(self.Rh_s, self.Uv))
         self.prob = cp.Problem(cp.Minimize(obj), cons)
         self.kwargs = _solver_kwargs(self.solver)
         self.fast = FastBackend(data)
@@ -182,11 +183,12 @@ class CvxpyMiqpBackend:
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
         d = self.data
         S_uv = d.Sz[k] @ self.Dinv
-        self.S_uv.value = S_uv
-        self.c0.value = c + S_uv @ (d.E @ u_prev)
+        root = 1.0 / np.sqrt(max(float(np.trace(d.H[k])) * 1e-4, 1e-30))
+        self.S_uv.value = root * self.Qh[:, None] * S_uv
+        self.c0.value = root * self.Qh * (c + S_uv @ (d.E @ u_prev))
+        self.Rh_s.value = root * self.Rh
         self.u_base.value = d.u_star_stack[k] + np.tile(u_prev, d.N)
         self.last.value = float(last_sigma)
-        self.scale.value = 1.0 / max(float(np.trace(d.H[k])) * 1e-4, 1e-30)
         try:
             self.prob.solve(solver=self.solver, **self.kwargs)
         except Exception:

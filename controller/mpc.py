@@ -68,6 +68,7 @@ class MpcController:
         t0 = time.perf_counter()
         self.data = MpcData(ref, params, opts, n_samples)
         self.backend = make_backend(self.data)
+        self._warm_up()
         self.precompute_s = time.perf_counter() - t0
         self.estimator = estimator or FullStateEstimator()
         self.n_samples = n_samples
@@ -77,6 +78,15 @@ class MpcController:
         else:
             self.sets = {0: np.ones((1, N), np.int8), 1: np.ones((1, N), np.int8)}
         self.reset()
+
+    def _warm_up(self) -> None:
+        """Load the compiled kernels now (precompute phase), not in the first timed step."""
+        if self.opts.backend != "fast":
+            return
+        N = self.opts.N
+        seqs = switching_set(N, self.opts.Ns, 0) if self.opts.sharing else np.ones((1, N), np.int8)
+        f = np.zeros(2 * N)
+        self.backend.solve(0, f, 0.0, f, np.zeros(2), seqs, 0)
 
     def reset(self) -> None:
         self.xt_prev = None

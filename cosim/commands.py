@@ -73,7 +73,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
         if not d.is_dir():
             raise InputError("results directory not found", file=str(d))
     fmt = args.format or ("html" if args.out and str(args.out).endswith(".html") else "md")
-    text = compare_runs(dirs, fmt)
+    text = compare_runs(dirs, fmt, Path(args.figures) if args.figures else None)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text)
@@ -81,6 +81,26 @@ def _cmd_report(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(text)
     return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import run_sweep
+
+    out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.sweep).stem
+    code, table, out_dir = run_sweep(
+        args.sweep, out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler
+    )
+    n = len(table)
+    completed = int((table["status"] == "completed").sum())
+    passed = int(table["passed"].fillna(False).astype(bool).sum())
+    reused = int(table["reused"].sum())
+    print(
+        f"{n} runs: {completed} completed ({reused} reused from an earlier sweep), {passed} passed; "
+        f"table: {out_dir / 'sweep.md'}"
+    )
+    for _, row in table[table["status"] != "completed"].iterrows():
+        print(f"  run {row['run']}: {row['status']}: {row['error']}", file=sys.stderr)
+    return code
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -104,8 +124,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary on success")
     r.set_defaults(func=_cmd_run)
 
+    w = sub.add_parser(
+        "sweep",
+        help="run a sweep file: variants x grid x Monte-Carlo draws, resumable",
+        description="Exit 0: every run completed and passed; 1: a spec failed somewhere; "
+        "2: bad input; 3: a run aborted.",
+    )
+    w.add_argument("sweep", help="sweep YAML file")
+    w.add_argument("--out", metavar="DIR", help="default results/sweeps/<file name>/")
+    w.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
+    w.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(func=_cmd_sweep)
+
     p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
     p.add_argument("dirs", nargs="+", metavar="DIR")
     p.add_argument("--format", choices=("md", "html"), help="default: md, or html when --out ends in .html")
     p.add_argument("--out", metavar="FILE", help="write here instead of stdout")
+    p.add_argument("--figures", metavar="DIR", help="also write the (overlaid) figures here as PNG")
     p.set_defaults(func=_cmd_report)

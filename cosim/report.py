@@ -251,8 +251,11 @@ def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame) -> None:
     (out_dir / "report.html").write_text(html_page([summary], figs))
 
 
-def compare_runs(run_dirs: list[Path], fmt: str = "md") -> str:
-    """The report of one run, or the comparison of several, as Markdown or HTML text."""
+def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None = None) -> str:
+    """The report of one run, or the comparison of several, as Markdown or HTML text.
+
+    With ``figures_dir`` the (overlaid) figures are also written there as PNG files.
+    """
     from .results import load_run
 
     runs = []
@@ -260,9 +263,15 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md") -> str:
         summary, ts = load_run(d)
         runs.append((summary["name"], summary, ts))
     summaries = [r[1] for r in runs]
+    figs = figures(runs) if fmt == "html" or figures_dir else {}
+    if figures_dir:
+        figures_dir.mkdir(parents=True, exist_ok=True)
+        for name, png in figs.items():
+            (figures_dir / f"{name}.png").write_bytes(png)
     if fmt == "md":
-        return markdown(summaries)
-    return html_page(summaries, figures(runs))
+        links = {k: str(figures_dir / f"{k}.png") for k in figs} if figures_dir else None
+        return markdown(summaries, links)
+    return html_page(summaries, figs)
 
 
 def write_junit(path: Path, summary: dict) -> None:

@@ -151,3 +151,17 @@ def test_report_command_md_and_html(switched_run, tmp_path, capsys):
     html = page.read_text()
     assert html.count("data:image/png;base64,") == 3 and "Comparison" in html
     assert main(["report", str(tmp_path / "nope")]) == 2
+
+
+@pytest.mark.parametrize("name", ["mpc_fullstate_switched", "mpc_fullstate_switched_tight"])
+def test_mpc_scenarios_pass_the_papers_specs(tmp_path, name):
+    out = tmp_path / name
+    assert main(["run", str(SCENARIOS / f"{name}.yaml"), "--out", str(out), "--quiet"]) == 0
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    assert (ts["u1"] * ts["u2"] == 0).all()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["metrics"]["solver_fallbacks"] == 0 and s["metrics"]["switches"] > 100
+    limit = 1.5 if name.endswith("tight") else 10.0
+    assert s["metrics"]["u_abs_max_v"] <= limit
+    if name.endswith("tight"):
+        assert s["metrics"]["u_abs_max_v"] == limit  # the bounds really were active

@@ -1,0 +1,358 @@
+"""Sweeps: a base scenario times variants times a grid times Monte-Carlo draws (DESIGN.md "Sweep YAML").
+
+Every run is validated before any runs. One directory per run under
+``--out``, named by the resolved scenario's hash, so a sweep that is
+interrupted and restarted skips the runs already completed. The sweep
+table (one row per run) goes to ``sweep.parquet``, ``sweep.csv`` and
+``sweep.md``; an optional ``pivot:`` writes a table such as the paper's
+Table 2 (CSV, Markdown and a heat map).
+"""
+
+from __future__ import annotations
+
+import ast
+import itertools
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from .scenario import apply_overrides, parse_scenario, read_yaml, scenario_hash
+
+__all__ = ["SweepRun", "expand_sweep", "run_sweep"]
+
+_SWEEP_KEYS = {"base", "set", "variants", "grid", "where", "montecarlo", "pivot", "workers"}
+
+
+@dataclass
+class SweepRun:
+    index: int
+    labels: dict[str, Any]  # variant, swept keys, draw
+    data: dict  # the resolved scenario
+    hash: str
+    base_dir: str
+    extra: dict = field(default_factory=dict)
+
+
+def _get(data: dict, key: str):
+    node = data
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node
+
+
+def _where(expr: str, point: dict[str, Any], file: str) -> bool:
+    """Comparisons and and/or/not over the swept keys only (no calls, no arithmetic)."""
+    try:
+        tree = ast.parse(expr, mode="eval")
+    except SyntaxError:
+        raise InputError(f"cannot parse {expr!r}", file=file, key="where") from None
+
+    def name(node) -> str:
+        if isinstance(node, ast.Name):
+            return node.id
+        if isinstance(node, ast.Attribute):
+            return f"{name(node.value)}.{node.attr}"
+        raise InputError(
+            f"only swept keys, numbers and comparisons are allowed, got {ast.dump(node)}", file=file, key="where"
+        )
+
+    def ev(node):
+        if isinstance(node, ast.Expression):
+            return ev(node.body)
+        if isinstance(node, ast.BoolOp):
+            vals = [ev(v) for v in node.values]
+            return all(vals) if isinstance(node.op, ast.And) else any(vals)
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.Not):
+            return not ev(node.operand)
+        if isinstance(node, ast.Compare):
+            left = ev(node.left)
+            ops = {
+                ast.Lt: lambda a, b: a < b,
+                ast.LtE: lambda a, b: a <= b,
+                ast.Gt: lambda a, b: a > b,
+                ast.GtE: lambda a, b: a >= b,
+                ast.Eq: lambda a, b: a == b,
+                ast.NotEq: lambda a, b: a != b,
+            }
+            for op, comp in zip(node.ops, node.comparators, strict=True):
+                right = ev(comp)
+                if type(op) not in ops or not ops[type(op)](left, right):
+                    return False
+                left = right
+            return True
+        if isinstance(node, ast.Constant):
+            return node.value
+        key = name(node)
+        if key not in point:
+            raise InputError(
+                f"{key!r} is not a swept key (swept: {', '.join(point) or 'none'})", file=file, key="where"
+            )
+        return point[key]
+
+    return bool(ev(tree))
+
+
+def _draw(spec: dict, key: str, base_value, rng, drawn: dict, file: str):
+    if not isinstance(spec, dict) or len(spec) != 1:
+        raise InputError(
+            "expected one of {uniform: [a, b]}, {scale_uniform: [a, b]}, {same_as: KEY}",
+            file=file,
+            key=f"montecarlo.vary.{key}",
+        )
+    ((kind, arg),) = spec.items()
+    if kind in ("uniform", "scale_uniform"):
+        if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(a, (int, float)) for a in arg)):
+            raise InputError(f"expected [low, high], got {arg!r}", file=file, key=f"montecarlo.vary.{key}.{kind}")
+        value = float(rng.uniform(arg[0], arg[1]))
+        if kind == "scale_uniform":
+            if base_value is None:
+                raise InputError(
+                    "scale_uniform needs a base value; none is known for this key",
+                    file=file,
+                    key=f"montecarlo.vary.{key}",
+                )
+            value *= float(base_value)
+        return value
+    if kind == "same_as":
+        if arg not in drawn:
+            raise InputError(
+                f"same_as {arg!r}: that key must be varied before this one", file=file, key=f"montecarlo.vary.{key}"
+            )
+        return drawn[arg]
+    raise InputError(
+        f"unknown distribution {kind!r}; expected uniform, scale_uniform or same_as",
+        file=file,
+        key=f"montecarlo.vary.{key}",
+    )
+
+
+def _default_of(key: str):
+    """Base value of a plant or model parameter that the scenario does not set: the MODEL.md default."""
+    from controller.model import ScaraParams
+
+    name = key.rsplit(".", 1)[-1]
+    if key.startswith(("plant.parameters.", "controller.model.parameters.")) and name in ScaraParams.names():
+        return getattr(ScaraParams(), name)
+    return None
+
+
+def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
+    """Every run of a sweep file, validated. Returns the runs and the sweep's own options."""
+    path = Path(path)
+    file = str(path)
+    spec = read_yaml(path)
+    if not isinstance(spec, dict):
+        raise InputError("expected a mapping with base, grid, variants, montecarlo", file=file)
+    unknown = set(spec) - _SWEEP_KEYS
+    if unknown:
+        raise InputError(f"unknown key (expected {', '.join(sorted(_SWEEP_KEYS))})", file=file, key=sorted(unknown)[0])
+    if "base" not in spec:
+        raise InputError("required key is missing", file=file, key="base")
+    base_path = Path(spec["base"])
+    if not base_path.is_absolute():
+        base_path = path.resolve().parent / base_path
+    base = read_yaml(base_path)
+    base = apply_overrides(base, _flatten(spec.get("set") or {}), file=file)
+    variants = spec.get("variants") or {"": {}}
+    grid = spec.get("grid") or {}
+    if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
+        raise InputError("expected KEY: [values...] entries", file=file, key="grid")
+    mc = spec.get("montecarlo")
+    draws, seed, vary = 1, 0, {}
+    if mc is not None:
+        draws, seed, vary = int(mc.get("draws", 1)), int(mc.get("seed", 0)), mc.get("vary") or {}
+    runs: list[SweepRun] = []
+    keys = list(grid)
+    for vname, vover in variants.items():
+        vdata = apply_overrides(base, _flatten(vover or {}), file=file)
+        for values in itertools.product(*(grid[k] for k in keys)):
+            point = dict(zip(keys, values, strict=True))
+            if spec.get("where") and not _where(spec["where"], point, file):
+                continue
+            for d in range(draws):
+                rng = np.random.default_rng([seed, d])
+                drawn: dict[str, Any] = {}
+                for key, dist in vary.items():
+                    base_value = _get(vdata, key)
+                    drawn[key] = _draw(
+                        dist, key, base_value if base_value is not None else _default_of(key), rng, drawn, file
+                    )
+                data = apply_overrides(vdata, {**point, **drawn}, file=file)
+                scn = parse_scenario(data, file=f"{file} (run {len(runs)}: {point | drawn})")
+                resolved = scn.resolved()
+                labels = {"variant": vname} if len(variants) > 1 or vname else {}
+                labels.update(point)
+                if mc is not None:
+                    labels["draw"] = d
+                    labels.update(drawn)
+                runs.append(SweepRun(len(runs), labels, resolved, scenario_hash(resolved), str(base_path.parent)))
+    return runs, {"pivot": spec.get("pivot"), "workers": spec.get("workers")}
+
+
+def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    """Nested overrides to dotted keys, except values that are whole blocks the user meant to replace."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def run_one(data: dict, base_dir: str, run_dir: str) -> dict:
+    """Run one resolved scenario into ``run_dir`` (in a worker process). Returns its summary."""
+    from .results import write_results
+    from .runner import execute, prepare
+
+    wall = time.perf_counter()
+    scn = parse_scenario(data, file=run_dir)
+    try:
+        ctx = prepare(scn, Path(base_dir), run_dir)
+        rec = execute(ctx)
+        return write_results(ctx, rec, Path(run_dir), wall)
+    except Exception as exc:  # recorded in the table; the sweep goes on
+        Path(run_dir).mkdir(parents=True, exist_ok=True)
+        summary = {
+            "name": scn.name,
+            "status": "error",
+            "passed": False,
+            "error": f"{type(exc).__name__}: {exc}",
+            "specs": [],
+            "metrics": {},
+            "timing": {"wall_s": time.perf_counter() - wall},
+        }
+        (Path(run_dir) / "error.json").write_text(json.dumps(summary, indent=2))
+        return summary
+
+
+def _done(run_dir: Path, h: str) -> dict | None:
+    f = run_dir / "summary.json"
+    if not f.is_file():
+        return None
+    try:
+        s = json.loads(f.read_text())
+    except json.JSONDecodeError:
+        return None
+    if s.get("status") == "completed" and s.get("provenance", {}).get("scenario_sha256") == h:
+        return s
+    return None
+
+
+def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
+    row = {
+        "run": run.hash[:16],
+        **run.labels,
+        "status": summary.get("status"),
+        "passed": summary.get("passed"),
+        "error": summary.get("error"),
+        "reused": reused,
+    }
+    for k, v in (summary.get("metrics") or {}).items():
+        row[k] = v
+    for s in summary.get("specs") or []:
+        row[f"spec.{s['name']}"] = s["value"]
+        row[f"pass.{s['name']}"] = s["passed"]
+    timing = summary.get("timing") or {}
+    row["wall_s"] = timing.get("wall_s")
+    row["controller_p99_us"] = (timing.get("controller_step") or {}).get("p99_us")
+    return row
+
+
+def run_sweep(
+    path: str | Path, out: str | Path, workers: int | None = None, progress: bool = True, scheduler: str | None = None
+) -> tuple[int, pd.DataFrame, Path]:
+    """Run (or resume) a sweep. Returns ``(exit_code, table, out_dir)``."""
+    runs, opts = expand_sweep(path)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[int, dict] = {}
+    todo = []
+    for run in runs:
+        done = _done(out / run.hash[:16], run.hash)
+        if done is not None:
+            rows[run.index] = _row(run, done, True)
+        else:
+            todo.append(run)
+    workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
+    bar = _bar(progress, len(runs), len(runs) - len(todo))
+    failed = 0
+    for run, summary in _execute(todo, out, workers, scheduler):
+        rows[run.index] = _row(run, summary, False)
+        failed += summary.get("status") != "completed" or not summary.get("passed")
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(failed=failed)
+    if bar is not None:
+        bar.close()
+    table = pd.DataFrame([rows[i] for i in sorted(rows)])
+    table.to_parquet(out / "sweep.parquet", index=False)
+    table.to_csv(out / "sweep.csv", index=False)
+    (out / "sweep.md").write_text(_markdown(table))
+    if opts.get("pivot"):
+        from .sweep_report import write_pivot
+
+        write_pivot(table, opts["pivot"], out, str(path))
+    statuses = set(table["status"])
+    if statuses - {"completed"}:
+        code = EXIT_ABORTED
+    elif not table["passed"].all():
+        code = EXIT_SPEC_FAILED
+    else:
+        code = EXIT_OK
+    return code, table, out
+
+
+def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None):
+    """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
+    if not todo:
+        return
+    if scheduler:
+        from .sweep_dask import execute_dask
+
+        yield from execute_dask(todo, out, scheduler)
+        return
+    if workers == 1:
+        for run in todo:
+            yield run, run_one(run.data, run.base_dir, str(out / run.hash[:16]))
+        return
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(run_one, r.data, r.base_dir, str(out / r.hash[:16])): r for r in todo}
+        for fut in as_completed(futures):
+            run = futures[fut]
+            try:
+                summary = fut.result()
+            except Exception as exc:  # the worker process itself died
+                summary = {"status": "error", "passed": False, "error": f"worker failed: {exc}"}
+            yield run, summary
+
+
+def _bar(enabled: bool, total: int, initial: int):
+    if not enabled or not sys.stderr.isatty():
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, initial=initial, desc="sweep", unit="run", file=sys.stderr)
+
+
+def _markdown(table: pd.DataFrame) -> str:
+    cols = [c for c in table.columns if not c.startswith("pass.") and c not in ("error", "reused")]
+    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    body = ""
+    for _, r in table.iterrows():
+        cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]
+        body += "| " + " | ".join(cells) + " |\n"
+    return head + body

@@ -1,0 +1,59 @@
+"""Pivots of a sweep table (such as the paper's Table 2) and their heat maps."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .errors import InputError
+
+__all__ = ["write_pivot"]
+
+
+def write_pivot(table: pd.DataFrame, spec: dict, out: Path, file: str = "<sweep>") -> pd.DataFrame:
+    """``pivot: {index: KEY, columns: KEY, value: METRIC, scale: 1.0e7, name: table2}``."""
+    for key in ("index", "columns", "value"):
+        if key not in spec:
+            raise InputError("required key is missing", file=file, key=f"pivot.{key}")
+        if spec[key] not in table.columns:
+            raise InputError(f"{spec[key]!r} is not a column of the sweep table", file=file, key=f"pivot.{key}")
+    scale = float(spec.get("scale", 1.0))
+    name = spec.get("name", "pivot")
+    done = table[table["status"] == "completed"]
+    piv = done.pivot_table(index=spec["index"], columns=spec["columns"], values=spec["value"], aggfunc="mean")
+    piv = piv * scale
+    piv.to_csv(out / f"{name}.csv")
+    lines = [
+        f"| {spec['index']} \\ {spec['columns']} | " + " | ".join(str(c) for c in piv.columns) + " |",
+        "|---|" + "---|" * len(piv.columns),
+    ]
+    for idx, row in piv.iterrows():
+        lines.append(f"| {idx} | " + " | ".join("" if np.isnan(v) else f"{v:.3g}" for v in row) + " |")
+    unit = f" (x {scale:g})" if scale != 1.0 else ""
+    (out / f"{name}.md").write_text(f"{spec['value']}{unit}\n\n" + "\n".join(lines) + "\n")
+    _heatmap(piv, spec, out / f"{name}.png", unit)
+    return piv
+
+
+def _heatmap(piv: pd.DataFrame, spec: dict, path: Path, unit: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(piv.columns), 1.2 + 0.6 * len(piv.index)), constrained_layout=True)
+    data = piv.to_numpy(dtype=float)
+    im = ax.imshow(data, cmap="viridis_r", aspect="auto")
+    ax.set_xticks(range(len(piv.columns)), [str(c) for c in piv.columns])
+    ax.set_yticks(range(len(piv.index)), [str(i) for i in piv.index])
+    ax.set_xlabel(spec["columns"])
+    ax.set_ylabel(spec["index"])
+    for i in range(data.shape[0]):
+        for j in range(data.shape[1]):
+            if np.isfinite(data[i, j]):
+                ax.text(j, i, f"{data[i, j]:.3g}", ha="center", va="center", color="w", fontsize=8)
+    fig.colorbar(im, ax=ax, label=f"{spec['value']}{unit}")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,170 @@
+"""The single-amplifier MPC: backends agree, commands are exact, the velocity form is offset-free."""
+
+import math
+
+import numpy as np
+import pytest
+
+from controller.backends import CvxpyEnumBackend, CvxpyMiqpBackend, FastBackend
+from controller.base import Measurement
+from controller.model import ScaraModel, ScaraParams
+from controller.mpc import MpcController
+from controller.mpc_data import C_MOTOR, MpcData, MpcOptions
+from controller.reference import Pose, Trajectory, build_reference
+from controller.switching import switching_set
+
+TS = 1e-3
+
+
+def reference(params, n=700):
+    return build_reference(Trajectory.extend_retract(math.radians(70), 0.0), params, TS, n)
+
+
+def instances(data, rng, count, scale):
+    """Random (k, f, const, c, u_prev) around the reference: deviations of the size seen in closed loop."""
+    out = []
+    for _ in range(count):
+        k = int(rng.integers(1, data.H.shape[0]))
+        xt = rng.normal(0, scale, 8) * np.array([1e-5, 1e-5, 1e-3, 1e-3, 1e-3, 1e-3, 1e-1, 1e-1])
+        xt_prev = xt + rng.normal(0, scale, 8) * np.array([1e-6, 1e-6, 1e-4, 1e-4, 1e-4, 1e-4, 1e-2, 1e-2])
+        u_prev = rng.normal(0, 0.05 * scale, 2)
+        e = C_MOTOR @ xt
+        v = np.concatenate([xt - xt_prev, xt_prev, u_prev, e])
+        c, f, const = data.linear_term(k, v, u_prev, e)
+        out.append((k, f, const, c, u_prev))
+    return out
+
+
+def agree(a, b):
+    assert a.status == 0 and b.status == 0
+    assert b.seq_index == a.seq_index
+    assert abs(b.cost - a.cost) <= max(1e-6 * abs(a.cost), 1e-12)
+
+
+@pytest.fixture(scope="module", params=[(10.0, 1.0), (1.5, 40.0)], ids=["nominal", "tight_bounds"])
+def setup(request):
+    u_max, scale = request.param
+    params = ScaraParams(u_m=-u_max, u_M=u_max)
+    data = MpcData(reference(params), params, MpcOptions(N=10, Ns=3), 600)
+    return data, instances(data, np.random.default_rng(0), 12, scale), u_max
+
+
+def test_fast_equals_cvxpy_enumeration(setup):
+    data, inst, u_max = setup
+    fast, ref = FastBackend(data), CvxpyEnumBackend(data, "CLARABEL")
+    seqs = switching_set(10, 3)
+    active = 0
+    for k, f, const, c, up in inst:
+        a = fast.solve(k, f, const, c, up, seqs, 0)
+        agree(a, ref.solve(k, f, const, c, up, seqs, 0))
+        active += np.sum(np.isclose(a.z, data.lb[k]) | np.isclose(a.z, data.ub[k]))
+    if u_max < 2:
+        assert active > 0  # the tight case really exercises the voltage bounds
+
+
+def test_fast_equals_the_miqp_through_cvxpy(setup):
+    data, inst, _ = setup
+    fast, miqp = FastBackend(data), CvxpyMiqpBackend(data, "SCIP")
+    seqs = switching_set(10, 3)
+    for k, f, const, c, up in inst[:3]:
+        agree(fast.solve(k, f, const, c, up, seqs, 0), miqp.solve(k, f, const, c, up, seqs, 0))
+
+
+def test_full_set_equals_brute_force():
+    params = ScaraParams()
+    data = MpcData(reference(params), params, MpcOptions(N=6, Ns=6), 600)
+    fast, ref = FastBackend(data), CvxpyEnumBackend(data, "DAQP")
+    seqs = switching_set(6, 6)
+    for k, f, const, c, up in instances(data, np.random.default_rng(5), 3, 1.0):
+        agree(fast.solve(k, f, const, c, up, seqs, 0), ref.solve(k, f, const, c, up, seqs, 0))
+
+
+def test_ties_go_to_the_first_sequence():
+    params = ScaraParams()
+    data = MpcData(reference(params), params, MpcOptions(N=10, Ns=3), 600)
+    seqs = switching_set(10, 3)
+    # identical rows tie exactly: whichever of them is optimal, the first copy must win
+    dup = np.vstack([seqs[3], seqs[3], seqs[5], seqs[5]])
+    k, f, const, c, up = instances(data, np.random.default_rng(1), 1, 1.0)[0]
+    for b in (FastBackend(data), CvxpyEnumBackend(data, "CLARABEL")):
+        assert b.solve(k, f, const, c, up, dup, 0).seq_index in (0, 2)
+
+
+@pytest.fixture(scope="module")
+def standstill():
+    pose = (math.pi + math.radians(70), math.pi - math.radians(70))
+    params = ScaraParams()
+    ref = build_reference(Trajectory([Pose(0.0, *pose)]), params, TS, 400)
+    return params, ref
+
+
+def closed_loop(params, ref, form, disturbance, steps=300, sharing=True):
+    """The nominal numpy model as plant, with a constant disturbance torque on the motors."""
+    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3, form=form, sharing=sharing), steps)
+    plant = ScaraModel(params, "none")
+    x = ref.x_star[0].copy()
+    us = []
+    for j in range(steps):
+        cmd = ctrl.step(j, Measurement(j * TS, x[2:4], x_true=x.copy()))
+        us.append((cmd.u.copy(), cmd.sigma, cmd.info["status"]))
+        x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=np.asarray(disturbance))
+    return x - ref.x_star[0], us
+
+
+def test_velocity_form_removes_a_constant_disturbance_and_standard_does_not(standstill):
+    params, ref = standstill
+    dist = np.array([0.004, -0.003])  # N m on the motors, never told to the controller
+    err_v, us_v = closed_loop(params, ref, "velocity", dist)
+    err_s, _ = closed_loop(params, ref, "standard", dist)
+    assert np.abs(err_v[2:4]).max() < 1e-6  # motor angle offset [rad]
+    assert np.abs(err_s[2:4]).max() > 1e-4
+    for u, sigma, status in us_v:
+        assert u[0] * u[1] == 0.0 and sigma in (0, 1) and status == 0
+        assert u[sigma] == 0.0  # sigma = 1 serves motor 1: u2 is exactly zero
+
+
+def test_commands_within_the_amplifier_limits_when_tight(standstill):
+    _, ref = standstill
+    params = ScaraParams(u_m=-0.02, u_M=0.02)
+    _, us = closed_loop(params, ref, "velocity", np.array([0.004, -0.003]), steps=100)
+    assert max(abs(u).max() for u, _, _ in us) <= 0.02
+    assert any(abs(u).max() == 0.02 for u, _, _ in us)  # the limit was reached
+
+
+def test_no_sharing_uses_both_inputs(standstill):
+    params, ref = standstill
+    err, us = closed_loop(params, ref, "velocity", np.array([0.004, -0.003]), sharing=False)
+    assert any(u[0] != 0 and u[1] != 0 for u, _, _ in us) and all(s is None for _, s, _ in us)
+    assert np.abs(err[2:4]).max() < 1e-6
+
+
+def test_options_validated_when_built():
+    with pytest.raises(ValueError, match="Ns"):
+        MpcOptions(N=4, Ns=5)
+    with pytest.raises(ValueError, match="backend"):
+        MpcOptions(backend="magic")
+    with pytest.raises(ValueError, match="R"):
+        MpcOptions(R=(0.0, 1.0))
+
+
+def test_solver_failure_falls_back_and_is_recorded(standstill):
+    params, ref = standstill
+    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3), 50)
+    x = ref.x_star[0].copy()
+    x[2] += 1e-3
+    ok = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
+    assert ok.info["status"] == 0 and not ok.info["fallback"]
+
+    def broken(*args):
+        raise RuntimeError("solver crashed")
+
+    ctrl.backend.solve = broken
+    shifted = ctrl.step(1, Measurement(1e-3, x[2:4], x_true=x))
+    assert shifted.info["fallback"] and shifted.info["status"] == 1  # previous plan shifted
+    assert shifted.info["solver_status"] == 3
+    assert shifted.u[shifted.sigma] == 0.0 and np.all(np.abs(shifted.u) <= params.u_M)
+    served = 1 - shifted.sigma
+    assert shifted.u[served] == pytest.approx(ref.u_star[1][served] + ctrl.plan[served], abs=1e-15)
+    ctrl.reset()
+    first = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
+    assert first.info["status"] == 2 and first.u[first.sigma] == 0.0  # no plan yet: feed-forward candidate

@@ -1,0 +1,95 @@
+"""Sweeps: expansion, validation, resume, the table."""
+
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from cosim.cli import main
+from cosim.errors import InputError
+from cosim.sweep import expand_sweep, run_sweep
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def write(tmp_path, text):
+    f = tmp_path / "sweep.yaml"
+    f.write_text(text.replace("BASE", str(SCENARIOS / "lti_switched_12bit.yaml")))
+    return f
+
+
+def test_grid_where_variants_and_draws(tmp_path):
+    f = write(
+        tmp_path,
+        """
+base: BASE
+set: {duration: 0.2}
+variants: {a: {}, b: {controller: {sharing: false}}}
+grid: {controller.lti.gain_scale: [0.5, 1.0, 2.0], sensors.encoder_bits: [12, 16]}
+where: "controller.lti.gain_scale >= 1.0 and sensors.encoder_bits == 12 or controller.lti.gain_scale < 0.6"
+montecarlo:
+  draws: 3
+  seed: 7
+  vary:
+    plant.parameters.M_L: {uniform: [0.0, 0.3]}
+    plant.parameters.k1: {scale_uniform: [0.9, 1.1]}
+    plant.parameters.F_c2: {same_as: plant.parameters.M_L}
+""",
+    )
+    runs, _ = expand_sweep(f)
+    # 2 variants x (2 points kept by the where for gain >= 1 at 12 bit + 2 for gain 0.5) x 3 draws
+    assert len(runs) == 2 * 4 * 3
+    assert len({r.hash for r in runs}) == len(runs)
+    for r in runs:
+        p = r.data["plant"]["parameters"]
+        assert 0.0 <= p["M_L"] <= 0.3 and 0.9 * 2e4 <= p["k1"] <= 1.1 * 2e4 and p["F_c2"] == p["M_L"]
+    again, _ = expand_sweep(f)
+    assert [r.hash for r in again] == [r.hash for r in runs]  # same seed, same draws
+    assert runs[0].data["plant"]["parameters"] == runs[3 * 0].data["plant"]["parameters"]
+    assert runs[0].labels["variant"] == "a" and runs[-1].labels["variant"] == "b"
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("base: BASE\ngrid: {controller.rate_hz: [3000]}\n", "controller.rate_hz: 3000 does not divide"),
+        ("base: BASE\nwhere: \"__import__('os')\"\ngrid: {duration: [0.2]}\n", "where"),
+        ('base: BASE\nwhere: "controller.mpc.N > 1"\ngrid: {duration: [0.2]}\n', "not a swept key"),
+        ("base: BASE\ngridd: {duration: [0.2]}\n", "gridd: unknown key"),
+        ("base: BASE\nmontecarlo: {draws: 1, vary: {plant.parameters.k1: {normal: [0, 1]}}}\n", "unknown distribution"),
+    ],
+)
+def test_bad_sweeps_are_refused_before_anything_runs(tmp_path, text, match):
+    with pytest.raises(InputError, match=match):
+        expand_sweep(write(tmp_path, text))
+
+
+def test_sweep_runs_once_and_resumes(tmp_path, capsys):
+    f = write(
+        tmp_path,
+        "base: BASE\nset: {duration: 0.2}\ngrid: {controller.lti.gain_scale: [0.8, 1.0], sensors.encoder_bits: [12]}\n"
+        "pivot: {index: controller.lti.gain_scale, columns: sensors.encoder_bits, "
+        "value: abs_error_mean_m, scale: 1.0e6, name: table}\n",
+    )
+    out = tmp_path / "out"
+    code, table, _ = run_sweep(f, out, workers=2, progress=False)
+    assert code == 0 and len(table) == 2 and not table["reused"].any()
+    for name in ("sweep.parquet", "sweep.csv", "sweep.md", "table.csv", "table.md", "table.png"):
+        assert (out / name).is_file()
+    stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")}
+    assert len(stamps) == 2
+    code2, table2, _ = run_sweep(f, out, workers=2, progress=False)
+    assert code2 == 0 and table2["reused"].all()
+    assert {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")} == stamps  # nothing ran again
+    pd.testing.assert_frame_equal(
+        table.drop(columns=["reused", "wall_s", "controller_p99_us"]),
+        table2.drop(columns=["reused", "wall_s", "controller_p99_us"]),
+    )
+    # through the CLI, a failing spec somewhere gives exit 1 and the sweep still completes every run
+    f3 = write(
+        tmp_path,
+        "base: BASE\nset: {duration: 0.2, specs: [{name: t, signal: e_abs, max: 1.0e-9}]}\n"
+        "grid: {controller.lti.gain_scale: [1.0]}\n",
+    )
+    assert main(["sweep", str(f3), "--out", str(tmp_path / "o3"), "--quiet", "--workers", "1"]) == 1
+    assert "1 runs: 1 completed" in capsys.readouterr().out
