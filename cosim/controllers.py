@@ -56,6 +56,20 @@ def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, fil
 
 
 def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str):
-    raise InputError(
-        "estimator kind 'ukf' is not available yet in this build", file=file, key="controller.estimator.kind"
-    )
+    from controller.ukf import UkfEstimator, UkfOptions
+
+    u = scn.controller.estimator.ukf
+    try:
+        opts = UkfOptions(
+            alpha=u.alpha,
+            beta=u.beta,
+            kappa=u.kappa,
+            impl=u.impl,
+            disturbance_std=u.disturbance_std,
+            process_std=u.process_std,
+            r_scale=u.r_scale,
+            resolution_rad=scn.sensors.resolution,
+        )
+    except ValueError as exc:
+        raise InputError(str(exc), file=file, key="controller.estimator.ukf") from None
+    return UkfEstimator(ref, params, opts)

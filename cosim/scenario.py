@@ -129,12 +129,13 @@ class MpcCfg(_Strict):
 
 
 class UkfCfg(_Strict):
-    alpha: PosFloat = 1.0
+    alpha: PosFloat = 0.5
     beta: Finite = 2.0
     kappa: Finite = 0.0
     impl: Literal["compiled", "filterpy"] = "compiled"
-    disturbance_std: PosFloat = 0.05  # N m per sqrt(s): random walk of the disturbance torques
-    process_std: PosFloat = 1.0e-3
+    disturbance_std: PosFloat = 5.0e-4  # N m per sqrt(s): random walk of the disturbance torques
+    process_std: PosFloat = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
+    r_scale: PosFloat = 1.0  # measurement variance in units of q^2 / 12
 
 
 class EstimatorCfg(_Strict):

@@ -1,0 +1,181 @@
+"""Unscented Kalman filter on filterpy with disturbance states (paper 4.2, MODEL.md section 11).
+
+State ``z = [x - x*_k, d]`` (8 plant-state deviations from the reference and
+two random-walk disturbance torques on the motors). Process model: the
+nominal dynamics with sigmoid friction, RK4 with 0.2 ms sub-steps between
+the 1 kHz updates, the applied input held. Measurement: the two quantised
+motor angles (relative to the reference), variance ``q^2 / 12``;
+quantisation itself is not modelled.
+
+filterpy calls its process model once per sigma point in a Python loop
+(16-28 ms per step with this model in numpy). Here the sigma points are
+propagated together by one compiled call (``compute_process_sigmas`` is
+overridden), and filterpy's own predict/update equations do the rest
+(``impl: filterpy``). ``impl: compiled`` runs the same equations in compiled
+code (:mod:`controller.ukf_fast`), checked against this one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
+
+from .base import Measurement
+from .model import ScaraParams
+from .reference import ReferenceTable
+from .ukf_model import NZ, pack_params, propagate, propagate_batch
+
+__all__ = ["UkfOptions", "BatchedUKF", "UkfEstimator", "noise_matrices"]
+
+
+@dataclass(frozen=True)
+class UkfOptions:
+    """Tuning; validated when built."""
+
+    alpha: float = 0.5
+    beta: float = 2.0
+    kappa: float = 0.0
+    impl: str = "compiled"
+    disturbance_std: float = 5.0e-4  # N m / sqrt(s): random walk of the disturbance torques
+    process_std: float = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
+    r_scale: float = 1.0  # measurement variance in units of q^2 / 12
+    resolution_rad: float = 2 * math.pi / 4096
+    n_sub: int = 5  # RK4 sub-steps per controller sample
+
+    def __post_init__(self):
+        if not 0 < self.alpha <= 1.5:
+            raise ValueError(f"alpha: expected 0 < alpha <= 1.5, got {self.alpha}")
+        if self.impl not in ("compiled", "filterpy"):
+            raise ValueError(f"impl: expected compiled or filterpy, got {self.impl!r}")
+        if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
+            raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
+
+
+def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
+    """``(Q, R, P0)`` of the filter.
+
+    Process noise: white acceleration noise of density ``process_std`` on each
+    motor and ``process_std / n`` on each arm, with the exact discrete
+    position-rate covariance ``s^2 [[T^3/3, T^2/2], [T^2/2, T]]`` (the
+    correlation keeps ``P`` well conditioned along the stiff transmissions),
+    and a random walk of density ``disturbance_std`` on each disturbance torque.
+    """
+    q = opts.resolution_rad
+    n = params.n
+    Q = np.zeros((NZ, NZ))
+    T = Ts
+    block = np.array([[T**3 / 3, T**2 / 2], [T**2 / 2, T]])
+    for i in range(2):
+        for pos, vel, dens in ((i, 4 + i, opts.process_std / n[i]), (2 + i, 6 + i, opts.process_std)):
+            Q[np.ix_([pos, vel], [pos, vel])] = dens**2 * block
+    Q[8, 8] = Q[9, 9] = opts.disturbance_std**2 * T
+    R = np.eye(2) * opts.r_scale * q**2 / 12.0
+    P0 = np.diag(
+        [
+            (q / n[0]) ** 2,
+            (q / n[1]) ** 2,
+            q**2 / 12,
+            q**2 / 12,
+            (0.01 / n[0]) ** 2,
+            (0.01 / n[1]) ** 2,
+            1e-4,
+            1e-4,
+            (0.5 * params.F_c1) ** 2,
+            (0.5 * params.F_c2) ** 2,
+        ]
+    )
+    return Q, R, P0
+
+
+class BatchedUKF(UnscentedKalmanFilter):
+    """filterpy's UKF with the sigma points propagated in one compiled call."""
+
+    def compute_process_sigmas(self, dt, fx=None, **fx_args):
+        sigmas = self.points_fn.sigma_points(self.x, self.P)
+        out = np.empty_like(sigmas)
+        propagate_batch(
+            fx_args["p"], sigmas, fx_args["xs0"], fx_args["xs1"], fx_args["u"], fx_args["h"], fx_args["n_sub"], out
+        )
+        self.sigmas_f = out
+
+
+def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
+    """A per-point process model, as plain filterpy expects (the reference for tests)."""
+    out = np.empty(NZ)
+    propagate(p, z, xs0, xs1, u, h, n_sub, out)
+    return out
+
+
+def _hx(z):
+    return z[2:4]
+
+
+class UkfEstimator:
+    """The MPC's state estimator: ``update(j, meas, u_prev) -> x_hat``.
+
+    ``j = 0`` initialises at ``x*(0)``; afterwards each update predicts over
+    one sample with the previously applied command and corrects with ``y_j``.
+    """
+
+    def __init__(self, ref: ReferenceTable, params: ScaraParams, opts: UkfOptions, batched: bool = True) -> None:
+        self.ref, self.params, self.opts = ref, params, opts
+        self.Ts = ref.dt
+        self.p = pack_params(params)
+        self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
+        self.batched = batched
+        self.reset()
+        if opts.impl == "compiled":  # load the compiled kernels now, not in the first timed step
+            self.update(0, Measurement(0.0, ref.theta_m[0]), np.zeros(2))
+            self.update(1, Measurement(ref.dt, ref.theta_m[1]), np.zeros(2))
+            self.reset()
+
+    def reset(self) -> None:
+        pts = MerweScaledSigmaPoints(NZ, alpha=self.opts.alpha, beta=self.opts.beta, kappa=self.opts.kappa)
+        if self.opts.impl == "compiled":
+            from .ukf_fast import CompiledUKF
+
+            self.kf = CompiledUKF(pts, self.Q, self.R)
+        else:
+            cls = BatchedUKF if self.batched else UnscentedKalmanFilter
+            self.kf = cls(dim_x=NZ, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
+            self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
+        self.kf.x = np.zeros(NZ)
+        self.kf.P = self.P0.copy()
+        self.j = -1
+        self._xhat = self.ref.x_star[0].copy()
+
+    def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
+        ref = self.ref
+        last = len(ref.t) - 1
+        if self.j >= 0:
+            k0, k1 = min(self.j, last), min(j, last)
+            self.kf.predict(
+                p=self.p,
+                xs0=ref.x_star[k0],
+                xs1=ref.x_star[k1],
+                u=np.asarray(u_prev, float),
+                h=self.Ts / self.opts.n_sub,
+                n_sub=self.opts.n_sub,
+            )
+        else:  # first sample: correct the initial guess, from sigma points of (x0, P0)
+            if isinstance(self.kf, UnscentedKalmanFilter):
+                self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
+            else:
+                self.kf.prime()
+        k = min(j, last)
+        self.kf.update(np.asarray(meas.y, float) - ref.theta_m[k])
+        P = self.kf.P
+        self.kf.P = 0.5 * (P + P.T)  # symmetric by construction, kept so against round-off
+        self.j = j
+        self._xhat = ref.x_star[k] + self.kf.x[:8]
+        return self._xhat
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        return self.kf.x[8:10].copy()
+
+    def info(self) -> dict:
+        return {"xhat": self._xhat.copy(), "dist": self.kf.x[8:10].copy()}

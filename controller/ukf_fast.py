@@ -1,0 +1,112 @@
+"""filterpy's UKF equations, compiled (``estimator.ukf.impl: compiled``).
+
+The same steps as ``filterpy.kalman.UnscentedKalmanFilter`` 2.0 with
+``MerweScaledSigmaPoints`` and scipy's upper Cholesky factor, in the same
+order: sigma points ``x +- rows of chol((lambda + n) P)``, propagation,
+unscented transform plus ``Q``, sigma points redrawn from the prior, the
+measurement transform, the gain ``Pxz S^-1`` and ``P - K S K'``. Checked
+against filterpy to 1e-9 on recorded data (tests). Buffers are allocated
+once; a step allocates nothing in Python.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .ukf_model import propagate_batch
+
+__all__ = ["CompiledUKF"]
+
+
+@njit(cache=True)
+def _sigma_points(x, P, scale, out):
+    n = x.shape[0]
+    L = np.linalg.cholesky(scale * P)  # lower; scipy's upper factor U = L.T, so U[k] = L[:, k]
+    for i in range(n):
+        out[0, i] = x[i]
+    for k in range(n):
+        for i in range(n):
+            out[k + 1, i] = x[i] + L[i, k]
+            out[n + k + 1, i] = x[i] - L[i, k]
+
+
+@njit(cache=True)
+def _transform(sig, Wm, Wc, noise, mean, cov):
+    m, n = sig.shape
+    for i in range(n):
+        s = 0.0
+        for r in range(m):
+            s += Wm[r] * sig[r, i]
+        mean[i] = s
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for r in range(m):
+                s += (sig[r, i] - mean[i]) * Wc[r] * (sig[r, j] - mean[j])
+            cov[i, j] = s + noise[i, j]
+
+
+@njit(cache=True)
+def _predict(x, P, Q, Wm, Wc, scale, p, xs0, xs1, u, h, n_sub, sig, sig_f):
+    _sigma_points(x, P, scale, sig)
+    propagate_batch(p, sig, xs0, xs1, u, h, n_sub, sig_f)
+    _transform(sig_f, Wm, Wc, Q, x, P)
+    _sigma_points(x, P, scale, sig_f)  # filterpy redraws the sigma points from the prior
+
+
+@njit(cache=True)
+def _update(x, P, R, Wm, Wc, sig_f, z):
+    m, n = sig_f.shape
+    sig_h = np.empty((m, 2))
+    for r in range(m):
+        sig_h[r, 0] = sig_f[r, 2]
+        sig_h[r, 1] = sig_f[r, 3]
+    zp = np.empty(2)
+    S = np.empty((2, 2))
+    _transform(sig_h, Wm, Wc, R, zp, S)
+    SI = np.linalg.inv(S)
+    Pxz = np.zeros((n, 2))
+    for r in range(m):
+        for i in range(n):
+            dx = sig_f[r, i] - x[i]
+            for c in range(2):
+                Pxz[i, c] += Wc[r] * dx * (sig_h[r, c] - zp[c])
+    K = Pxz @ SI
+    y0 = z[0] - zp[0]
+    y1 = z[1] - zp[1]
+    for i in range(n):
+        x[i] += K[i, 0] * y0 + K[i, 1] * y1
+    KSK = K @ (S @ K.T)
+    for i in range(n):
+        for j in range(n):
+            P[i, j] -= KSK[i, j]
+
+
+class CompiledUKF:
+    """Drop-in for the parts of filterpy's UKF that :class:`~controller.ukf.UkfEstimator` uses."""
+
+    def __init__(self, points, Q: np.ndarray, R: np.ndarray) -> None:
+        n = points.n
+        self.Wm, self.Wc = points.Wm.copy(), points.Wc.copy()
+        lam = points.alpha**2 * (n + points.kappa) - n
+        self.scale = lam + n
+        self.Q, self.R = np.ascontiguousarray(Q), np.ascontiguousarray(R)
+        self.x = np.zeros(n)
+        self.P = np.eye(n)
+        self.sig = np.empty((2 * n + 1, n))
+        self.sigmas_f = np.empty((2 * n + 1, n))
+
+    def predict(self, p, xs0, xs1, u, h, n_sub) -> None:
+        self.x = np.ascontiguousarray(self.x, dtype=np.float64)
+        self.P = np.ascontiguousarray(self.P, dtype=np.float64)
+        _predict(
+            self.x, self.P, self.Q, self.Wm, self.Wc, self.scale, p, xs0, xs1, u, h, n_sub, self.sig, self.sigmas_f
+        )
+
+    def prime(self) -> None:
+        """Sigma points of the current ``(x, P)``, for an update without a predict before it."""
+        _sigma_points(self.x, self.P, self.scale, self.sigmas_f)
+
+    def update(self, z) -> None:
+        _update(self.x, self.P, self.R, self.Wm, self.Wc, self.sigmas_f, np.asarray(z, dtype=np.float64))

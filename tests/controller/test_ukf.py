@@ -1,0 +1,90 @@
+"""The UKF: accuracy beyond the encoder, disturbance estimation, agreement with filterpy, a sane covariance."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from controller.base import Measurement
+from controller.model import ScaraModel, ScaraParams
+from controller.mpc import MpcController
+from controller.mpc_data import MpcOptions
+from controller.reference import Pose, Trajectory, build_reference
+from controller.ukf import UkfEstimator, UkfOptions
+from cosim.cli import main
+
+SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
+Q12 = 2 * math.pi / 4096
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """A closed-loop MPC + UKF run on the FMU: measurements, commands, true states."""
+    out = tmp_path_factory.mktemp("ukf") / "run"
+    main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(out), "--quiet", "--set", "duration=1.2"])
+    ts = pd.read_parquet(out / "timeseries.parquet").iloc[::5].reset_index(drop=True)
+    params = ScaraParams()
+    ref = build_reference(Trajectory.extend_retract(math.radians(70), 0.0), params, 1e-3, len(ts) + 20)
+    return ts, ref, params
+
+
+def replay(ts, ref, params, opts, batched=True, check=None):
+    est = UkfEstimator(ref, params, opts, batched=batched)
+    xs = []
+    u_prev = np.zeros(2)
+    for j in range(len(ts)):
+        y = ts[["y1", "y2"]].iloc[j].to_numpy()
+        xs.append(est.update(j, Measurement(j * 1e-3, y), u_prev).copy())
+        if check is not None:
+            check(est.kf.P)
+        u_prev = ts[["u1", "u2"]].iloc[j].to_numpy()
+    return np.array(xs), est
+
+
+def test_arm_angles_far_better_than_the_encoder_alone(recorded):
+    ts, ref, params = recorded
+    xs, _ = replay(ts, ref, params, UkfOptions(impl="compiled"))
+    moving = (ts["t"] > 0.05) & (ts["t"] < 0.85)
+    true = ts[["theta1", "theta2"]].to_numpy()[moving]
+    est = xs[moving][:, :2]
+    naive = ts[["y1", "y2"]].to_numpy()[moving] / params.n  # quantised motor angle through the reduction
+    rms_ukf = np.sqrt(np.mean((est - true) ** 2))
+    rms_naive = np.sqrt(np.mean((naive - true) ** 2))
+    assert rms_ukf < 0.2 * rms_naive
+
+
+@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
+def test_equal_to_plain_filterpy_with_a_per_point_model(recorded, impl):
+    ts, ref, params = recorded
+    ts = ts.iloc[:400]
+    plain, _ = replay(ts, ref, params, UkfOptions(impl="filterpy"), batched=False)
+    other, _ = replay(ts, ref, params, UkfOptions(impl=impl), batched=True)
+    assert np.max(np.abs(other - plain)) < 1e-9
+
+
+def test_covariance_stays_symmetric_positive_definite(recorded):
+    ts, ref, params = recorded
+
+    def check(P):
+        assert np.array_equal(P, P.T)
+        assert np.linalg.eigvalsh(P).min() > 0
+
+    replay(ts, ref, params, UkfOptions(impl="compiled"), check=check)
+
+
+def test_disturbance_states_converge_to_an_injected_torque():
+    params = ScaraParams()
+    pose = (math.pi + math.radians(70), math.pi - math.radians(70))
+    ref = build_reference(Trajectory([Pose(0.0, *pose)]), params, 1e-3, 900)
+    q = 2 * math.pi / 2**16
+    est = UkfEstimator(ref, params, UkfOptions(resolution_rad=q, disturbance_std=0.01))
+    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3, sharing=False), 800, estimator=est)
+    plant = ScaraModel(params, "sigmoid")  # the filter's own model: the torque is the only unknown
+    injected = np.array([0.006, -0.004])
+    x = ref.x_star[0].copy()
+    for j in range(800):
+        y = q * np.round(x[2:4] / q)
+        cmd = ctrl.step(j, Measurement(j * 1e-3, y))
+        x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=injected)
+    assert est.disturbance == pytest.approx(injected, rel=0.05)
