@@ -81,6 +81,8 @@ class CvxpyEnumBackend:
 
         self.data = data
         self.solver = (solver or "CLARABEL").upper()
+        if self.solver not in cp.installed_solvers():
+            raise ValueError(f"QP solver {self.solver} is not installed; installed: {', '.join(cp.installed_solvers())}")
         na = data.N if data.opts.sharing else 2 * data.N
         self.z = cp.Variable(na)
         self.F = cp.Parameter((na, na))

@@ -73,7 +73,7 @@ def test_fast_equals_the_miqp_through_cvxpy(setup):
 def test_full_set_equals_brute_force():
     params = ScaraParams()
     data = MpcData(reference(params), params, MpcOptions(N=6, Ns=6), 600)
-    fast, ref = FastBackend(data), CvxpyEnumBackend(data, "DAQP")
+    fast, ref = FastBackend(data), CvxpyEnumBackend(data, "CLARABEL")
     seqs = switching_set(6, 6)
     for k, f, const, c, up in instances(data, np.random.default_rng(5), 3, 1.0):
         agree(fast.solve(k, f, const, c, up, seqs, 0), ref.solve(k, f, const, c, up, seqs, 0))
