@@ -17,6 +17,7 @@ import numpy as np
 
 from .mpc_data import MpcData
 from .qp import TIE_ABS, reduce_sequence, solve_sequences
+from .qp_bb import solve_full_bb
 from .status import SolverStatus
 
 __all__ = ["Solution", "FastBackend", "CvxpyEnumBackend", "CvxpyMiqpBackend", "make_backend"]
@@ -32,15 +33,30 @@ class Solution:
 
 
 class FastBackend:
-    """Compiled exact enumeration (numba), allocation-free per call apart from the result."""
+    """Compiled exact solves (numba): enumeration with pruning over ``S``, or, for the
+    full set (``Ns = N``), branch and bound warm-started from the previous plan shifted."""
 
     def __init__(self, data: MpcData) -> None:
         self.data = data
         self.z = np.zeros(2 * data.N)
+        self.full = data.opts.sharing and data.opts.Ns == data.opts.N
+        self.last_code = -1
+        self.n_nodes = 0
 
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
         d = self.data
         zfix = -d.u_star_stack[k]
+        if self.full and len(seqs) == 2**d.N:
+            N = d.N
+            hint = -1
+            if self.last_code >= 0:  # previous plan shifted: drop sigma_k, alternate at the end
+                hint = ((self.last_code << 1) & (2**N - 1)) | (1 - (self.last_code & 1))
+            code, cost, n_qp, n_nodes, st = solve_full_bb(d.H[k], f, const, d.lb[k], d.ub[k], zfix, N, hint, self.z)
+            self.n_nodes = int(n_nodes)
+            if st != 0 or code < 0:
+                return Solution(self.z.copy(), -1, np.inf, int(n_qp), SolverStatus.FAILED)
+            self.last_code = int(code)
+            return Solution(self.z.copy(), 2**N - 1 - int(code), float(cost), int(n_qp), SolverStatus.OPTIMAL)
         idx, cost, n_qp, st = solve_sequences(d.H[k], f, const, d.lb[k], d.ub[k], zfix, seqs, d.opts.sharing, self.z)
         status = SolverStatus.OPTIMAL if st == 0 and idx >= 0 else SolverStatus.FAILED
         return Solution(self.z.copy(), int(idx), float(cost), int(n_qp), status)
@@ -82,7 +98,9 @@ class CvxpyEnumBackend:
         self.data = data
         self.solver = (solver or "CLARABEL").upper()
         if self.solver not in cp.installed_solvers():
-            raise ValueError(f"QP solver {self.solver} is not installed; installed: {', '.join(cp.installed_solvers())}")
+            raise ValueError(
+                f"QP solver {self.solver} is not installed; installed: {', '.join(cp.installed_solvers())}"
+            )
         na = data.N if data.opts.sharing else 2 * data.N
         self.z = cp.Variable(na)
         self.F = cp.Parameter((na, na))

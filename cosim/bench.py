@@ -7,11 +7,12 @@ single 8 us step would measure the timer as much as the step.
 
 from __future__ import annotations
 
+import os
 import time
 
 import numpy as np
 
-__all__ = ["stats", "bench_plant_step"]
+__all__ = ["stats", "bench_plant_step", "run_bench", "format_bench"]
 
 
 def stats(samples_s: np.ndarray) -> dict:
@@ -105,3 +106,167 @@ def bench_plant_step(fmu_path=None, blocks: int = 40, block: int = 500) -> dict:
     }
     out["ratio_master_over_raw"] = out["master"]["p50_us"] / out["raw_ctypes"]["p50_us"]
     return out
+
+
+def _record_instances(scenario, seconds: float):
+    """Run a scenario in-process and record every MPC backend call and the run's time series."""
+    from .runner import execute, prepare
+    from .scenario import load_scenario
+
+    scn, base = load_scenario(scenario, [f"duration={seconds}"])
+    ctx = prepare(scn, base, str(scenario))
+    calls = []
+    orig = ctx.controller.backend.solve
+
+    def record(*args):
+        calls.append(tuple(a.copy() if hasattr(a, "copy") else a for a in args))
+        return orig(*args)
+
+    ctx.controller.backend.solve = record
+    rec = execute(ctx)
+    return ctx, calls, rec
+
+
+def _time_calls(fn, calls, repeat: int) -> tuple[dict, list]:
+    """Per-call times; the figures are the medians over ``repeat`` passes of p50, p99 and max."""
+    passes, results = [], []
+    for r in range(repeat):
+        times = np.empty(len(calls))
+        out = []
+        for i, args in enumerate(calls):
+            t0 = time.perf_counter()
+            res = fn(*args)
+            times[i] = time.perf_counter() - t0
+            if r == 0:
+                out.append(res)
+        passes.append(stats(times))
+        if r == 0:
+            results = out
+    merged = {k: float(np.median([p[k] for p in passes])) for k in ("p50_us", "p99_us", "max_us")}
+    merged["n"] = len(calls)
+    return merged, results
+
+
+def run_bench(repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, progress=print) -> dict:
+    """Every figure of ``cosim bench`` (see the README's performance table)."""
+    import platform
+    from pathlib import Path
+
+    from controller.backends import CvxpyEnumBackend, FastBackend
+    from controller.base import Measurement
+    from controller.mpc_data import MpcData, MpcOptions
+    from controller.switching import switching_set
+    from controller.ukf import UkfEstimator, UkfOptions
+
+    from .cli import versions
+
+    scen = Path(__file__).resolve().parents[1] / "scenarios"
+    out: dict = {
+        "machine": {
+            "platform": platform.platform(),
+            "processor": platform.processor(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+        },
+        "versions": versions(),
+    }
+    progress("recording closed-loop instances (mpc_fullstate_switched) ...")
+    t0 = time.perf_counter()
+    ctx, calls, _ = _record_instances(scen / "mpc_fullstate_switched.yaml", seconds)
+    data3 = ctx.controller.data
+    fast3 = FastBackend(data3)
+    out["compile_s"] = {"mpc_setup_and_warm_up": ctx.controller.precompute_s}
+    out["mpc_ns3"], res3 = _time_calls(fast3.solve, calls, repeat)
+
+    progress("full 2^10 set by branch and bound ...")
+    t1 = time.perf_counter()
+    opts_full = MpcOptions(N=10, Ns=10)
+    data_full = MpcData(ctx.ref_ctrl, ctx.params, opts_full, data3.H.shape[0])
+    full_seqs = switching_set(10, 10)
+    calls_full = [(k, f, c0, c, up, full_seqs, last) for (k, f, c0, c, up, _s, last) in calls]
+    fast_full = FastBackend(data_full)
+    fast_full.solve(*calls_full[0])
+    out["compile_s"]["mpc_full_setup"] = time.perf_counter() - t1
+
+    def full_in_order(*args):
+        return fast_full.solve(*args)
+
+    out["mpc_full"], _ = _time_calls(full_in_order, calls_full, repeat)
+
+    progress(f"CVXPY reference (cvxpy_enum, CLARABEL) on every {reference_every}th instance ...")
+    ref_calls = calls[::reference_every]
+    cv = CvxpyEnumBackend(data3, "CLARABEL")
+    out["cvxpy_reference"], ref_res = _time_calls(cv.solve, ref_calls, 1)
+    fast_res = res3[::reference_every]
+    agree = all(
+        a.seq_index == b.seq_index and abs(a.cost - b.cost) <= max(1e-9 * abs(b.cost), 1e-12)
+        for a, b in zip(fast_res, ref_res, strict=True)
+    )
+    out["cvxpy_reference"]["agrees_with_fast"] = bool(agree)
+    out["ratio_fast_over_reference"] = out["mpc_ns3"]["p50_us"] / out["cvxpy_reference"]["p50_us"]
+
+    progress("UKF step (compiled) on recorded measurements ...")
+    ctx_u, _, rec_u = _record_instances(scen / "mpc_ukf_switched_12bit.yaml", seconds)
+    ratio = ctx_u.scn.ratio
+    ys, us = rec_u.y[::ratio], rec_u.u[::ratio]
+    est = UkfEstimator(ctx_u.ref_ctrl, ctx_u.params, UkfOptions(resolution_rad=ctx_u.scn.sensors.resolution))
+    u_prev = [np.zeros(2)] + [us[j - 1] for j in range(1, len(ys))]
+    ukf_calls = [(j, Measurement(j * 1e-3, ys[j]), u_prev[j]) for j in range(len(ys))]
+
+    def ukf_pass(j, meas, u):
+        if j == 0:
+            est.reset()
+        return est.update(j, meas, u)
+
+    out["ukf"], _ = _time_calls(ukf_pass, ukf_calls, repeat)
+
+    progress("plant step through the master ...")
+    out["plant_step"] = bench_plant_step()["master"]
+
+    progress("closed loop: mpc_ukf_switched_12bit, 3 s ...")
+    from .commands import run_file
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        _, summary, _ = run_file(scen / "mpc_ukf_switched_12bit.yaml", out=tmp)
+    out["closed_loop"] = {
+        "scenario": "mpc_ukf_switched_12bit",
+        "wall_s": summary["timing"]["wall_s"],
+        "loop_s": summary["timing"]["loop_s"],
+        "sim_s": summary["timing"]["sim_s"],
+        "deadline_misses": summary["timing"]["deadline_misses"],
+        "controller_steps": summary["timing"]["sim_s"] * 1000 + 1,
+        "controller_step": summary["timing"]["controller_step"],
+    }
+    out["bench_wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def format_bench(b: dict) -> str:
+    rows = [
+        ("MPC N=10, Ns=3 (fast)", b["mpc_ns3"]),
+        ("MPC full 2^10 (fast, B&B)", b["mpc_full"]),
+        ("CVXPY reference (enum, CLARABEL)", b["cvxpy_reference"]),
+        ("UKF step (compiled)", b["ukf"]),
+        ("plant step via master", b["plant_step"]),
+    ]
+    lines = [
+        f"machine: {b['machine']['platform']}, {b['machine']['cores']} cores; "
+        + ", ".join(f"{k} {v}" for k, v in b["versions"].items()),
+        f"{'':36} {'p50 [us]':>10} {'p99 [us]':>10} {'max [us]':>10} {'n':>6}",
+    ]
+    for name, s in rows:
+        lines.append(f"{name:36} {s['p50_us']:10.1f} {s['p99_us']:10.1f} {s['max_us']:10.1f} {s['n']:6d}")
+    cl = b["closed_loop"]
+    lines.append(
+        f"fast / CVXPY reference (p50): {b['ratio_fast_over_reference']:.2e}; reference agrees: "
+        f"{b['cvxpy_reference']['agrees_with_fast']}"
+    )
+    lines.append(
+        f"closed loop {cl['scenario']}: {cl['wall_s']:.2f} s wall (loop alone {cl['loop_s']:.2f} s) for "
+        f"{cl['sim_s']:.2f} s simulated ({cl['wall_s'] / cl['sim_s']:.2f}x), deadline misses "
+        f"{cl['deadline_misses']} of "
+        f"{int(cl['controller_steps'])}"
+    )
+    lines.append("compile/set-up (excluded above): " + ", ".join(f"{k} {v:.2f} s" for k, v in b["compile_s"].items()))
+    return "\n".join(lines)

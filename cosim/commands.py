@@ -103,6 +103,20 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return code
 
 
+def _cmd_bench(args: argparse.Namespace) -> int:
+    import json
+
+    from .bench import format_bench, run_bench
+
+    b = run_bench(
+        repeat=args.repeat, progress=(lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+    )
+    print(format_bench(b))
+    if args.json:
+        Path(args.json).write_text(json.dumps(b, indent=2))
+    return 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the co-simulation sub-commands to the ``cosim`` parser."""
     r = sub.add_parser(
@@ -136,6 +150,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
+
+    b = sub.add_parser("bench", help="per-step timings: MPC (Ns=3, full set), CVXPY reference, UKF, plant, loop")
+    b.add_argument("--json", metavar="FILE", help="also write every figure as one JSON object")
+    b.add_argument("--repeat", type=int, default=3, help="passes over the recorded instances (median taken)")
+    b.add_argument("--quiet", action="store_true")
+    b.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
     p.add_argument("dirs", nargs="+", metavar="DIR")

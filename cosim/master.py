@@ -38,24 +38,17 @@ class Recording:
     ctrl_info: list = field(default_factory=list)
     step_time_s: np.ndarray | None = None
     sharing_violations: int = 0
+    overrun_holds: int = 0
     error: str | None = None
     loop_s: float = 0.0
 
     def trimmed(self) -> Recording:
+        import dataclasses
+
         n = self.rows
-        return Recording(
-            self.t[:n],
-            self.x[:n],
-            self.y[:n],
-            self.u[:n],
-            self.sigma[:n],
-            n,
-            self.ctrl_t,
-            self.ctrl_info,
-            self.step_time_s[: len(self.ctrl_t)] if self.step_time_s is not None else None,
-            self.sharing_violations,
-            self.error,
-            self.loop_s,
+        steps = self.step_time_s[: len(self.ctrl_t)] if self.step_time_s is not None else None
+        return dataclasses.replace(
+            self, t=self.t[:n], x=self.x[:n], y=self.y[:n], u=self.u[:n], sigma=self.sigma[:n], step_time_s=steps
         )
 
 
@@ -70,6 +63,7 @@ def simulate(
     sharing: bool = False,
     fatal_sharing_violation: bool = False,
     command_delay: bool = False,
+    hold_on_overrun: bool = False,
     progress: bool = False,
     label: str = "",
 ) -> Recording:
@@ -77,7 +71,12 @@ def simulate(
 
     Never raises for a failure inside the loop: the error is stored in the
     returned recording, together with everything recorded up to it.
+
+    ``hold_on_overrun`` emulates a real target that keeps the previous command
+    when a controller step takes longer than its period. It reacts to
+    wall-clock time, so a run with it is not reproducible bit for bit.
     """
+    period = ratio * dt
     rows = n_ticks + 1
     n_ctrl = n_ticks // ratio + 1
     rec = Recording(
@@ -108,16 +107,18 @@ def simulate(
                 meas = Measurement(t=t, y=y, x_true=x.copy() if full_state else None)
                 t0 = perf()
                 cmd = controller.step(j, meas)
-                rec.step_time_s[j] = perf() - t0
+                elapsed = perf() - t0
+                rec.step_time_s[j] = elapsed
                 rec.ctrl_t.append(t)
                 rec.ctrl_info.append(cmd.info)
+                if hold_on_overrun and elapsed > period:
+                    rec.overrun_holds += 1
+                    cmd = None  # the target would still be computing: the previous command stays
                 if command_delay:
-                    cmd, pending = (pending, cmd) if pending is not None else (None, cmd)
+                    cmd, pending = pending, cmd  # apply the previous sample's command now
                 if cmd is not None:
                     u1, u2 = float(cmd.u[0]), float(cmd.u[1])
                     sigma = np.nan if cmd.sigma is None else float(cmd.sigma)
-                else:
-                    u1 = u2 = 0.0
                 if sharing and u1 != 0.0 and u2 != 0.0:
                     rec.sharing_violations += 1
                     if fatal_sharing_violation:

@@ -111,6 +111,7 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
                 "max_us": float(step.max() * 1e6) if step.size else 0.0,
             },
             "deadline_misses": int(np.count_nonzero(step > period)),
+            "overrun_holds": int(rec.overrun_holds),
         },
         "deterministic": not scn.options.hold_on_overrun,
         "provenance": {

@@ -168,3 +168,24 @@ def test_solver_failure_falls_back_and_is_recorded(standstill):
     ctrl.reset()
     first = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
     assert first.info["status"] == 2 and first.u[first.sigma] == 0.0  # no plan yet: feed-forward candidate
+
+
+def test_branch_and_bound_equals_enumeration_of_all_1024():
+    from controller.qp import solve_sequences
+    from controller.qp_bb import solve_full_bb
+
+    params = ScaraParams(u_m=-1.5, u_M=1.5)
+    data = MpcData(reference(params), params, MpcOptions(N=10, Ns=10), 600)
+    seqs = switching_set(10, 10)
+    z1, z2 = np.empty(20), np.empty(20)
+    for scale in (1.0, 40.0):  # nominal and with active voltage bounds
+        for k, f, const, c, up in instances(data, np.random.default_rng(11), 6, scale):
+            zfix = -data.u_star_stack[k]
+            idx, cost, _, st = solve_sequences(data.H[k], f, const, data.lb[k], data.ub[k], zfix, seqs, True, z1)
+            for hint in (-1, 5, 1000):  # the warm start must not change the answer
+                code, cost_bb, _, _, st_bb = solve_full_bb(
+                    data.H[k], f, const, data.lb[k], data.ub[k], zfix, 10, hint, z2
+                )
+                assert st == st_bb == 0 and 1023 - code == idx
+                assert abs(cost_bb - cost) <= max(1e-9 * abs(cost), 1e-12)
+                assert np.allclose(z1, z2, atol=1e-12)

@@ -76,3 +76,21 @@ def test_sharing_violations_counted_and_optionally_fatal(fmu_path):
             assert rec.error.startswith("sharing violation at t = 0.001 s") and rec.rows == 5
         else:
             assert rec.sharing_violations == 10 and rec.error is None  # j = 1..10 (j = 0 commands 0 V)
+
+
+class Slow(Counter):
+    """Takes longer than its 1 ms period on every other sample."""
+
+    def step(self, j, meas):
+        if j % 2 == 1:
+            import time
+
+            time.sleep(2e-3)
+        return super().step(j, meas)
+
+
+def test_hold_on_overrun_keeps_the_previous_command(plant):
+    rec = simulate(plant, Slow(), Encoder(1e-3), n_ticks=50, dt=2e-4, ratio=5, hold_on_overrun=True)
+    assert rec.overrun_holds == 5  # j = 1, 3, 5, 7, 9
+    u = rec.u[::5, 0]
+    assert np.array_equal(u[1::2], u[0:-1:2])  # odd samples repeat the even sample before them

@@ -1,0 +1,15 @@
+import json
+
+from cosim.cli import main
+
+
+def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    assert main(["bench", "--json", str(out), "--repeat", "1", "--quiet"]) == 0
+    b = json.loads(out.read_text())
+    for key in ("mpc_ns3", "mpc_full", "cvxpy_reference", "ukf", "plant_step"):
+        assert set(b[key]) >= {"p50_us", "p99_us", "max_us", "n"} and b[key]["n"] > 0
+        assert 0 < b[key]["p50_us"] <= b[key]["p99_us"] <= b[key]["max_us"]
+    assert {"scenario", "wall_s", "sim_s"} <= set(b["closed_loop"])
+    assert b["cvxpy_reference"]["agrees_with_fast"] is True
+    assert "fast / CVXPY reference" in capsys.readouterr().out
