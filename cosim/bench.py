@@ -224,8 +224,9 @@ def run_bench(repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, 
     out["plant_step"] = bench_plant_step()["master"]
 
     progress("closed loop: mpc_ukf_switched_12bit, 3 s ...")
-    from .commands import run_file
     import tempfile
+
+    from .commands import run_file
 
     with tempfile.TemporaryDirectory() as tmp:
         _, summary, _ = run_file(scen / "mpc_ukf_switched_12bit.yaml", out=tmp)

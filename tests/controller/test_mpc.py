@@ -179,7 +179,7 @@ def test_branch_and_bound_equals_enumeration_of_all_1024():
     seqs = switching_set(10, 10)
     z1, z2 = np.empty(20), np.empty(20)
     for scale in (1.0, 40.0):  # nominal and with active voltage bounds
-        for k, f, const, c, up in instances(data, np.random.default_rng(11), 6, scale):
+        for k, f, const, _c, _up in instances(data, np.random.default_rng(11), 6, scale):
             zfix = -data.u_star_stack[k]
             idx, cost, _, st = solve_sequences(data.H[k], f, const, data.lb[k], data.ub[k], zfix, seqs, True, z1)
             for hint in (-1, 5, 1000):  # the warm start must not change the answer
