@@ -117,6 +117,15 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare_dirs, format_comparison
+
+    regressed, rows = compare_dirs(Path(args.new), Path(args.baseline), args.rtol, args.atol)
+    sys.stdout.write(format_comparison(rows))
+    print("REGRESSION" if regressed else "no regression", f"(rtol {args.rtol:g}, atol {args.atol:g})")
+    return EXIT_SPEC_FAILED if regressed else EXIT_OK
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the co-simulation sub-commands to the ``cosim`` parser."""
     r = sub.add_parser(
@@ -156,6 +165,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--repeat", type=int, default=3, help="passes over the recorded instances (median taken)")
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
+
+    c = sub.add_parser("compare", help="regression gate: exit 1 if NEW is worse than BASELINE beyond tolerance")
+    c.add_argument("new", metavar="NEW_DIR")
+    c.add_argument("baseline", metavar="BASELINE_DIR")
+    c.add_argument("--rtol", type=float, default=0.05, help="relative tolerance (default 0.05)")
+    c.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance, SI units (default 1e-9)")
+    c.set_defaults(func=_cmd_compare)
 
     p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
     p.add_argument("dirs", nargs="+", metavar="DIR")

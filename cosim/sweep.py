@@ -156,14 +156,19 @@ def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
     unknown = set(spec) - _SWEEP_KEYS
     if unknown:
         raise InputError(f"unknown key (expected {', '.join(sorted(_SWEEP_KEYS))})", file=file, key=sorted(unknown)[0])
-    if "base" not in spec:
-        raise InputError("required key is missing", file=file, key="base")
-    base_path = Path(spec["base"])
-    if not base_path.is_absolute():
-        base_path = path.resolve().parent / base_path
-    base = read_yaml(base_path)
-    base = apply_overrides(base, _flatten(spec.get("set") or {}), file=file)
     variants = spec.get("variants") or {"": {}}
+    if not isinstance(variants, dict) or not all(isinstance(v, dict) or v is None for v in variants.values()):
+        raise InputError("expected NAME: {overrides} entries", file=file, key="variants")
+    if "base" not in spec and not all((v or {}).get("base") for v in variants.values()):
+        raise InputError("required key is missing (or give every variant its own base)", file=file, key="base")
+
+    def load_base(name: str) -> tuple[dict, Path]:
+        p = Path(name)
+        if not p.is_absolute():
+            p = path.resolve().parent / p
+        data = read_yaml(p)
+        return apply_overrides(data, _flatten(spec.get("set") or {}), file=file), p
+
     grid = spec.get("grid") or {}
     if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
         raise InputError("expected KEY: [values...] entries", file=file, key="grid")
@@ -174,7 +179,9 @@ def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
     runs: list[SweepRun] = []
     keys = list(grid)
     for vname, vover in variants.items():
-        vdata = apply_overrides(base, _flatten(vover or {}), file=file)
+        vover = dict(vover or {})
+        base, base_path = load_base(vover.pop("base", None) or spec["base"])
+        vdata = apply_overrides(base, _flatten(vover), file=file)
         for values in itertools.product(*(grid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
             if spec.get("where") and not _where(spec["where"], point, file):
@@ -348,9 +355,31 @@ def _bar(enabled: bool, total: int, initial: int):
     return tqdm(total=total, initial=initial, desc="sweep", unit="run", file=sys.stderr)
 
 
+def pass_rates(table: pd.DataFrame) -> pd.DataFrame:
+    """Per variant: runs, completed, spec pass rate, and the pass rate of each spec."""
+    group = table["variant"] if "variant" in table.columns else pd.Series("all", index=table.index)
+    rows = []
+    for name, t in table.groupby(group, sort=False):
+        row = {
+            "variant": name,
+            "runs": len(t),
+            "completed": int((t["status"] == "completed").sum()),
+            "pass_rate": float(t["passed"].fillna(False).astype(bool).mean()),
+        }
+        for c in t.columns:
+            if c.startswith("pass."):
+                row[c.replace("pass.", "pass_rate.")] = float(t[c].fillna(False).astype(bool).mean())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
 def _markdown(table: pd.DataFrame) -> str:
+    rates = pass_rates(table)
+    summary = "| " + " | ".join(rates.columns) + " |\n|" + "---|" * len(rates.columns) + "\n"
+    for _, r in rates.iterrows():
+        summary += "| " + " | ".join(f"{v:.0%}" if isinstance(v, float) else str(v) for v in r) + " |\n"
     cols = [c for c in table.columns if not c.startswith("pass.") and c not in ("error", "reused")]
-    head = "| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    head = summary + "\n| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
     body = ""
     for _, r in table.iterrows():
         cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]

@@ -93,3 +93,29 @@ def test_sweep_runs_once_and_resumes(tmp_path, capsys):
     )
     assert main(["sweep", str(f3), "--out", str(tmp_path / "o3"), "--quiet", "--workers", "1"]) == 1
     assert "1 runs: 1 completed" in capsys.readouterr().out
+
+
+def test_dask_local_cluster_gives_the_same_table_as_local_processes(tmp_path):
+    f = write(
+        tmp_path,
+        "base: BASE\nset: {duration: 0.2}\ngrid: {controller.lti.gain_scale: [0.8, 1.2]}\n"
+        "montecarlo: {draws: 2, seed: 3, vary: {plant.parameters.M_L: {uniform: [0.0, 0.3]}}}\n",
+    )
+    _, local, _ = run_sweep(f, tmp_path / "local", workers=2, progress=False)
+    _, dask, _ = run_sweep(f, tmp_path / "dask", progress=False, scheduler="local:2")
+    drop = ["reused", "wall_s", "controller_p99_us"]
+    assert len(local) == 4
+    pd.testing.assert_frame_equal(local.drop(columns=drop), dask.drop(columns=drop))
+
+
+def test_compare_catches_a_degraded_run_and_passes_an_identical_one(tmp_path, capsys):
+    base, same, bad = (tmp_path / n for n in ("base", "same", "bad"))
+    scn = str(SCENARIOS / "lti_12bit.yaml")
+    for d, extra in ((base, []), (same, []), (bad, ["--set", "controller.lti.gain_scale=0.5"])):
+        assert main(["run", scn, "--out", str(d), "--quiet", "--set", "duration=1.0", *extra]) in (0, 1)
+    assert main(["compare", str(same), str(base)]) == 0
+    assert "no regression" in capsys.readouterr().out
+    assert main(["compare", str(bad), str(base)]) == 1
+    out = capsys.readouterr().out
+    assert "| abs_error_mean_m |" in out and "REGRESSION" in out
+    assert main(["compare", str(tmp_path / "nope"), str(base)]) == 2

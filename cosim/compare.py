@@ -1,0 +1,74 @@
+"""Regression gate: ``cosim compare NEW_DIR BASELINE_DIR [--rtol R] [--atol A]``.
+
+Every figure compared is an error or a count, so lower is better: a figure
+regresses when ``new > baseline (1 + rtol) + atol``; a spec that passed in the
+baseline and fails now is a regression whatever the tolerance. Timing is not
+compared (it measures the machine, not the controller).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import InputError
+
+__all__ = ["compare_dirs", "format_comparison"]
+
+METRICS = ("abs_error_mean_m", "abs_error_max_m", "line_error_max_m", "sharing_violations", "solver_fallbacks")
+
+
+def _load(d: Path) -> dict:
+    import json
+
+    f = Path(d) / "summary.json"
+    if not f.is_file():
+        raise InputError("not a results directory (no summary.json)", file=str(d))
+    return json.loads(f.read_text())
+
+
+def compare_dirs(new: Path, base: Path, rtol: float = 0.05, atol: float = 1e-9) -> tuple[bool, list[dict]]:
+    """``(regressed, rows)``: one row per compared figure."""
+    if rtol < 0 or atol < 0:
+        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}", key="--rtol/--atol")
+    n, b = _load(new), _load(base)
+    rows = []
+    if b.get("status") == "completed" and n.get("status") != "completed":
+        rows.append(
+            {"figure": "status", "baseline": b["status"], "new": n["status"], "change": "", "verdict": "REGRESSION"}
+        )
+    bspecs = {s["name"]: s for s in b.get("specs", [])}
+    for s in n.get("specs", []):
+        old = bspecs.get(s["name"])
+        if old is None or old["value"] is None or s["value"] is None:
+            continue
+        rows.append(
+            _row(
+                f"spec {s['name']}", old["value"], s["value"], rtol, atol, broke=bool(old["passed"]) and not s["passed"]
+            )
+        )
+    for m in METRICS:
+        if m in b.get("metrics", {}) and m in n.get("metrics", {}) and b["metrics"][m] is not None:
+            rows.append(_row(m, b["metrics"][m], n["metrics"][m], rtol, atol))
+    return any(r["verdict"] == "REGRESSION" for r in rows), rows
+
+
+def _row(name, old, new, rtol, atol, broke=False):
+    change = "" if old == 0 else f"{(new - old) / abs(old) * 100:+.1f}%"
+    if broke or new > old * (1 + rtol) + atol:
+        verdict = "REGRESSION"
+    elif new < old * (1 - rtol) - atol:
+        verdict = "improved"
+    else:
+        verdict = "ok"
+    if broke:
+        verdict += " (spec now fails)"
+    return {"figure": name, "baseline": old, "new": new, "change": change, "verdict": verdict}
+
+
+def format_comparison(rows: list[dict]) -> str:
+    def f(v):
+        return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+    lines = ["| figure | baseline | new | change | verdict |", "|---|---|---|---|---|"]
+    lines += [f"| {r['figure']} | {f(r['baseline'])} | {f(r['new'])} | {r['change']} | {r['verdict']} |" for r in rows]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,15 @@
+# Robustness: MPC + UKF (shared amplifier, 12 bit) vs the periodically switched LTI over a
+# Monte-Carlo of plant parameters the controllers are not told about (model-plant mismatch).
+#   cosim sweep scenarios/robustness_sweep.yaml --out results/robustness
+variants:
+  mpc_ukf: {base: mpc_ukf_switched_12bit.yaml}
+  lti: {base: lti_switched_12bit.yaml}
+montecarlo:
+  draws: 20
+  seed: 1
+  vary:
+    plant.parameters.M_L: {uniform: [0.0, 0.3]}          # payload [kg]
+    plant.parameters.F_c1: {uniform: [0.003, 0.03]}      # Coulomb friction [N m]
+    plant.parameters.F_c2: {uniform: [0.003, 0.03]}
+    plant.parameters.k1: {scale_uniform: [0.9, 1.1]}     # stiffness +-10 %
+    plant.parameters.k2: {scale_uniform: [0.9, 1.1]}
