@@ -30,8 +30,9 @@ C_SOURCES = {
     "instance.h": HERE / "common" / "instance.h",
 }
 GLUE = {
-    2: ("fmi2Functions.c", HERE / "fmi2" / "fmi2Functions.c"),
-    3: ("fmi3Functions.c", HERE / "fmi3" / "fmi3Functions.c"),
+    2: {"fmi2Functions.c": HERE / "fmi2" / "fmi2Functions.c"},
+    3: {"fmi3Functions.c": HERE / "fmi3" / "fmi3Functions.c", "fmi3Unsupported.c": HERE / "fmi3" / "fmi3Unsupported.c",
+        "fmi3Glue.h": HERE / "fmi3" / "fmi3Glue.h"},
 }
 C_FLAGS = "-Werror -fvisibility=hidden"
 # libm explicitly: the importer process may not have it loaded already.
@@ -53,8 +54,8 @@ def _sources(fmi: int, variant: str) -> dict[str, bytes]:
     if fmi not in GLUE:
         raise BuildError(f"--fmi: expected 2 or 3, got {fmi!r}")
     files = {name: path.read_bytes() for name, path in C_SOURCES.items()}
-    glue_name, glue_path = GLUE[fmi]
-    files[glue_name] = glue_path.read_bytes()
+    for glue_name, glue_path in GLUE[fmi].items():
+        files[glue_name] = glue_path.read_bytes()
     vs = variables(variant)
     # The GUID is a hash of everything but itself: rebuilding identical
     # sources gives an identical FMU, and any change gives a new GUID.
