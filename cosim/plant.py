@@ -35,7 +35,7 @@ class PlantError(RunAborted):
 
 
 class FmuPlant:
-    """An FMI 2.0 Co-Simulation FMU driven through its C API.
+    """An FMI 2.0 or 3.0 Co-Simulation FMU driven through its C API.
 
     Parameters
     ----------
@@ -47,10 +47,18 @@ class FmuPlant:
         Require the four rates as well as the four angles.
     instance_name : str
         FMI instance name.
+    scale : dict, optional
+        Contract name -> factor with ``SI = factor * FMU value``, for units the
+        model description does not define; otherwise units are read from it.
     """
 
     def __init__(
-        self, path, mapping: dict[str, str] | None = None, full_state: bool = False, instance_name: str = "plant"
+        self,
+        path,
+        mapping: dict[str, str] | None = None,
+        full_state: bool = False,
+        instance_name: str = "plant",
+        scale: dict[str, float] | None = None,
     ) -> None:
         from fmpy import extract, read_model_description
 
@@ -62,11 +70,16 @@ class FmuPlant:
         except Exception as exc:  # fmpy raises bare Exceptions for bad archives
             raise InputError(f"cannot read the model description of {self.path}: {exc}", key="plant.fmu") from None
         if self.md.coSimulation is None:
-            raise InputError(f"{self.path.name} has no Co-Simulation interface (Model Exchange only?)", key="plant.fmu")
-        if self.md.fmiVersion != "2.0":
+            kind = "it is Model Exchange only" if self.md.modelExchange is not None else "no interface at all"
             raise InputError(
-                f"{self.path.name}: FMI {self.md.fmiVersion} is not supported yet (need 2.0)", key="plant.fmu"
+                f"{self.path.name} has no Co-Simulation interface ({kind}); cosim steps Co-Simulation FMUs",
+                key="plant.fmu",
             )
+        if self.md.fmiVersion not in ("2.0", "3.0"):
+            raise InputError(
+                f"{self.path.name}: FMI {self.md.fmiVersion} is not supported (need 2.0 or 3.0)", key="plant.fmu"
+            )
+        self.v3 = self.md.fmiVersion == "3.0"
         self.mapping = {name: name for name in INPUT_NAMES + OUTPUT_NAMES}
         self.mapping.update(mapping or {})
         self.by_name = {v.name: v for v in self.md.modelVariables}
@@ -78,6 +91,9 @@ class FmuPlant:
                     f"the FMU has no variable {fmu_name!r} for contract {contract!r}", key=f"plant.variables.{contract}"
                 )
         self.out_names = tuple(c for c in OUTPUT_NAMES if self.mapping[c] in self.by_name)
+        self.units = {}  # contract name -> (factor to SI, how it was found)
+        for contract in INPUT_NAMES + self.out_names:
+            self.units[contract] = self._unit(contract, (scale or {}).get(contract))
         self.log_lines: list[str] = []
         self._unzipdir = tempfile.mkdtemp(prefix="scara-plant-")
         extract(str(self.path), self._unzipdir)
@@ -94,8 +110,22 @@ class FmuPlant:
         self._y_np = np.ctypeslib.as_array(self._y)
         self.outputs = np.zeros(len(OUTPUT_NAMES))  # contract order; NaN where absent
         self._out_index = np.array([OUTPUT_NAMES.index(c) for c in self.out_names])
+        self._f_in = [self.units[c][0] for c in INPUT_NAMES]
+        self._f_out = np.array([self.units[c][0] for c in self.out_names])
         if len(self.out_names) < len(OUTPUT_NAMES):
             self.outputs[:] = np.nan
+
+    def _unit(self, contract: str, declared: float | None) -> tuple[float, str]:
+        from .units import KIND_OF, UnitProblem, si_factor
+
+        if declared is not None:
+            return float(declared), f"plant.scale {declared:g}"
+        v = self.by_name[self.mapping[contract]]
+        unit = getattr(v, "unit", None) or (getattr(v.declaredType, "unit", None) if v.declaredType else None)
+        try:
+            return si_factor(unit, KIND_OF[contract], self.md.unitDefinitions)
+        except UnitProblem as exc:
+            raise InputError(f"{self.mapping[contract]}: {exc}", key=f"plant.scale.{contract}") from None
 
     # -- life cycle ------------------------------------------------------
     def _logger(self, env, instance, status, category, message) -> None:
@@ -106,6 +136,9 @@ class FmuPlant:
         except Exception:  # a logger must never raise into C
             pass
 
+    def _logger3(self, env, status, category, message) -> None:
+        self._logger(env, None, status, category, message)
+
     def instantiate(
         self, parameters: dict[str, float] | None = None, start: dict[str, float] | None = None, t0: float = 0.0
     ) -> None:
@@ -114,6 +147,24 @@ class FmuPlant:
         ``parameters`` are by the FMU's own names; ``start`` by contract
         names (initial state through the state outputs' start values).
         """
+        if self.v3:
+            self._instantiate3(t0)
+        else:
+            self._instantiate2(t0)
+        for name, value in (parameters or {}).items():
+            self._set_start(name, value, f"plant.parameters.{name}")
+        for contract, value in (start or {}).items():
+            if contract.startswith("__param__"):  # a parameter that sets the initial state
+                name = contract.removeprefix("__param__")
+                self._set_start(name, value, f"plant.initial ({name})")
+            else:
+                factor = self.units[contract][0] if contract in self.units else 1.0
+                self._set_start(self.mapping[contract], value / factor, f"initial state {contract}")
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+        self.time = t0
+        self.read()
+
+    def _instantiate2(self, t0: float) -> None:
         from fmpy.fmi2 import (
             FMU2Slave,
             fmi2CallbackAllocateMemoryTYPE,
@@ -140,43 +191,68 @@ class FmuPlant:
         try:
             fmu.instantiate(callbacks=self._callbacks)
         except Exception:
-            raise PlantError(self._with_log(f"{self.path.name}: instantiation failed")) from None
+            raise PlantError(
+                self._with_log(f"{self.path.name}: instantiation failed (GUID mismatch or a broken binary?)")
+            ) from None
         self._fmu = fmu
         self._c = fmu.component
-        dll = fmu.dll
-        self._set_real = dll.fmi2SetReal
-        self._get_real = dll.fmi2GetReal
-        self._do_step = dll.fmi2DoStep
+        self._set_real, self._get_real, self._do_step = fmu.dll.fmi2SetReal, fmu.dll.fmi2GetReal, fmu.dll.fmi2DoStep
         self._call("setupExperiment", lambda: fmu.setupExperiment(startTime=t0))
         self._call("enterInitializationMode", fmu.enterInitializationMode)
-        for name, value in (parameters or {}).items():
-            self._set_start(name, value, f"plant.parameters.{name}")
-        for contract, value in (start or {}).items():
-            if contract.startswith("__param__"):  # a parameter that sets the initial state
-                name = contract.removeprefix("__param__")
-                self._set_start(name, value, f"plant.initial ({name})")
-            else:
-                self._set_start(self.mapping[contract], value, f"initial state {contract}")
-        self._call("exitInitializationMode", fmu.exitInitializationMode)
-        self.time = t0
-        self.read()
+
+    def _instantiate3(self, t0: float) -> None:
+        from fmpy.fmi3 import FMU3Slave
+
+        fmu = FMU3Slave(
+            guid=self.md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=self.md.coSimulation.modelIdentifier,
+            instanceName=self._instance_name,
+        )
+        try:
+            fmu.instantiate(logMessage=self._logger3)
+        except Exception:
+            raise PlantError(
+                self._with_log(
+                    f"{self.path.name}: instantiation failed (instantiation token mismatch or a broken binary?)"
+                )
+            ) from None
+        self._fmu = fmu
+        self._c = fmu.component
+        self._set_real, self._get_real, self._do_step = (
+            fmu.dll.fmi3SetFloat64,
+            fmu.dll.fmi3GetFloat64,
+            fmu.dll.fmi3DoStep,
+        )
+        self._b1, self._b2, self._b3 = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
+        self._last = ctypes.c_double()
+        self._refs = (ctypes.byref(self._b1), ctypes.byref(self._b2), ctypes.byref(self._b3), ctypes.byref(self._last))
+        self._call("enterInitializationMode", lambda: fmu.enterInitializationMode(startTime=t0))
 
     def _set_start(self, name: str, value, key: str) -> None:
         v = self.by_name.get(name)
         if v is None:
             raise InputError(f"the FMU has no variable {name!r}", key=key)
         vr = [v.valueReference]
+        f = self._fmu
+        if v.type == "Enumeration" and isinstance(value, str):
+            items = {i.name: int(i.value) for i in v.declaredType.items} if v.declaredType else {}
+            if value not in items:
+                raise InputError(f"value {value!r} is not one of {sorted(items)}", key=key)
+            value = items[value]
+        if isinstance(value, str):
+            raise InputError(f"expected a number for a {v.type} variable, got {value!r}", key=key)
         if v.type in ("Real", "Float64", "Float32"):
-            self._call(f"set {name}", lambda: self._fmu.setReal(vr, [float(value)]))
-        elif v.type in ("Integer", "Enumeration", "Int32"):
-            if v.type == "Enumeration" and isinstance(value, str):
-                items = {i.name: i.value for i in v.declaredType.items} if v.declaredType else {}
-                if value not in items:
-                    raise InputError(f"value {value!r} is not one of {sorted(items)}", key=key)
-                value = items[value]
-            self._call(f"set {name}", lambda: self._fmu.setInteger(vr, [int(value)]))
+            setter = (f.setFloat64 if v.type == "Float64" else f.setFloat32) if self.v3 else f.setReal
+            self._call(f"set {name}", lambda: setter(vr, [float(value)]))
+        elif v.type in ("Integer", "Enumeration", "Int32", "Int64"):
+            if self.v3:
+                setter = f.setInt32 if v.type == "Int32" else f.setInt64
+            else:
+                setter = f.setInteger
+            self._call(f"set {name}", lambda: setter(vr, [int(value)]))
         elif v.type == "Boolean":
-            self._call(f"set {name}", lambda: self._fmu.setBoolean(vr, [bool(value)]))
+            self._call(f"set {name}", lambda: f.setBoolean(vr, [bool(value)]))
         else:
             raise InputError(f"variables of type {v.type} cannot be set", key=key)
 
@@ -212,24 +288,35 @@ class FmuPlant:
 
     # -- hot path --------------------------------------------------------
     def set_inputs(self, u1: float, u2: float) -> None:
-        self._u[0] = u1
-        self._u[1] = u2
-        status = self._set_real(self._c, self._vr_in, 2, self._u)
+        self._u[0] = u1 / self._f_in[0]
+        self._u[1] = u2 / self._f_in[1]
+        if self.v3:
+            status = self._set_real(self._c, self._vr_in, 2, self._u, 2)
+        else:
+            status = self._set_real(self._c, self._vr_in, 2, self._u)
         if status > 1:
-            raise PlantError(self._with_log(f"fmi2SetReal(u1={u1}, u2={u2}) returned {_STATUS[status]}"))
+            raise PlantError(self._with_log(f"setting u1={u1}, u2={u2} returned {_STATUS[min(status, 5)]}"))
 
     def do_step(self, t: float, h: float) -> None:
-        status = self._do_step(self._c, t, h, 1)
+        if self.v3:
+            status = self._do_step(self._c, t, h, True, *self._refs)
+        else:
+            status = self._do_step(self._c, t, h, 1)
         if status > 1:
-            raise PlantError(self._with_log(f"fmi2DoStep at t = {t:.6g} s returned {_STATUS[min(status, 5)]}"))
+            fn = "fmi3DoStep" if self.v3 else "fmi2DoStep"
+            raise PlantError(self._with_log(f"{fn} at t = {t:.6g} s returned {_STATUS[min(status, 5)]}"))
         self.time = t + h
 
     def read(self) -> np.ndarray:
         """Read the outputs into ``self.outputs`` (contract order, SI) and return it."""
-        status = self._get_real(self._c, self._vr_out, len(self._y), self._y)
+        n = len(self._y)
+        if self.v3:
+            status = self._get_real(self._c, self._vr_out, n, self._y, n)
+        else:
+            status = self._get_real(self._c, self._vr_out, n, self._y)
         if status > 1:
-            raise PlantError(self._with_log(f"fmi2GetReal returned {_STATUS[status]}"))
-        self.outputs[self._out_index] = self._y_np
+            raise PlantError(self._with_log(f"getting the outputs returned {_STATUS[min(status, 5)]}"))
+        self.outputs[self._out_index] = self._y_np * self._f_out
         if not np.all(np.isfinite(self._y_np)):
             raise PlantError(self._with_log(f"non-finite plant output at t = {self.time:.6g} s"))
         return self.outputs
@@ -237,7 +324,8 @@ class FmuPlant:
     # -- conveniences (not for the hot path) -------------------------------
     def get(self, names: list[str]) -> list[float]:
         """Values of FMU variables by their own names."""
-        return self._fmu.getReal([self.by_name[n].valueReference for n in names])
+        vrs = [self.by_name[n].valueReference for n in names]
+        return self._fmu.getFloat64(vrs) if self.v3 else self._fmu.getReal(vrs)
 
     def get_state(self):
         """Opaque FMU state (``fmi2GetFMUstate``)."""

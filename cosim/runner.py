@@ -15,7 +15,7 @@ from controller.reference import Pose, ReferenceTable, Trajectory, build_referen
 
 from .errors import InputError
 from .master import Recording, simulate
-from .plant import OUTPUT_NAMES, FmuPlant
+from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant
 from .scenario import Scenario
 from .sensors import Encoder
 
@@ -59,12 +59,13 @@ def make_trajectory(scn: Scenario, params: ScaraParams, file: str = "<scenario>"
 
 def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path:
     """The FMU file: the built-in one (built on demand) or a path relative to the scenario."""
-    if scn.plant.fmu == "builtin":
-        from fmu_plant.build import BuildError, builtin_fmu
+    if scn.plant.fmu == "builtin" or scn.plant.fmu.startswith("builtin:"):
+        from fmu_plant.build import BuildError, build_fmu
 
+        variant = scn.plant.fmu.partition(":")[2] or "builtin"
         try:
-            return builtin_fmu(fmi=scn.plant.fmi)
-        except BuildError as exc:
+            return build_fmu(fmi=scn.plant.fmi, variant=variant)
+        except (BuildError, ValueError) as exc:
             raise InputError(str(exc).splitlines()[0], file=file, key="plant.fmu") from None
     path = Path(scn.plant.fmu)
     if not path.is_absolute():
@@ -105,7 +106,15 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     ref_plant = build_reference(traj, params, scn.plant.step, n_plant)
     ref_ctrl = ref_plant.every(ratio)
     full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
-    plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state)
+    for contract in list(scn.plant.variables) + list(scn.plant.scale):
+        if contract not in INPUT_NAMES + OUTPUT_NAMES:
+            key = "plant.variables" if contract in scn.plant.variables else "plant.scale"
+            raise InputError(
+                f"expected a contract name ({', '.join(INPUT_NAMES + OUTPUT_NAMES)})",
+                file=file,
+                key=f"{key}.{contract}",
+            )
+    plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
         plant.instantiate(parameters=scn.plant.parameters, start=start)

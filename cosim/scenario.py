@@ -37,7 +37,8 @@ class _Strict(BaseModel):
 
 
 class PlantCfg(_Strict):
-    fmu: str = "builtin"
+    fmu: str = "builtin"  # builtin, builtin:<variant> (vendor-demo, fault-demo), or a path
+    scale: dict[str, PosFloat] = {}  # contract name -> SI per FMU unit, for units the FMU does not define
     fmi: Literal[2, 3] = 2
     step: PosFloat = 2.0e-4
     parameters: dict[str, float | int | str] = {}

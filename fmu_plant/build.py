@@ -31,8 +31,11 @@ C_SOURCES = {
 }
 GLUE = {
     2: {"fmi2Functions.c": HERE / "fmi2" / "fmi2Functions.c"},
-    3: {"fmi3Functions.c": HERE / "fmi3" / "fmi3Functions.c", "fmi3Unsupported.c": HERE / "fmi3" / "fmi3Unsupported.c",
-        "fmi3Glue.h": HERE / "fmi3" / "fmi3Glue.h"},
+    3: {
+        "fmi3Functions.c": HERE / "fmi3" / "fmi3Functions.c",
+        "fmi3Unsupported.c": HERE / "fmi3" / "fmi3Unsupported.c",
+        "fmi3Glue.h": HERE / "fmi3" / "fmi3Glue.h",
+    },
 }
 C_FLAGS = "-Werror -fvisibility=hidden"
 # libm explicitly: the importer process may not have it loaded already.

@@ -254,7 +254,9 @@ def model_description_fmi3(vs: list[Variable], guid: str, model_identifier: str 
 
 
 def build_description_fmi3(model_identifier: str = "SCARA") -> str:
-    files = "\n".join(f'      <SourceFile name="{f}"/>' for f in SOURCE_FILES + ("fmi3Functions.c", "fmi3Unsupported.c"))
+    files = "\n".join(
+        f'      <SourceFile name="{f}"/>' for f in SOURCE_FILES + ("fmi3Functions.c", "fmi3Unsupported.c")
+    )
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiBuildDescription fmiVersion="3.0">
   <BuildConfiguration modelIdentifier="{model_identifier}">

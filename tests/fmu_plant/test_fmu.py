@@ -186,7 +186,7 @@ def test_inexact_substep_ratio_tolerated(fmu_path):
 
 def test_non_finite_input_and_late_parameter_are_errors(fmu_path):
     p = make(fmu_path)
-    with pytest.raises(PlantError, match="fmi2SetReal"):
+    with pytest.raises(PlantError, match="setting u1=nan"):
         p.set_inputs(float("nan"), 0.0)
     assert any("non-finite" in line for line in p.log_lines)
     with pytest.raises(FMICallException):
