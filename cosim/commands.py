@@ -126,6 +126,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return EXIT_SPEC_FAILED if regressed else EXIT_OK
 
 
+def _cmd_check_fmu(args: argparse.Namespace) -> int:
+    from .preflight import format_checks, preflight
+    from .scenario import load_scenario
+
+    scn = None
+    if args.scenario:
+        scn, _ = load_scenario(args.scenario)
+    if not Path(args.fmu).is_file():
+        raise InputError("FMU file not found", file=args.fmu)
+    checks = preflight(args.fmu, scn, smoke=not args.no_smoke)
+    print(format_checks(checks))
+    return 2 if any(c.status == "FAIL" for c in checks) else 0
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the co-simulation sub-commands to the ``cosim`` parser."""
     r = sub.add_parser(
@@ -172,6 +186,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--rtol", type=float, default=0.05, help="relative tolerance (default 0.05)")
     c.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance, SI units (default 1e-9)")
     c.set_defaults(func=_cmd_compare)
+
+    k = sub.add_parser("check-fmu", help="pre-flight checks of an FMU against the plant contract; exit 0 or 2")
+    k.add_argument("fmu", metavar="FMU")
+    k.add_argument("--scenario", metavar="FILE", help="check with this scenario's mapping, step and parameters")
+    k.add_argument("--no-smoke", action="store_true", help="skip the short smoke run")
+    k.set_defaults(func=_cmd_check_fmu)
 
     p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
     p.add_argument("dirs", nargs="+", metavar="DIR")

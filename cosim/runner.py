@@ -15,7 +15,7 @@ from controller.reference import Pose, ReferenceTable, Trajectory, build_referen
 
 from .errors import InputError
 from .master import Recording, simulate
-from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant
+from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
 from .scenario import Scenario
 from .sensors import Encoder
 
@@ -114,10 +114,14 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
                 file=file,
                 key=f"{key}.{contract}",
             )
+    _preflight(fmu_path, scn, file)
     plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
-        plant.instantiate(parameters=scn.plant.parameters, start=start)
+        try:
+            plant.instantiate(parameters=scn.plant.parameters, start=start)
+        except PlantError as exc:  # before the run starts: the FMU is bad input
+            raise InputError(str(exc), file=file, key="plant.fmu") from None
         controller = make_controller(scn, ref_ctrl, params, file)
     except BaseException:
         plant.terminate()
@@ -127,6 +131,31 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     return RunContext(
         scn, file, fmu_path, params, ref_plant, ref_ctrl, plant, controller, encoder, time.perf_counter() - t0, sha
     )
+
+
+_CHECKED: dict[tuple, list] = {}
+
+
+def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
+    """The structural pre-flight checks (no validation, no smoke run); the first failure refuses the run."""
+    from .preflight import preflight
+
+    key = (
+        str(fmu_path),
+        fmu_path.stat().st_mtime_ns,
+        repr(scn.plant),
+        scn.controller.kind,
+        scn.controller.estimator.kind if scn.controller.estimator else None,
+    )
+    if key not in _CHECKED:  # sweeps run many scenarios on one FMU: check it once per process
+        _CHECKED[key] = preflight(fmu_path, scn, smoke=False, validate=False)
+    for c in _CHECKED[key]:
+        if c.status == "FAIL":
+            raise InputError(
+                f"pre-flight check '{c.name}' failed: {c.detail} (run cosim check-fmu for all checks)",
+                file=file,
+                key="plant.fmu",
+            )
 
 
 def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) -> dict[str, float]:

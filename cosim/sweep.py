@@ -336,7 +336,9 @@ def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | Non
         return
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # an FMU that allows one instance per process gets a fresh worker process for every run
+    fresh = any(_once_per_process(r) for r in todo)
+    with ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1 if fresh else None) as pool:
         futures = {pool.submit(run_one, r.data, r.base_dir, str(out / r.hash[:16])): r for r in todo}
         for fut in as_completed(futures):
             run = futures[fut]
@@ -345,6 +347,20 @@ def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | Non
             except Exception as exc:  # the worker process itself died
                 summary = {"status": "error", "passed": False, "error": f"worker failed: {exc}"}
             yield run, summary
+
+
+def _once_per_process(run: SweepRun) -> bool:
+    fmu = run.data["plant"]["fmu"]
+    if fmu == "builtin" or fmu.startswith("builtin:"):
+        return False
+    path = Path(fmu) if Path(fmu).is_absolute() else Path(run.base_dir) / fmu
+    try:
+        from fmpy import read_model_description
+
+        cs = read_model_description(str(path), validate=False).coSimulation
+        return bool(cs is not None and getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False))
+    except Exception:
+        return False  # the run itself reports the broken FMU
 
 
 def _bar(enabled: bool, total: int, initial: int):

@@ -233,7 +233,9 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
     (void)s; (void)value;
     return unsupported(c, "fmi2GetBooleanStatus");
 }
+#ifndef SCARA_OMIT_EXPORT
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
     (void)s; (void)value;
     return unsupported(c, "fmi2GetStringStatus");
 }
+#endif
