@@ -136,6 +136,26 @@ def box_qp(H, g, lb, ub, z, work_idx, work_L, work_v, max_iter=200):
 
 
 @njit(cache=True)
+def gather(H, f, const, zfix, idx_a, na, idx_f, nfx, Ha, ga):
+    """Fill ``Ha``, ``ga`` for the free inputs ``idx_a`` with ``idx_f`` fixed at ``zfix``; return the constant."""
+    c = const
+    for a in range(nfx):
+        i = idx_f[a]
+        c += 2.0 * f[i] * zfix[i]
+        for b in range(nfx):
+            c += zfix[i] * H[i, idx_f[b]] * zfix[idx_f[b]]
+    for a in range(na):
+        i = idx_a[a]
+        s = f[i]
+        for b in range(nfx):
+            s += H[i, idx_f[b]] * zfix[idx_f[b]]
+        ga[a] = s
+        for b in range(na):
+            Ha[a, b] = H[i, idx_a[b]]
+    return c
+
+
+@njit(cache=True)
 def reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f):
     """Reduced problem of one sequence: active inputs free, the others fixed at ``zfix``.
 
@@ -159,20 +179,7 @@ def reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f):
             idx_f[nfx] = 2 * i
             na += 1
             nfx += 1
-    c = const
-    for a in range(nfx):
-        i = idx_f[a]
-        c += 2.0 * f[i] * zfix[i]
-        for b in range(nfx):
-            c += zfix[i] * H[i, idx_f[b]] * zfix[idx_f[b]]
-    for a in range(na):
-        i = idx_a[a]
-        s = f[i]
-        for b in range(nfx):
-            s += H[i, idx_f[b]] * zfix[idx_f[b]]
-        ga[a] = s
-        for b in range(na):
-            Ha[a, b] = H[i, idx_a[b]]
+    c = gather(H, f, const, zfix, idx_a, na, idx_f, nfx, Ha, ga)
     return na, c
 
 

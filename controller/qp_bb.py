@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .qp import TIE_ABS, _chol_solve, box_qp
+from .qp import TIE_ABS, _chol_solve, box_qp, gather
 
 __all__ = ["solve_full_bb"]
 
@@ -39,20 +39,8 @@ def _node(H, f, const, zfix, N, code, depth, Ha, ga, ia, ifx, L, widx, wv, za):
             ia[na] = 2 * i
             ia[na + 1] = 2 * i + 1
             na += 2
-    c = const
-    for a in range(nf):
-        i = ifx[a]
-        c += 2.0 * f[i] * zfix[i]
-        for b in range(nf):
-            c += zfix[i] * H[i, ifx[b]] * zfix[ifx[b]]
+    c = gather(H, f, const, zfix, ia, na, ifx, nf, Ha, ga)
     for a in range(na):
-        i = ia[a]
-        s = f[i]
-        for b in range(nf):
-            s += H[i, ifx[b]] * zfix[ifx[b]]
-        ga[a] = s
-        for b in range(na):
-            Ha[a, b] = H[i, ia[b]]
         widx[a] = a
         wv[a] = -ga[a]
     if not _chol_solve(Ha, widx, na, wv, za, L):

@@ -217,3 +217,48 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
     update_outputs(d);
     return ST_OK;
 }
+
+Status instance_save_state(ScaraInstance *inst, void **state) {
+    if (!state) return ST_ERROR;
+    if (!*state) {
+        *state = malloc(sizeof(ScaraData));
+        if (!*state) return ST_ERROR;
+    }
+    memcpy(*state, &inst->d, sizeof(ScaraData));
+    return ST_OK;
+}
+
+Status instance_restore_state(ScaraInstance *inst, const void *state) {
+    if (!state) return ST_ERROR;
+    memcpy(&inst->d, state, sizeof(ScaraData));
+    return ST_OK;
+}
+
+void instance_free_state(void **state) {
+    if (state && *state) {
+        free(*state);
+        *state = NULL;
+    }
+}
+
+size_t instance_state_size(void) { return sizeof(ScaraData); }
+
+Status instance_serialize_state(const void *state, unsigned char *bytes, size_t size) {
+    if (!state || size < sizeof(ScaraData)) return ST_ERROR;
+    memcpy(bytes, state, sizeof(ScaraData));
+    return ST_OK;
+}
+
+Status instance_deserialize_state(ScaraInstance *inst, const unsigned char *bytes, size_t size, void **state) {
+    if (size != sizeof(ScaraData)) {
+        instance_log(inst, ST_ERROR, "deserialize FMU state: %lu bytes, expected %lu", (unsigned long)size,
+                     (unsigned long)sizeof(ScaraData));
+        return ST_ERROR;
+    }
+    if (!*state) {
+        *state = malloc(sizeof(ScaraData));
+        if (!*state) return ST_ERROR;
+    }
+    memcpy(*state, bytes, sizeof(ScaraData));
+    return ST_OK;
+}

@@ -58,4 +58,13 @@ Status instance_get_int(ScaraInstance *inst, const unsigned *vr, size_t n, int *
 
 Status instance_do_step(ScaraInstance *inst, double t, double h);
 
+/* FMU state: a copy of ScaraData, so a restore rewinds exactly. *state is
+ * allocated on first use and reused after; serialisation is a byte copy. */
+Status instance_save_state(ScaraInstance *inst, void **state);
+Status instance_restore_state(ScaraInstance *inst, const void *state);
+void instance_free_state(void **state);
+size_t instance_state_size(void);
+Status instance_serialize_state(const void *state, unsigned char *bytes, size_t size);
+Status instance_deserialize_state(ScaraInstance *inst, const unsigned char *bytes, size_t size, void **state);
+
 #endif

@@ -135,56 +135,34 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     return nvr == 0 ? fmi2OK : unsupported(c, "fmi2SetString (no String variables)");
 }
 
-/* FMU state: the plain ScaraData block, so get/set rewinds exactly. */
+/* FMU state: see instance_save_state (an exact copy of the instance data). */
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK_C();
-    if (!FMUstate) return fmi2Error;
-    if (!*FMUstate) {
-        *FMUstate = malloc(sizeof(ScaraData));
-        if (!*FMUstate) return fmi2Error;
-    }
-    memcpy(*FMUstate, &INST->d, sizeof(ScaraData));
-    return fmi2OK;
+    return (fmi2Status)instance_save_state(INST, FMUstate);
 }
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     CHECK_C();
-    if (!FMUstate) return fmi2Error;
-    memcpy(&INST->d, FMUstate, sizeof(ScaraData));
-    return fmi2OK;
+    return (fmi2Status)instance_restore_state(INST, FMUstate);
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
     CHECK_C();
-    if (FMUstate && *FMUstate) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
+    instance_free_state(FMUstate);
     return fmi2OK;
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     (void)FMUstate;
     CHECK_C();
-    *size = sizeof(ScaraData);
+    *size = instance_state_size();
     return fmi2OK;
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
     CHECK_C();
-    if (!FMUstate || size < sizeof(ScaraData)) return fmi2Error;
-    memcpy(serializedState, FMUstate, sizeof(ScaraData));
-    return fmi2OK;
+    return (fmi2Status)instance_serialize_state(FMUstate, (unsigned char *)serializedState, size);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
     CHECK_C();
-    if (size != sizeof(ScaraData)) {
-        instance_log(INST, ST_ERROR, "fmi2DeSerializeFMUstate: wrong size %lu", (unsigned long)size);
-        return fmi2Error;
-    }
-    if (!*FMUstate) {
-        *FMUstate = malloc(sizeof(ScaraData));
-        if (!*FMUstate) return fmi2Error;
-    }
-    memcpy(*FMUstate, serializedState, sizeof(ScaraData));
-    return fmi2OK;
+    return (fmi2Status)instance_deserialize_state(INST, (const unsigned char *)serializedState, size, FMUstate);
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,

@@ -185,56 +185,38 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     return (fmi3Status)st;
 }
 
+/* FMU state: see instance_save_state (an exact copy of the instance data). */
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK();
-    if (!FMUState) return fmi3Error;
-    if (!*FMUState) {
-        *FMUState = malloc(sizeof(ScaraData));
-        if (!*FMUState) return fmi3Error;
-    }
-    memcpy(*FMUState, &INST->d, sizeof(ScaraData));
-    return fmi3OK;
+    return (fmi3Status)instance_save_state(INST, FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     CHECK();
-    if (!FMUState) return fmi3Error;
-    memcpy(&INST->d, FMUState, sizeof(ScaraData));
-    return fmi3OK;
+    return (fmi3Status)instance_restore_state(INST, FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK();
-    if (FMUState && *FMUState) {
-        free(*FMUState);
-        *FMUState = NULL;
-    }
+    instance_free_state(FMUState);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     (void)FMUState;
     CHECK();
-    *size = sizeof(ScaraData);
+    *size = instance_state_size();
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
     CHECK();
-    if (!FMUState || size < sizeof(ScaraData)) return fmi3Error;
-    memcpy(serializedState, FMUState, sizeof(ScaraData));
-    return fmi3OK;
+    return (fmi3Status)instance_serialize_state(FMUState, (unsigned char *)serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
     CHECK();
-    if (size != sizeof(ScaraData)) return fmi3Error;
-    if (!*FMUState) {
-        *FMUState = malloc(sizeof(ScaraData));
-        if (!*FMUState) return fmi3Error;
-    }
-    memcpy(*FMUState, serializedState, sizeof(ScaraData));
-    return fmi3OK;
+    return (fmi3Status)instance_deserialize_state(INST, (const unsigned char *)serializedState, size, FMUState);
 }

@@ -147,8 +147,11 @@ def test_instances_do_not_interfere(fmu_path):
     b.terminate()
 
 
-def test_get_set_state_rewinds_exactly(fmu_path):
-    p = make(fmu_path)
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_get_set_state_rewinds_exactly(fmu_path, fmi):
+    from fmu_plant.build import build_fmu
+
+    p = make(fmu_path if fmi == 2 else build_fmu(fmi=3))
     run(p, lambda t: (0.8, -0.4), 100)
     s = p.get_state()
     first = run(p, lambda t: (0.3, 0.6), 200, t0=100 * DT)
