@@ -42,6 +42,7 @@ class UkfOptions:
     disturbance_std: float = 5.0e-4  # N m / sqrt(s): random walk of the disturbance torques
     process_std: float = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
     r_scale: float = 1.0  # measurement variance in units of q^2 / 12
+    arm_process_std: float | None = None  # rad/s^2 per sqrt(Hz) on the arms; None: process_std / n
     resolution_rad: float = 2 * math.pi / 4096
     n_sub: int = 5  # RK4 sub-steps per controller sample
 
@@ -69,7 +70,8 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
     T = Ts
     block = np.array([[T**3 / 3, T**2 / 2], [T**2 / 2, T]])
     for i in range(2):
-        for pos, vel, dens in ((i, 4 + i, opts.process_std / n[i]), (2 + i, 6 + i, opts.process_std)):
+        arm = opts.arm_process_std if opts.arm_process_std is not None else opts.process_std / n[i]
+        for pos, vel, dens in ((i, 4 + i, arm), (2 + i, 6 + i, opts.process_std)):
             Q[np.ix_([pos, vel], [pos, vel])] = dens**2 * block
     Q[8, 8] = Q[9, 9] = opts.disturbance_std**2 * T
     R = np.eye(2) * opts.r_scale * q**2 / 12.0

@@ -37,6 +37,10 @@ def run_file(
     return code, summary, out_dir
 
 
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.3e}"
+
+
 def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
     print(
         f"{summary['name']}: {summary['status']}, {'PASSED' if summary['passed'] else 'FAILED'}"
@@ -49,7 +53,7 @@ def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
         print(f"  {s['name']:<24} {value:>10} <= {s['limit']:.1e}  {verdict}", file=stream)
     m = summary["metrics"]
     print(
-        f"  mean |e_abs| {m['abs_error_mean_m']:.3e} m, sharing violations {m['sharing_violations']}, "
+        f"  mean |e_abs| {_num(m.get('abs_error_mean_m'))} m, sharing violations {m['sharing_violations']}, "
         f"switches {m['switches']}, fallbacks {m['solver_fallbacks']}",
         file=stream,
     )

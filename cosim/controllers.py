@@ -15,36 +15,15 @@ __all__ = ["make_controller"]
 def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str = "<scenario>"):
     c = scn.controller
     if c.kind == "lti":
-        cfg = c.lti
-        tuning = LtiTuning(
-            kp=tuple(cfg.kp),
-            integrator_hz=cfg.integrator_hz,
-            lead_zero_hz=cfg.lead_zero_hz,
-            lead_pole_hz=cfg.lead_pole_hz,
-            notch_hz=cfg.notch_hz,
-            notch_zeta_zero=cfg.notch_zeta_zero,
-            notch_zeta_pole=cfg.notch_zeta_pole,
-            lowpass_hz=cfg.lowpass_hz,
-            lowpass_zeta=cfg.lowpass_zeta,
-            gain_scale=cfg.gain_scale,
-        )
+        cfg = c.lti.model_dump()
+        tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"])})
         return LtiController(ref, tuning, sharing=c.sharing, u_limits=(params.u_m, params.u_M))
     from controller.mpc import FullStateEstimator, MpcController
     from controller.mpc_data import MpcOptions
 
-    m = c.mpc
     try:
-        opts = MpcOptions(
-            N=m.N,
-            Ns=m.Ns,
-            form=m.form,
-            backend=m.backend,
-            solver=m.solver,
-            Q=tuple(m.Q),
-            P=tuple(m.P),
-            R=tuple(m.R),
-            sharing=c.sharing,
-        )
+        m = c.mpc.model_dump()
+        opts = MpcOptions(**{**m, "Q": tuple(m["Q"]), "P": tuple(m["P"]), "R": tuple(m["R"])}, sharing=c.sharing)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1
@@ -60,16 +39,7 @@ def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str):
 
     u = scn.controller.estimator.ukf
     try:
-        opts = UkfOptions(
-            alpha=u.alpha,
-            beta=u.beta,
-            kappa=u.kappa,
-            impl=u.impl,
-            disturbance_std=u.disturbance_std,
-            process_std=u.process_std,
-            r_scale=u.r_scale,
-            resolution_rad=scn.sensors.resolution,
-        )
+        opts = UkfOptions(**u.model_dump(), resolution_rad=scn.sensors.resolution)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.estimator.ukf") from None
     return UkfEstimator(ref, params, opts)

@@ -203,6 +203,7 @@ def execute(ctx: RunContext, progress: bool = False) -> Recording:
             sharing=scn.controller.sharing,
             fatal_sharing_violation=scn.options.fatal_sharing_violation,
             command_delay=scn.controller.command_delay,
+            hold_on_overrun=scn.options.hold_on_overrun,
             progress=progress,
             label=scn.name,
         )

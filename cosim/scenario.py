@@ -137,6 +137,7 @@ class UkfCfg(_Strict):
     disturbance_std: PosFloat = 5.0e-4  # N m per sqrt(s): random walk of the disturbance torques
     process_std: PosFloat = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
     r_scale: PosFloat = 1.0  # measurement variance in units of q^2 / 12
+    arm_process_std: PosFloat | None = None  # on the arms (inertia mismatch); default process_std / n
 
 
 class EstimatorCfg(_Strict):

@@ -103,16 +103,22 @@ def test_bad_scenarios_exit_2_with_one_line(tmp_path, capsys, override, key):
     assert not (tmp_path / "summary.json").exists()
 
 
-def test_same_scenario_same_numbers(tmp_path):
+@pytest.mark.parametrize("name", ["lti_switched_12bit", "mpc_ukf_switched_12bit"])
+def test_same_scenario_same_numbers(tmp_path, name):
     dirs = []
     for k in range(2):
         d = tmp_path / f"r{k}"
-        assert main(
-            ["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--out", str(d), "--quiet", "--set", "duration=0.6"]
-        ) in (0, 1)
+        code = main(["run", str(SCENARIOS / f"{name}.yaml"), "--out", str(d), "--quiet", "--set", "duration=0.6"])
+        assert code in (0, 1)
         dirs.append(d)
     a, b = (pd.read_parquet(d / "timeseries.parquet") for d in dirs)
     pd.testing.assert_frame_equal(a, b, check_exact=True)
+    # estimates, costs and chosen sequences too, not only the plant (compute times excepted)
+    ca, cb = (
+        pd.read_parquet(d / "controller.parquet").drop(columns=["step_time_s", "solve_time_s"], errors="ignore")
+        for d in dirs
+    )
+    pd.testing.assert_frame_equal(ca, cb, check_exact=True)
 
 
 @pytest.fixture(scope="module")
@@ -165,3 +171,25 @@ def test_mpc_scenarios_pass_the_papers_specs(tmp_path, name):
     assert s["metrics"]["u_abs_max_v"] <= limit
     if name.endswith("tight"):
         assert s["metrics"]["u_abs_max_v"] == limit  # the bounds really were active
+
+
+def test_options_reach_the_master(tmp_path):
+    """Scenario options are wired through: a hold on overrun marks the run non-deterministic."""
+    out = tmp_path / "r"
+    assert main(
+        [
+            "run",
+            str(SCENARIOS / "lti_12bit.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            "--set",
+            "duration=0.2",
+            "--set",
+            "options.hold_on_overrun=true",
+            "--set",
+            "controller.command_delay=true",
+        ]
+    ) in (0, 1)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["deterministic"] is False and "overrun_holds" in s["timing"]
