@@ -269,7 +269,12 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None
         for name, png in figs.items():
             (figures_dir / f"{name}.png").write_bytes(png)
     if fmt == "md":
-        links = {k: str(figures_dir / f"{k}.png") for k in figs} if figures_dir else None
+        if figures_dir:
+            links = {k: str(figures_dir / f"{k}.png") for k in figs}
+        elif len(run_dirs) == 1:  # link the run's own figures
+            links = {p.stem: str(p) for p in sorted((Path(run_dirs[0]) / "figures").glob("*.png"))}
+        else:
+            links = None
         return markdown(summaries, links)
     return html_page(summaries, figs)
 

@@ -150,6 +150,7 @@ def test_report_command_md_and_html(switched_run, tmp_path, capsys):
     assert main(["report", str(out)]) == 0
     md = capsys.readouterr().out
     assert "| abs_error_retracted |" in md and "lti_switched_12bit" in md
+    assert f"![abs_error]({out}/figures/abs_error.png)" in md  # links to the figures, for a CI summary
     other = tmp_path / "copy"
     shutil.copytree(out, other)
     page = tmp_path / "cmp.html"
