@@ -90,17 +90,9 @@ class _Cascade:
     """Second-order sections in transposed direct form II, allocation-free per sample."""
 
     def __init__(self, sections):
-        self.b = np.zeros((len(sections), 3))
-        self.a = np.zeros((len(sections), 3))
-        for i, (bz, az) in enumerate(sections):
-            self.b[i, 3 - len(bz) :] = bz
-            self.a[i, 3 - len(az) :] = az
-            # sections of order 1 are padded in front: shift to (b0, b1, 0)
-            if len(bz) == 2:
-                self.b[i] = [bz[0], bz[1], 0.0]
-                self.a[i] = [az[0], az[1], 0.0]
-        self.bl = self.b.tolist()
-        self.al = self.a.tolist()
+        # every section as (b0, b1, b2), (1, a1, a2): first-order ones padded with a trailing zero
+        self.bl = [list(bz) + [0.0] * (3 - len(bz)) for bz, _ in sections]
+        self.al = [list(az) + [0.0] * (3 - len(az)) for _, az in sections]
         self.z = [[0.0, 0.0] for _ in sections]
 
     def reset(self) -> None:

@@ -112,6 +112,7 @@ class FmuPlant:
         self._out_index = np.array([OUTPUT_NAMES.index(c) for c in self.out_names])
         self._f_in = [self.units[c][0] for c in INPUT_NAMES]
         self._f_out = np.array([self.units[c][0] for c in self.out_names])
+        self._y_si = np.empty(len(self.out_names))  # scratch: no allocation per step
         if len(self.out_names) < len(OUTPUT_NAMES):
             self.outputs[:] = np.nan
 
@@ -316,8 +317,9 @@ class FmuPlant:
             status = self._get_real(self._c, self._vr_out, n, self._y)
         if status > 1:
             raise PlantError(self._with_log(f"getting the outputs returned {_STATUS[min(status, 5)]}"))
-        self.outputs[self._out_index] = self._y_np * self._f_out
-        if not np.all(np.isfinite(self._y_np)):
+        np.multiply(self._y_np, self._f_out, out=self._y_si)
+        self.outputs[self._out_index] = self._y_si
+        if not np.isfinite(self._y_si).all():
             raise PlantError(self._with_log(f"non-finite plant output at t = {self.time:.6g} s"))
         return self.outputs
 

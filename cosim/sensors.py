@@ -26,7 +26,6 @@ class Encoder:
             raise ValueError(f"resolution_rad must be > 0, got {resolution_rad}")
         self.q = float(resolution_rad)
         self.z = float(zero_offset_rad)
-        self._out = np.zeros(2)
 
     @classmethod
     def from_bits(cls, bits: int, zero_offset_rad: float = 0.0) -> Encoder:
