@@ -209,13 +209,25 @@ def _vendor_demo() -> list[Variable]:
     return out
 
 
-VARIANTS = {"builtin": _builtin, "vendor-demo": _vendor_demo, "fault-demo": _builtin, "missing-export": _builtin}
+VARIANTS = {
+    "builtin": _builtin,
+    "vendor-demo": _vendor_demo,
+    "fault-demo": _builtin,
+    "discard-demo": _builtin,
+    "fatal-demo": _builtin,
+    "missing-export": _builtin,
+}
 
 # Compile-time defines per variant, written into the generated header.
 # fault-demo stands for a vendor FMU that fails mid-run: doStep returns an
-# error once the time passes 0.5 s. missing-export lacks fmi2GetStringStatus,
+# error once the time passes 0.5 s (discard-demo: Discard, fatal-demo: Fatal). missing-export lacks fmi2GetStringStatus,
 # as a careless vendor build might (it validates, and fails at load time).
-VARIANT_DEFINES = {"fault-demo": {"SCARA_FAULT_TIME": "0.5"}, "missing-export": {"SCARA_OMIT_EXPORT": "1"}}
+VARIANT_DEFINES = {
+    "fault-demo": {"SCARA_FAULT_TIME": "0.5"},
+    "discard-demo": {"SCARA_FAULT_TIME": "0.5", "SCARA_FAULT_STATUS": "ST_DISCARD"},
+    "fatal-demo": {"SCARA_FAULT_TIME": "0.5", "SCARA_FAULT_STATUS": "ST_FATAL"},
+    "missing-export": {"SCARA_OMIT_EXPORT": "1"},
+}
 
 
 def variables(variant: str = "builtin") -> list[Variable]:

@@ -195,10 +195,13 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
         return ST_ERROR;
     }
 #ifdef SCARA_FAULT_TIME
+#ifndef SCARA_FAULT_STATUS
+#define SCARA_FAULT_STATUS ST_ERROR
+#endif
     if (t + h > SCARA_FAULT_TIME + 1e-12) {
-        instance_log(inst, ST_ERROR, "doStep: injected fault at t = %g s (fault-demo variant)", t);
-        d->mode = MODE_FAILED;
-        return ST_ERROR;
+        instance_log(inst, SCARA_FAULT_STATUS, "doStep: injected fault at t = %g s (fault test variant)", t);
+        if (SCARA_FAULT_STATUS != ST_DISCARD) d->mode = MODE_FAILED;
+        return SCARA_FAULT_STATUS;
     }
 #endif
     n_sub = scara_substeps(&d->p, h);

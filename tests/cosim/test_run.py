@@ -121,24 +121,24 @@ def test_same_scenario_same_numbers(tmp_path, name):
     pd.testing.assert_frame_equal(ca, cb, check_exact=True)
 
 
-@pytest.fixture(scope="module")
-def fault_fmu(tmp_path_factory):
+@pytest.mark.parametrize(
+    "variant, status", [("fault-demo", "Error"), ("discard-demo", "Discard"), ("fatal-demo", "Fatal")]
+)
+def test_fmu_failing_mid_run_exits_3_and_keeps_the_data(tmp_path, capsys, variant, status):
     from fmu_plant.build import build_fmu
 
-    return build_fmu(out=tmp_path_factory.mktemp("fmu") / "fault.fmu", variant="fault-demo")
-
-
-def test_fmu_failing_mid_run_exits_3_and_keeps_the_data(tmp_path, fault_fmu, capsys):
+    fault_fmu = build_fmu(out=tmp_path / f"{variant}.fmu", variant=variant)
     out = tmp_path / "r"
     code = main(
         ["run", str(SCENARIOS / "lti_12bit.yaml"), "--out", str(out), "--quiet", "--set", f"plant.fmu={fault_fmu}"]
     )
     assert code == 3
-    assert "injected fault" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "injected fault" in err and f"returned {status}" in err
     ts = pd.read_parquet(out / "timeseries.parquet")
     assert len(ts) == 2501 and ts["t"].iloc[-1] == pytest.approx(0.5)
     s = json.loads((out / "summary.json").read_text())
-    assert s["status"] == "aborted" and not s["passed"] and "fmi2DoStep at t = 0.5 s" in s["error"]
+    assert s["status"] == "aborted" and not s["passed"] and f"fmi2DoStep at t = 0.5 s returned {status}" in s["error"]
     assert any("injected fault" in line for line in s["plant_log"])
     assert [x["skipped"] for x in s["specs"]] == [False, True, True]
     for f in FILES:

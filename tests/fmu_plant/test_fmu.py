@@ -213,3 +213,14 @@ def test_invalid_parameter_refused_at_initialisation(fmu_path):
     with pytest.raises(PlantError, match="invalid parameters: Jm1"):
         p.instantiate(parameters={"Jm1": -1.0})
     p.terminate()
+
+
+def test_a_misbehaving_log_message_cannot_break_the_run(fmu_path):
+    """Invalid UTF-8, NULL messages and odd status codes from an FMU's logger are contained."""
+    p = make(fmu_path)
+    p._logger(None, b"x", 3, b"cat", b"\xff\xfe not utf-8")
+    p._logger(None, None, 99, None, None)
+    p._logger3(None, 1, b"cat", b"fine")
+    p.do_step(0.0, DT)  # still stepping
+    assert p.log_lines[0].startswith("[Error]") and p.log_lines[1].startswith("[99]")
+    p.terminate()
