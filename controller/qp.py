@@ -136,6 +136,23 @@ def box_qp(H, g, lb, ub, z, work_idx, work_L, work_v, max_iter=200):
 
 
 @njit(cache=True)
+def workspace(n):
+    """Scratch arrays of the kernels: Ha, ga, free and fixed indices, Cholesky factor, solver work, z, bounds."""
+    return (
+        np.empty((n, n)),
+        np.empty(n),
+        np.empty(n, np.int64),
+        np.empty(n, np.int64),
+        np.empty((n, n)),
+        np.empty(n, np.int64),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+        np.empty(n),
+    )
+
+
+@njit(cache=True)
 def gather(H, f, const, zfix, idx_a, na, idx_f, nfx, Ha, ga):
     """Fill ``Ha``, ``ga`` for the free inputs ``idx_a`` with ``idx_f`` fixed at ``zfix``; return the constant."""
     c = const
@@ -198,16 +215,7 @@ def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out):
     """
     n_seq, N = seqs.shape
     n = H.shape[0]
-    Ha = np.empty((n, n))
-    ga = np.empty(n)
-    idx_a = np.empty(n, np.int64)
-    idx_f = np.empty(n, np.int64)
-    L = np.empty((n, n))
-    work_idx = np.empty(n, np.int64)
-    work_v = np.empty(n)
-    za = np.empty(n)
-    lba = np.empty(n)
-    uba = np.empty(n)
+    Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba = workspace(n)
     lower = np.empty(n_seq)
     # pass 1: unconstrained optimum of each candidate = a lower bound on its cost
     for s in range(n_seq):

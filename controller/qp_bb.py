@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .qp import TIE_ABS, _chol_solve, box_qp, gather
+from .qp import TIE_ABS, _chol_solve, box_qp, gather, workspace
 
 __all__ = ["solve_full_bb"]
 
@@ -81,16 +81,7 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
     significant bit; its row in ``switching_set(N, N)`` is ``2^N - 1 - code``.
     """
     n = 2 * N
-    Ha = np.empty((n, n))
-    ga = np.empty(n)
-    ia = np.empty(n, np.int64)
-    ifx = np.empty(n, np.int64)
-    L = np.empty((n, n))
-    widx = np.empty(n, np.int64)
-    wv = np.empty(n)
-    za = np.empty(n)
-    lba = np.empty(n)
-    uba = np.empty(n)
+    Ha, ga, ia, ifx, L, widx, wv, za, lba, uba = workspace(n)
     z_try = np.empty(n)
     best = np.inf
     best_code = -1
