@@ -18,6 +18,7 @@ def run_file(
     out: str | Path | None = None,
     junit: str | Path | None = None,
     progress: bool = False,
+    overlay: str | Path | None = None,
 ) -> tuple[int, dict, Path]:
     """Validate, run and write one scenario. Returns ``(exit_code, summary, out_dir)``."""
     from .results import write_results
@@ -25,7 +26,7 @@ def run_file(
     from .scenario import load_scenario
 
     wall = time.perf_counter()
-    scn, base = load_scenario(path, overrides)
+    scn, base = load_scenario(path, overrides, overlay)
     out_dir = Path(out) if out else Path("results") / scn.name
     ctx = prepare(scn, base, str(path))
     rec = execute(ctx, progress=progress)
@@ -63,7 +64,9 @@ def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    code, summary, out_dir = run_file(args.scenario, args.set, args.out, args.junit, progress=not args.quiet)
+    code, summary, out_dir = run_file(
+        args.scenario, args.set, args.out, args.junit, progress=not args.quiet, overlay=args.overlay
+    )
     if not args.quiet or code == EXIT_ABORTED:
         _print_verdict(summary, out_dir, sys.stdout if code != EXIT_ABORTED else sys.stderr)
     return code
@@ -104,6 +107,30 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     for _, row in table[table["status"] != "completed"].iterrows():
         print(f"  run {row['run']}: {row['status']}: {row['error']}", file=sys.stderr)
+    return code
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    import time
+
+    from .tune import run_tune
+
+    t0 = time.perf_counter()
+    code, out = run_tune(
+        args.tune,
+        trials=args.trials,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        out=args.out,
+        storage=args.storage,
+        progress=not args.quiet,
+    )
+    verdict = {EXIT_OK: "best trial passes", EXIT_SPEC_FAILED: "no trial passes", EXIT_ABORTED: "every trial failed"}
+    best = out / "best.yaml"
+    print(
+        f"tune {Path(args.tune).stem}: {verdict.get(code, code)} ({time.perf_counter() - t0:.1f} s); "
+        f"report {out / 'report.md'}" + (f", best {best}" if best.is_file() else "")
+    )
     return code
 
 
@@ -161,6 +188,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="KEY=VALUE",
         help="override a scenario key, e.g. --set controller.mpc.Ns=5 (repeatable)",
     )
+    r.add_argument(
+        "--overlay",
+        metavar="FILE",
+        help="a YAML file of dotted-key overrides (e.g. a tuning's best.yaml), applied before every --set",
+    )
     r.add_argument("--junit", metavar="FILE", help="also write a JUnit XML file (one test case per spec)")
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary on success")
     r.set_defaults(func=_cmd_run)
@@ -177,6 +209,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
+
+    t = sub.add_parser(
+        "tune",
+        help="tune controller parameters against the specs over an evaluation set (Optuna), resumable",
+        description="Exit 0: the best trial passes every evaluated spec on every run; 1: no trial passes; "
+        "2: bad input; 3: every trial failed. Re-running the same command resumes the study.",
+    )
+    t.add_argument("tune", help="tune YAML file")
+    t.add_argument("--trials", type=int, default=20, help="finished trials the study should have (default 20)")
+    t.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
+    t.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
+    t.add_argument("--out", metavar="DIR", help="default results/tune/<file name>/")
+    t.add_argument("--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<out>/study.db)")
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    t.set_defaults(func=_cmd_tune)
 
     b = sub.add_parser("bench", help="per-step timings: MPC (Ns=3, full set), CVXPY reference, UKF, plant, loop")
     b.add_argument("--json", metavar="FILE", help="also write every figure as one JSON object")

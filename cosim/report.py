@@ -192,9 +192,14 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None) 
 
 def html_page(summaries: list[dict], figs: dict[str, bytes]) -> str:
     """A self-contained HTML page (figures embedded)."""
+    title = summaries[0]["name"] if len(summaries) == 1 else "comparison"
+    return markdown_to_html(markdown(summaries), figs, title)
+
+
+def markdown_to_html(md: str, figs: dict[str, bytes], title: str) -> str:
+    """The project's Markdown reports (headings, paragraphs, tables) as one self-contained page."""
     import re
 
-    md = markdown(summaries)
     body = []
     in_table = False
     for line in md.splitlines():
@@ -214,8 +219,12 @@ def html_page(summaries: list[dict], figs: dict[str, bytes]) -> str:
         if in_table:
             body.append("</table>")
             in_table = False
-        if line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        heading = re.match(r"^(#{1,3}) (.*)", line)
+        if heading:
+            level = len(heading.group(1))
+            body.append(f"<h{level}>{html.escape(heading.group(2))}</h{level}>")
+        elif line.startswith("!["):
+            continue  # figure links: the figures are embedded below
         elif line.strip():
             text = re.sub(r"[*][*](.*?)[*][*]", r"<b>\1</b>", html.escape(line))
             body.append(f"<p>{text}</p>")
@@ -224,14 +233,13 @@ def html_page(summaries: list[dict], figs: dict[str, bytes]) -> str:
     for name, png in figs.items():
         data = base64.b64encode(png).decode()
         body.append(f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{data}'/>")
-    title = html.escape(summaries[0]["name"] if len(summaries) == 1 else "comparison")
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;"
         "margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px}.PASS{background:#dfd}.FAIL{background:#fdd}"
         "img{max-width:100%}"
     )
     return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{title}</title><style>{style}</style>"
+        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{style}</style>"
         f"</head><body>{''.join(body)}</body></html>\n"
     )
 

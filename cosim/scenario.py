@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .errors import InputError
 
-__all__ = ["Scenario", "load_scenario", "parse_scenario", "apply_overrides", "scenario_hash"]
+__all__ = ["Scenario", "load_scenario", "load_overlay", "parse_scenario", "apply_overrides", "scenario_hash"]
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -326,18 +326,60 @@ def read_yaml(path: str | Path) -> Any:
 
 
 def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str = "--set") -> dict:
-    """Apply ``key.sub=value`` overrides (values parsed as YAML) to a copy of ``data``."""
+    """Apply ``key.sub=value`` overrides (values parsed as YAML) to a copy of ``data``.
+
+    A part that is a whole number indexes a list (``controller.mpc.R.0=1e-4``);
+    a list the data does not have yet is first taken from the schema's default.
+    """
     data = json.loads(json.dumps(data))
     items = overrides.items() if isinstance(overrides, dict) else [_split(o, file) for o in overrides]
     for key, value in items:
-        node = data
         parts = key.split(".")
-        for part in parts[:-1]:
-            if not isinstance(node.get(part, {}), dict):
-                raise InputError(f"cannot set inside a {type(node[part]).__name__}", file=file, key=key)
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
+        node: Any = data
+        for depth, part in enumerate(parts):
+            last = depth == len(parts) - 1
+            if isinstance(node, list):
+                if not part.isdigit() or int(part) >= len(node):
+                    raise InputError(
+                        f"expected a list index 0..{len(node) - 1} at {part!r} (got {value!r})", file=file, key=key
+                    )
+                part = int(part)
+            elif not isinstance(node, dict):
+                raise InputError(f"cannot set inside a {type(node).__name__}", file=file, key=key)
+            if last:
+                node[part] = value
+                break
+            child = node[part] if isinstance(node, list) else node.get(part)
+            if child is None and parts[depth + 1].isdigit():
+                child = _schema_default(parts[: depth + 1])
+                if child is None:
+                    raise InputError("cannot index: the schema has no default list here", file=file, key=key)
+                child = list(child)
+            elif child is None:
+                child = {}
+            node[part] = child
+            node = child
     return data
+
+
+def _schema_default(parts: list[str]) -> Any:
+    """The schema's default value at a dotted path (through optional sub-blocks), or None."""
+    import typing
+
+    model: Any = Scenario
+    for i, part in enumerate(parts):
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return None
+        if i == len(parts) - 1:
+            d = field.get_default(call_default_factory=True)
+            return list(d) if isinstance(d, tuple) else d
+        ann = field.annotation
+        subs = [a for a in typing.get_args(ann) or (ann,) if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not subs:
+            return None
+        model = subs[0]
+    return None
 
 
 def _split(item: str, file: str) -> tuple[str, Any]:
@@ -351,18 +393,58 @@ def _split(item: str, file: str) -> tuple[str, Any]:
         value = yaml.safe_load(raw) if raw.strip() else ""
     except yaml.YAMLError:
         value = raw
-    return key, value
+    return key, _number(value)
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> tuple[Scenario, Path]:
-    """Read, override and validate a scenario file. Returns the scenario and its folder."""
+def _number(value: Any) -> Any:
+    """YAML 1.1 reads ``1e-4`` (no dot) as a string; on the command line it means a number."""
+    if isinstance(value, str):
+        try:
+            return float(value) if value.strip().lower() not in ("nan", "inf", "-inf", "+inf") else value
+        except ValueError:
+            return value
+    return value
+
+
+def load_scenario(
+    path: str | Path, overrides: list[str] | None = None, overlay: str | Path | None = None
+) -> tuple[Scenario, Path]:
+    """Read, override and validate a scenario file. Returns the scenario and its folder.
+
+    ``overlay``: a YAML file of dotted-key overrides (such as a tuning's ``best.yaml``), applied
+    before ``overrides``.
+    """
     path = Path(path)
     data = read_yaml(path)
+    layers = []
+    if overlay is not None:
+        layers.append((load_overlay(overlay), str(overlay)))
     if overrides:
+        layers.append((overrides, "--set"))
+    for layer, source in layers:
         if not isinstance(data, dict):
             raise InputError("expected a mapping of keys at top level", file=str(path))
-        data = apply_overrides(data, overrides)
+        data = apply_overrides(data, layer, file=source)
     return parse_scenario(data, file=str(path)), path.resolve().parent
+
+
+def load_overlay(path: str | Path) -> dict[str, Any]:
+    """A file of ``dotted.key: value`` overrides; nested mappings are flattened to dotted keys."""
+    data = read_yaml(path)
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise InputError(f"expected a mapping of dotted keys to values, got {type(data).__name__}", file=str(path))
+
+    def flat(d: dict, prefix: str = "") -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in d.items():
+            if not isinstance(k, (str, int)) or not str(k) or any(not p for p in str(k).split(".")):
+                raise InputError(f"expected a dotted key such as controller.mpc.Ns, got {k!r}", file=str(path))
+            out.update(flat(v, f"{prefix}{k}.") if isinstance(v, dict) and v else {f"{prefix}{k}": v})
+        return out
+
+    return flat(data)
 
 
 def scenario_hash(resolved: dict) -> str:

@@ -149,38 +149,71 @@ def _default_of(key: str):
 def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
     """Every run of a sweep file, validated. Returns the runs and the sweep's own options."""
     path = Path(path)
-    file = str(path)
     spec = read_yaml(path)
     if not isinstance(spec, dict):
-        raise InputError("expected a mapping with base, grid, variants, montecarlo", file=file)
+        raise InputError("expected a mapping with base, grid, variants, montecarlo", file=str(path))
     unknown = set(spec) - _SWEEP_KEYS
     if unknown:
-        raise InputError(f"unknown key (expected {', '.join(sorted(_SWEEP_KEYS))})", file=file, key=sorted(unknown)[0])
+        raise InputError(
+            f"unknown key (expected {', '.join(sorted(_SWEEP_KEYS))})", file=str(path), key=sorted(unknown)[0]
+        )
+    return expand_spec(spec, path), {"pivot": spec.get("pivot"), "workers": spec.get("workers")}
+
+
+def expand_spec(
+    spec: dict, path: Path, last: dict[str, Any] | None = None, file: str | None = None, key_prefix: str = ""
+) -> list[SweepRun]:
+    """The runs of a sweep specification (``base``, ``set``, ``variants``, ``grid``, ``where``, ``montecarlo``).
+
+    ``last``: dotted overrides applied to every run after everything else (a tuning trial's parameters).
+    Relative ``base`` paths are relative to ``path``'s folder; errors name ``file`` (default ``path``)
+    and keys under ``key_prefix``.
+    """
+    file = file or str(path)
+    kp = key_prefix
+
     variants = spec.get("variants") or {"": {}}
     if not isinstance(variants, dict) or not all(isinstance(v, dict) or v is None for v in variants.values()):
-        raise InputError("expected NAME: {overrides} entries", file=file, key="variants")
+        raise InputError("expected NAME: {overrides} entries", file=file, key=f"{kp}variants")
     if "base" not in spec and not all((v or {}).get("base") for v in variants.values()):
-        raise InputError("required key is missing (or give every variant its own base)", file=file, key="base")
+        raise InputError("required key is missing (or give every variant its own base)", file=file, key=f"{kp}base")
+    if not isinstance(spec.get("set") or {}, dict):
+        raise InputError("expected a mapping of KEY: value overrides", file=file, key=f"{kp}set")
 
-    def load_base(name: str) -> tuple[dict, Path]:
+    def load_base(name) -> tuple[dict, Path]:
+        if not isinstance(name, str):
+            raise InputError(f"expected a scenario file name, got {name!r}", file=file, key=f"{kp}base")
         p = Path(name)
         if not p.is_absolute():
             p = path.resolve().parent / p
         data = read_yaml(p)
+        if not isinstance(data, dict):
+            raise InputError("expected a scenario (a mapping of keys)", file=str(p))
         return apply_overrides(data, _flatten(spec.get("set") or {}), file=file), p
 
     grid = spec.get("grid") or {}
     if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
-        raise InputError("expected KEY: [values...] entries", file=file, key="grid")
+        raise InputError("expected KEY: [values...] entries", file=file, key=f"{kp}grid")
     mc = spec.get("montecarlo")
     draws, seed, vary = 1, 0, {}
     if mc is not None:
-        draws, seed, vary = int(mc.get("draws", 1)), int(mc.get("seed", 0)), mc.get("vary") or {}
+        if not isinstance(mc, dict) or set(mc) - {"draws", "seed", "vary"}:
+            raise InputError("expected {draws: N, seed: S, vary: {...}}", file=file, key=f"{kp}montecarlo")
+        draws, seed, vary = mc.get("draws", 1), mc.get("seed", 0), mc.get("vary") or {}
+        for name, v in (("draws", draws), ("seed", seed)):
+            if not isinstance(v, int) or isinstance(v, bool) or v < (1 if name == "draws" else 0):
+                raise InputError(
+                    f"expected an integer >= {1 if name == 'draws' else 0}, got {v!r}",
+                    file=file,
+                    key=f"{kp}montecarlo.{name}",
+                )
+        if not isinstance(vary, dict):
+            raise InputError("expected KEY: {distribution} entries", file=file, key=f"{kp}montecarlo.vary")
     runs: list[SweepRun] = []
     keys = list(grid)
     for vname, vover in variants.items():
         vover = dict(vover or {})
-        base, base_path = load_base(vover.pop("base", None) or spec["base"])
+        base, base_path = load_base(vover.pop("base", None) or spec.get("base"))
         vdata = apply_overrides(base, _flatten(vover), file=file)
         for values in itertools.product(*(grid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
@@ -194,7 +227,7 @@ def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
                     drawn[key] = _draw(
                         dist, key, base_value if base_value is not None else _default_of(key), rng, drawn, file
                     )
-                data = apply_overrides(vdata, {**point, **drawn}, file=file)
+                data = apply_overrides(vdata, {**point, **drawn, **(last or {})}, file=file)
                 scn = parse_scenario(data, file=f"{file} (run {len(runs)}: {point | drawn})")
                 resolved = scn.resolved()
                 labels = {"variant": vname} if len(variants) > 1 or vname else {}
@@ -203,7 +236,7 @@ def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
                     labels["draw"] = d
                     labels.update(drawn)
                 runs.append(SweepRun(len(runs), labels, resolved, scenario_hash(resolved), str(base_path.parent)))
-    return runs, {"pivot": spec.get("pivot"), "workers": spec.get("workers")}
+    return runs
 
 
 def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
@@ -323,30 +356,17 @@ def run_sweep(
 
 def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None):
     """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
+    from .executor import Job, RunExecutor
+
     if not todo:
         return
-    if scheduler:
-        from .sweep_dask import execute_dask
-
-        yield from execute_dask(todo, out, scheduler)
-        return
-    if workers == 1:
-        for run in todo:
-            yield run, run_one(run.data, run.base_dir, str(out / run.hash[:16]))
-        return
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     # an FMU that allows one instance per process gets a fresh worker process for every run
     fresh = any(_once_per_process(r) for r in todo)
-    with ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1 if fresh else None) as pool:
-        futures = {pool.submit(run_one, r.data, r.base_dir, str(out / r.hash[:16])): r for r in todo}
-        for fut in as_completed(futures):
-            run = futures[fut]
-            try:
-                summary = fut.result()
-            except Exception as exc:  # the worker process itself died
-                summary = {"status": "error", "passed": False, "error": f"worker failed: {exc}"}
-            yield run, summary
+    by_key = {str(r.index): r for r in todo}
+    jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16])) for r in todo]
+    with RunExecutor(workers, scheduler, fresh_process=fresh) as ex:
+        for job, summary in ex.run(jobs):
+            yield by_key[job.key], summary
 
 
 def _once_per_process(run: SweepRun) -> bool:

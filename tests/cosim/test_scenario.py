@@ -95,3 +95,32 @@ def test_bad_yaml_and_missing_file(tmp_path):
     f.write_text("name: [unclosed\n")
     with pytest.raises(InputError, match="not valid YAML"):
         load_scenario(f)
+
+
+def test_set_indexes_lists_and_takes_the_schema_default_first():
+    mpc = apply_overrides(BASE, {"controller.kind": "mpc"})
+    s = parse_scenario(apply_overrides(mpc, ["controller.mpc.R.0=1e-4"]))
+    assert s.controller.mpc.R == (1e-4, 8.0e-5)  # the other element is the schema's default
+    s = parse_scenario(apply_overrides(BASE, ["controller.lti.kp.1=0.5"]))
+    assert s.controller.lti.kp == (1.26, 0.5)
+    with pytest.raises(InputError, match=r"controller.mpc.R.2: expected a list index 0..1"):
+        apply_overrides(mpc, ["controller.mpc.R.2=1"])
+    with pytest.raises(InputError, match="duration.x: cannot set inside a float"):
+        apply_overrides(BASE, ["duration.x=1"])
+
+
+def test_overlay_then_set(tmp_path):
+    scn = tmp_path / "s.yaml"
+    import yaml
+
+    scn.write_text(yaml.safe_dump(BASE))
+    ov = tmp_path / "best.yaml"
+    ov.write_text("controller.lti.integrator_hz: 4.0\nduration: 2.0\ncontroller: {lti: {notch_hz: 50.0}}\n")
+    s, _ = load_scenario(scn, ["duration=0.5"], overlay=ov)
+    assert s.duration == 0.5 and s.controller.lti.integrator_hz == 4.0 and s.controller.lti.notch_hz == 50.0
+    ov.write_text("controller.lti.integrator_hzz: 4.0\n")
+    with pytest.raises(InputError, match="controller.lti.integrator_hzz: unknown key"):
+        load_scenario(scn, overlay=ov)
+    ov.write_text("[1, 2]\n")
+    with pytest.raises(InputError, match="best.yaml: expected a mapping"):
+        load_scenario(scn, overlay=ov)

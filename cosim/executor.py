@@ -1,0 +1,136 @@
+"""Where runs execute: local worker processes or a Dask cluster, kept open across batches.
+
+A sweep submits its runs once; a tuning study submits a batch per round of
+trials, so the pool (or the Dask client) lives as long as the command and the
+workers' imports are paid once. Only the parent process talks to the results
+table or the study; workers only run scenarios (:func:`cosim.sweep.run_one`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+__all__ = ["Job", "RunExecutor"]
+
+
+@dataclass(frozen=True)
+class Job:
+    """One resolved scenario to run into ``run_dir``."""
+
+    key: str
+    data: dict
+    base_dir: str
+    run_dir: str
+
+
+class RunExecutor:
+    """Run jobs in parallel; yields ``(job, summary)`` as they finish.
+
+    Parameters
+    ----------
+    workers : int
+        Local worker processes (1: in this process).
+    scheduler : str, optional
+        A Dask scheduler address, or ``local:N`` for a ``LocalCluster``.
+    fresh_process : bool
+        Give every run a new worker process (FMUs that allow one instance per process).
+    """
+
+    def __init__(self, workers: int = 1, scheduler: str | None = None, fresh_process: bool = False) -> None:
+        self.workers = max(1, int(workers))
+        self.scheduler = scheduler
+        self.fresh_process = fresh_process
+        self._pool = None
+        self._dask = None
+
+    def __enter__(self) -> RunExecutor:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+        if self._dask is not None:
+            from .sweep_dask import close_client
+
+            close_client(*self._dask)
+            self._dask = None
+
+    def run(self, jobs: list[Job]) -> Iterator[tuple[Job, dict]]:
+        from .sweep import run_one
+
+        if not jobs:
+            return
+        if self.scheduler:
+            from .sweep_dask import execute_dask, open_client
+
+            if self._dask is None:
+                self._dask = open_client(self.scheduler)
+            yield from execute_dask(self._dask[0], jobs)
+            return
+        if self.workers == 1:
+            for job in jobs:
+                yield job, run_one(job.data, job.base_dir, job.run_dir)
+            return
+        yield from self._run_local(jobs)
+
+    def _new_pool(self, workers: int):
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1 if self.fresh_process else None)
+
+    def _run_local(self, jobs: list[Job]) -> Iterator[tuple[Job, dict]]:
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        from .sweep import run_one
+
+        if self._pool is None:
+            self._pool = self._new_pool(self.workers)
+        futures = {self._pool.submit(run_one, j.data, j.base_dir, j.run_dir): j for j in jobs}
+        broken: list[Job] = []
+        for fut in as_completed(futures):
+            job = futures[fut]
+            try:
+                yield job, fut.result()
+            except BrokenProcessPool:
+                broken.append(job)  # this run, or one beside it, killed its worker
+            except Exception as exc:
+                yield job, _failed(f"worker failed: {type(exc).__name__}: {exc}")
+        if broken:
+            # A dead worker breaks the whole pool and every run in it; which run killed it is
+            # unknown, so each affected run is retried alone in a pool of its own, and only
+            # a run that kills that one is recorded as failed.
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+            for job in broken:
+                solo = self._new_pool(1)
+                try:
+                    yield job, solo.submit(run_one, job.data, job.base_dir, job.run_dir).result()
+                except BrokenProcessPool:
+                    yield job, _failed(_death_message(job))
+                finally:
+                    solo.shutdown(wait=False, cancel_futures=True)
+
+
+def _failed(message: str) -> dict:
+    return {"status": "error", "passed": False, "error": message, "specs": [], "metrics": {}, "timing": {}}
+
+
+def _death_message(job: Job) -> str:
+    """What killed the worker, if the run left a crash record behind; else a plain statement."""
+    import json
+
+    f = Path(job.run_dir) / "summary.json"
+    try:
+        s = json.loads(f.read_text())
+        if s.get("error"):
+            return str(s["error"])
+    except (OSError, ValueError):
+        pass
+    return "the worker process running this run died (a crash outside the supervised plant loop)"

@@ -1,0 +1,214 @@
+"""cosim tune: a detuned controller tuned back to passing; resume; parallel; bad input; failed points."""
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from cosim.cli import main
+from cosim.tune import load_tune, run_tune
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+def tune_file(tmp_path, body: str, name: str = "tune.yaml") -> Path:
+    f = tmp_path / name
+    f.write_text(body.replace("LTI", str(SCENARIOS / "lti_switched_12bit.yaml")))
+    return f
+
+
+def study(out: Path):
+    import optuna
+
+    return optuna.load_study(study_name="tune", storage=f"sqlite:///{out / 'study.db'}")
+
+
+DETUNED = """
+base: LTI
+set: {duration: 1.5, controller.lti.integrator_hz: 20.0}
+space:
+  controller.lti.integrator_hz: {log_uniform: [0.5, 30.0]}
+seed: 0
+"""
+
+
+def test_tunes_a_detuned_lti_back_to_passing(tmp_path):
+    f = tune_file(tmp_path, DETUNED)
+    # the starting point is really broken: the integrator at 20 Hz fails the specs
+    assert (
+        main(
+            [
+                "run",
+                str(SCENARIOS / "lti_switched_12bit.yaml"),
+                "--quiet",
+                "--out",
+                str(tmp_path / "base"),
+                "--set",
+                "duration=1.5",
+                "--set",
+                "controller.lti.integrator_hz=20",
+            ]
+        )
+        == 1
+    )
+    code, out = run_tune(f, trials=8, workers=2, out=tmp_path / "out", progress=False)
+    assert code == 0
+    table = pd.read_parquet(out / "trials.parquet")
+    assert len(table) == 8 and set(table["state"]) == {"COMPLETE"}
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    hz = best["controller.lti.integrator_hz"]
+    assert 0.5 <= hz <= 30.0
+    assert table["objective"].min() < 1.0 and table.loc[table["objective"].idxmin(), "passed"]
+    # the best point, applied with --overlay, passes the same scenario
+    run_dir = tmp_path / "check"
+    assert (
+        main(
+            [
+                "run",
+                str(SCENARIOS / "lti_switched_12bit.yaml"),
+                "--quiet",
+                "--out",
+                str(run_dir),
+                "--overlay",
+                str(out / "best.yaml"),
+                "--set",
+                "duration=1.5",
+            ]
+        )
+        == 0
+    )
+    resolved = yaml.safe_load((run_dir / "scenario.resolved.yaml").read_text())
+    assert resolved["controller"]["lti"]["integrator_hz"] == pytest.approx(hz)
+    for name in ("report.md", "report.html", "trials.csv", "figures/history.png", "figures/importances.png"):
+        assert (out / name).is_file(), name
+
+
+CHEAP = """
+base: LTI
+set: {duration: 0.1}
+space:
+  controller.lti.gain_scale: {uniform: [0.8, 1.2]}
+sampler: random
+"""
+
+
+def test_resume_runs_only_the_missing_trials_and_recovers_running_ones(tmp_path):
+    f = tune_file(tmp_path, CHEAP)
+    out = tmp_path / "out"
+    assert run_tune(f, trials=6, workers=1, out=out, progress=False)[0] == 0
+    first = {t.number: t.datetime_start for t in study(out).trials}
+    # a trial left RUNNING, as by a killed command
+    s = study(out)
+    s.ask()
+    assert run_tune(f, trials=8, workers=1, out=out, progress=False)[0] == 0
+    trials = study(out).trials
+    assert len(trials) == 8  # 6 + the interrupted one (now FAIL) + 1 new: the FAIL counts towards 8
+    assert {t.number: t.datetime_start for t in trials if t.number in first} == first  # the 6 not rerun
+    assert trials[6].state.name == "FAIL" and "interrupted" in trials[6].user_attrs["error"]
+    assert trials[7].state.name == "COMPLETE"
+    # without interruption: 8 -> 10 runs exactly 2 new trials
+    assert run_tune(f, trials=10, workers=1, out=out, progress=False)[0] == 0
+    assert len(study(out).trials) == 10
+    assert len(pd.read_csv(out / "trials.csv")) == 10
+
+
+def test_resume_adds_two_trials_to_six(tmp_path):
+    f = tune_file(tmp_path, CHEAP)
+    out = tmp_path / "out"
+    run_tune(f, trials=6, workers=2, out=out, progress=False)
+    before = {t.number for t in study(out).trials}
+    run_tune(f, trials=8, workers=2, out=out, progress=False)
+    after = study(out).trials
+    assert len(after) == 8 and {t.number for t in after} - before == {6, 7}
+    assert len({t.params["controller.lti.gain_scale"] for t in after}) == 8  # a resume draws new points
+
+
+def test_dask_local_cluster(tmp_path):
+    pytest.importorskip("dask.distributed")
+    f = tune_file(tmp_path, CHEAP)
+    code, out = run_tune(f, trials=3, scheduler="local:2", out=tmp_path / "out", progress=False)
+    assert code == 0
+    assert list(pd.read_parquet(out / "trials.parquet")["state"]) == ["COMPLETE"] * 3
+
+
+def test_invalid_points_fail_their_trials_and_the_study_goes_on(tmp_path):
+    f = tune_file(
+        tmp_path,
+        f"""
+base: {SCENARIOS / "mpc_fullstate_switched.yaml"}
+set: {{duration: 0.05}}
+space:
+  controller.mpc.N: {{int: [1, 2]}}
+sampler: random
+""",
+    )
+    code, out = run_tune(f, trials=3, workers=1, out=tmp_path / "out", progress=False)
+    assert code == 3  # every trial failed: Ns = 3 > N
+    table = pd.read_csv(out / "trials.csv")
+    assert set(table["state"]) == {"FAIL"} and table["error"].str.contains("Ns = 3 must be <= N").all()
+    assert "No trial completed" in (out / "report.md").read_text() and (out / "report.html").is_file()
+
+
+@pytest.mark.parametrize(
+    "body, match",
+    [
+        (
+            "base: LTI\nspace: {controller.lti.integrator_hzz: {uniform: [1, 2]}}\n",
+            "space.controller.lti.integrator_hzz: unknown key",
+        ),
+        ("base: LTI\nspace: {controller.ltii.kp.0: {uniform: [1, 2]}}\n", "space.controller.ltii.kp.0"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [2, 2]}}\n", "empty range"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [3, 1]}}\n", "empty range"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {log_uniform: [0, 1]}}\n", "low > 0"),
+        ("base: LTI\nspace: {controller.lti.kp.5: {uniform: [1, 2]}}\n", "list index"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {normal: [1, 2]}}\n", "expected one of"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [1, 2]}}\nsampler: grid\n", "sampler"),
+        ("base: LTI\nspaces: {}\n", "spaces: unknown key"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [-1, 2]}}\n", "integrator_hz"),
+        (
+            "base: LTI\nspace: {sensors.zero_offset_rad: {uniform: [0, 1]}}\n"
+            "evaluate: {grid: {sensors.zero_offset_rad: [0.0]}}\n",
+            "both searched",
+        ),
+    ],
+)
+def test_bad_tune_files_are_one_line_exit_2(tmp_path, capsys, body, match):
+    f = tune_file(tmp_path, body)
+    assert main(["tune", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and "\n" not in err and str(f) in err
+
+
+def test_storage_that_cannot_be_opened(tmp_path, capsys):
+    f = tune_file(tmp_path, CHEAP)
+    url = f"sqlite:///{tmp_path}/no/such/dir/study.db"
+    assert main(["tune", str(f), "--storage", url, "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--storage" in err and url in err and "\n" not in err
+
+
+def test_metric_objective_and_evaluation_set(tmp_path):
+    f = tune_file(
+        tmp_path,
+        """
+base: LTI
+set: {duration: 0.1}
+evaluate: {grid: {sensors.zero_offset_rad: [0.0, 3.8e-4]}}
+space: {controller.lti.gain_scale: {uniform: [0.8, 1.2]}}
+objective: {metric: abs_error_mean_m, reduce: max}
+sampler: random
+""",
+    )
+    spec = load_tune(f)
+    assert spec.n_runs == 2
+    code, out = run_tune(f, trials=2, workers=1, out=tmp_path / "out", progress=False)
+    assert code == 0
+    table = pd.read_csv(out / "trials.csv")
+    for _, row in table.iterrows():  # the objective is the max over the two runs of the metric
+        runs = [
+            json.loads((out / "runs" / h / "summary.json").read_text())
+            for h in study(out).trials[int(row["number"])].user_attrs["runs"]
+        ]
+        assert row["objective"] == pytest.approx(max(r["metrics"]["abs_error_mean_m"] for r in runs))
