@@ -21,7 +21,7 @@ from .errors import CosimError, RunAborted
 from .plant import FmuPlant
 from .sensors import Encoder
 
-__all__ = ["Recording", "simulate"]
+__all__ = ["Recording", "simulate", "new_recording"]
 
 
 @dataclass
@@ -52,6 +52,37 @@ class Recording:
         )
 
 
+# Codes of the last call made into the plant (or the controller), kept where a supervisor can read
+# them after a crash: ``trace[0]`` is written before each call.
+CALL_NONE, CALL_INSTANTIATE, CALL_SET_START, CALL_INIT, CALL_SET_INPUTS, CALL_DO_STEP, CALL_GET = range(7)
+CALL_TERMINATE, CALL_CONTROLLER = 7, 8
+
+
+def new_recording(n_ticks: int, ratio: int, buffers: dict[str, np.ndarray] | None = None) -> Recording:
+    """An empty recording for ``n_ticks`` plant steps, in ``buffers`` (e.g. shared memory) if given."""
+    rows = n_ticks + 1
+    n_ctrl = n_ticks // ratio + 1
+    b = buffers or {
+        "x": np.empty((rows, 8)),
+        "y": np.empty((rows, 2)),
+        "u": np.empty((rows, 2)),
+        "sigma": np.empty(rows),
+        "step_time_s": np.empty(n_ctrl),
+    }
+    for name in ("x", "y", "u", "sigma"):
+        b[name][...] = np.nan
+    b["step_time_s"][...] = 0.0
+    return Recording(
+        t=np.empty(0),  # set by simulate, which knows dt
+        x=b["x"],
+        y=b["y"],
+        u=b["u"],
+        sigma=b["sigma"],
+        rows=0,
+        step_time_s=b["step_time_s"],
+    )
+
+
 def simulate(
     plant: FmuPlant,
     controller: Controller,
@@ -66,6 +97,8 @@ def simulate(
     hold_on_overrun: bool = False,
     progress: bool = False,
     label: str = "",
+    rec: Recording | None = None,
+    counters: np.ndarray | None = None,
 ) -> Recording:
     """Run the closed loop for ``n_ticks`` plant steps of ``dt``.
 
@@ -75,19 +108,17 @@ def simulate(
     ``hold_on_overrun`` emulates a real target that keeps the previous command
     when a controller step takes longer than its period. It reacts to
     wall-clock time, so a run with it is not reproducible bit for bit.
+
+    ``rec`` and ``counters`` (rows recorded, controller steps done) may live in
+    memory shared with a supervising process, which then sees every row up to
+    a crash; ``rec.ctrl_info`` may be any object with ``append``.
     """
     period = ratio * dt
     rows = n_ticks + 1
-    n_ctrl = n_ticks // ratio + 1
-    rec = Recording(
-        t=np.arange(rows) * dt,
-        x=np.full((rows, 8), np.nan),
-        y=np.full((rows, 2), np.nan),
-        u=np.full((rows, 2), np.nan),
-        sigma=np.full(rows, np.nan),
-        rows=0,
-        step_time_s=np.zeros(n_ctrl),
-    )
+    rec = rec if rec is not None else new_recording(n_ticks, ratio)
+    rec.t = np.arange(rows) * dt
+    C = counters if counters is not None else np.zeros(2, dtype=np.int64)
+    trace = plant.trace
     bar = _progress(progress, rows, label)
     u1 = u2 = 0.0
     pending = None  # command waiting one sample (command_delay)
@@ -105,12 +136,14 @@ def simulate(
                 j = i // ratio
                 y = encoder(x[2:4])
                 meas = Measurement(t=t, y=y, x_true=x.copy() if full_state else None)
+                trace[0] = CALL_CONTROLLER
                 t0 = perf()
                 cmd = controller.step(j, meas)
                 elapsed = perf() - t0
                 rec.step_time_s[j] = elapsed
                 rec.ctrl_t.append(t)
                 rec.ctrl_info.append(cmd.info)
+                C[1] = j + 1
                 if hold_on_overrun and elapsed > period:
                     rec.overrun_holds += 1
                     cmd = None  # the target would still be computing: the previous command stays
@@ -129,7 +162,7 @@ def simulate(
             U[i, 0] = u1
             U[i, 1] = u2
             S[i] = sigma
-            rec.rows = i + 1
+            C[0] = i + 1
             if i < n_ticks:
                 plant.do_step(t, dt)
                 plant.read()
@@ -141,6 +174,7 @@ def simulate(
         rec.error = f"{type(exc).__name__} at t = {i * dt:.6g} s: {exc}"
     finally:
         rec.loop_s = perf() - t_loop
+        rec.rows = int(C[0])
         if bar is not None:
             bar.close()
     return rec.trimmed()

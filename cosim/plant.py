@@ -113,6 +113,8 @@ class FmuPlant:
         self._f_in = [self.units[c][0] for c in INPUT_NAMES]
         self._f_out = np.array([self.units[c][0] for c in self.out_names])
         self._y_si = np.empty(len(self.out_names))  # scratch: no allocation per step
+        # the last call into the FMU (codes in cosim.master); a supervisor may put this in shared memory
+        self.trace = np.zeros(1, dtype=np.int64)
         if len(self.out_names) < len(OUTPUT_NAMES):
             self.outputs[:] = np.nan
 
@@ -148,10 +150,12 @@ class FmuPlant:
         ``parameters`` are by the FMU's own names; ``start`` by contract
         names (initial state through the state outputs' start values).
         """
+        self.trace[0] = 1  # CALL_INSTANTIATE
         if self.v3:
             self._instantiate3(t0)
         else:
             self._instantiate2(t0)
+        self.trace[0] = 2  # CALL_SET_START
         for name, value in (parameters or {}).items():
             self._set_start(name, value, f"plant.parameters.{name}")
         for contract, value in (start or {}).items():
@@ -161,6 +165,7 @@ class FmuPlant:
             else:
                 factor = self.units[contract][0] if contract in self.units else 1.0
                 self._set_start(self.mapping[contract], value / factor, f"initial state {contract}")
+        self.trace[0] = 3  # CALL_INIT
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
         self.time = t0
         self.read()
@@ -271,6 +276,7 @@ class FmuPlant:
         """Terminate and free the instance (safe to call twice)."""
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
+            self.trace[0] = 7  # CALL_TERMINATE
             try:
                 fmu.terminate()
             except Exception:
@@ -289,6 +295,7 @@ class FmuPlant:
 
     # -- hot path --------------------------------------------------------
     def set_inputs(self, u1: float, u2: float) -> None:
+        self.trace[0] = 4  # CALL_SET_INPUTS
         self._u[0] = u1 / self._f_in[0]
         self._u[1] = u2 / self._f_in[1]
         if self.v3:
@@ -299,6 +306,7 @@ class FmuPlant:
             raise PlantError(self._with_log(f"setting u1={u1}, u2={u2} returned {_STATUS[min(status, 5)]}"))
 
     def do_step(self, t: float, h: float) -> None:
+        self.trace[0] = 5  # CALL_DO_STEP
         if self.v3:
             status = self._do_step(self._c, t, h, True, *self._refs)
         else:
@@ -311,6 +319,7 @@ class FmuPlant:
     def read(self) -> np.ndarray:
         """Read the outputs into ``self.outputs`` (contract order, SI) and return it."""
         n = len(self._y)
+        self.trace[0] = 6  # CALL_GET
         if self.v3:
             status = self._get_real(self._c, self._vr_out, n, self._y, n)
         else:
@@ -322,6 +331,33 @@ class FmuPlant:
         if not np.isfinite(self._y_si).all():
             raise PlantError(self._with_log(f"non-finite plant output at t = {self.time:.6g} s"))
         return self.outputs
+
+    def call_name(self, code: int) -> str:
+        """The FMI function behind a trace code (cosim.master's CALL_* codes)."""
+        v2 = (
+            "",
+            "fmi2Instantiate",
+            "fmi2SetReal (start values)",
+            "fmi2ExitInitializationMode",
+            "fmi2SetReal",
+            "fmi2DoStep",
+            "fmi2GetReal",
+            "fmi2Terminate",
+            "the controller step",
+        )
+        v3 = (
+            "",
+            "fmi3InstantiateCoSimulation",
+            "fmi3SetFloat64 (start values)",
+            "fmi3ExitInitializationMode",
+            "fmi3SetFloat64",
+            "fmi3DoStep",
+            "fmi3GetFloat64",
+            "fmi3Terminate",
+            "the controller step",
+        )
+        names = v3 if self.v3 else v2
+        return names[code] if 0 < code < len(names) else "no call yet"
 
     # -- conveniences (not for the hot path) -------------------------------
     def get(self, names: list[str]) -> list[float]:

@@ -19,7 +19,17 @@ from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
 from .scenario import Scenario
 from .sensors import Encoder
 
-__all__ = ["RunContext", "prepare", "execute", "nominal_params", "make_trajectory", "resolve_fmu"]
+__all__ = [
+    "RunContext",
+    "prepare",
+    "instantiate",
+    "execute",
+    "loop_options",
+    "check_memory",
+    "nominal_params",
+    "make_trajectory",
+    "resolve_fmu",
+]
 
 
 def nominal_params(scn: Scenario, file: str = "<scenario>") -> ScaraParams:
@@ -90,6 +100,7 @@ class RunContext:
     encoder: Encoder
     precompute_s: float
     fmu_sha256: str
+    start: dict  # start values that put the plant at x*(0)
 
 
 def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunContext:
@@ -97,6 +108,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     from .controllers import make_controller
 
     t0 = time.perf_counter()
+    check_memory(scn, file)
     fmu_path = resolve_fmu(scn, base_dir, file)
     params = nominal_params(scn, file)
     traj = make_trajectory(scn, params, file)
@@ -118,10 +130,6 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
-        try:
-            plant.instantiate(parameters=scn.plant.parameters, start=start)
-        except PlantError as exc:  # before the run starts: the FMU is bad input
-            raise InputError(str(exc), file=file, key="plant.fmu") from None
         controller = make_controller(scn, ref_ctrl, params, file)
     except BaseException:
         plant.terminate()
@@ -129,8 +137,63 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     encoder = Encoder(scn.sensors.resolution, scn.sensors.zero_offset_rad)
     sha = hashlib.sha256(fmu_path.read_bytes()).hexdigest()
     return RunContext(
-        scn, file, fmu_path, params, ref_plant, ref_ctrl, plant, controller, encoder, time.perf_counter() - t0, sha
+        scn,
+        file,
+        fmu_path,
+        params,
+        ref_plant,
+        ref_ctrl,
+        plant,
+        controller,
+        encoder,
+        time.perf_counter() - t0,
+        sha,
+        start,
     )
+
+
+def instantiate(ctx: RunContext) -> None:
+    """Instantiate and initialise the plant at ``x*(0)`` (in the supervised process when isolated)."""
+    try:
+        ctx.plant.instantiate(parameters=ctx.scn.plant.parameters, start=ctx.start)
+    except PlantError as exc:  # before the run starts: the FMU is bad input
+        raise InputError(str(exc), file=ctx.file, key="plant.fmu") from None
+
+
+# Bytes per recorded plant row across the recording, the reference tables and the written frames:
+# measured about 1.1 kB per row for an MPC + UKF run; the figure leaves room above that.
+_BYTES_PER_ROW = 2048
+
+
+def check_memory(scn: Scenario, file: str) -> None:
+    """Refuse, before anything is allocated, a run whose recording cannot fit in this machine's memory."""
+    rows = scn.n_ticks + 1
+    need = rows * _BYTES_PER_ROW
+    avail = _available_memory()
+    if avail is not None and need > 0.5 * avail:
+        raise InputError(
+            f"{scn.duration:g} s at {1 / scn.plant.step:g} Hz is {rows:,} recorded rows, about "
+            f"{need / 2**30:.3g} GiB of memory, more than half of the {avail / 2**30:.3g} GiB available; "
+            "shorten the run or record at a coarser plant.step",
+            file=file,
+            key="duration",
+        )
+
+
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        import os
+
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
 
 
 _CHECKED: dict[tuple, list] = {}
@@ -186,26 +249,36 @@ def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) ->
     return start
 
 
-def execute(ctx: RunContext, progress: bool = False) -> Recording:
-    """Run the loop; the plant is freed afterwards whatever happens."""
+def loop_options(ctx: RunContext) -> dict:
+    """The keyword arguments of :func:`cosim.master.simulate` for this run."""
     scn = ctx.scn
+    return dict(
+        n_ticks=scn.n_ticks,
+        dt=scn.plant.step,
+        ratio=scn.ratio,
+        full_state=ctx.plant.mapping is not None
+        and scn.controller.kind == "mpc"
+        and scn.controller.estimator.kind == "full_state",
+        sharing=scn.controller.sharing,
+        fatal_sharing_violation=scn.options.fatal_sharing_violation,
+        command_delay=scn.controller.command_delay,
+        hold_on_overrun=scn.options.hold_on_overrun,
+        label=scn.name,
+    )
+
+
+def execute(ctx: RunContext, progress: bool = False) -> Recording:
+    """Instantiate the plant and run the loop; the plant is freed afterwards whatever happens.
+
+    With ``options.isolate`` (the default) both happen in a supervised child process
+    (:mod:`cosim.isolation`): a crash or a hang of the FMU costs only the run.
+    """
+    if ctx.scn.options.isolate:
+        from .isolation import execute_isolated
+
+        return execute_isolated(ctx, progress=progress)
     try:
-        return simulate(
-            ctx.plant,
-            ctx.controller,
-            ctx.encoder,
-            scn.n_ticks,
-            scn.plant.step,
-            scn.ratio,
-            full_state=ctx.plant.mapping is not None
-            and scn.controller.kind == "mpc"
-            and scn.controller.estimator.kind == "full_state",
-            sharing=scn.controller.sharing,
-            fatal_sharing_violation=scn.options.fatal_sharing_violation,
-            command_delay=scn.controller.command_delay,
-            hold_on_overrun=scn.options.hold_on_overrun,
-            progress=progress,
-            label=scn.name,
-        )
+        instantiate(ctx)
+        return simulate(ctx.plant, ctx.controller, ctx.encoder, progress=progress, **loop_options(ctx))
     finally:
         ctx.plant.terminate()

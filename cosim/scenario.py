@@ -207,6 +207,8 @@ class SpecCfg(_Strict):
 class OptionsCfg(_Strict):
     fatal_sharing_violation: bool = False
     hold_on_overrun: bool = False  # reacts to wall-clock time: makes the run non-deterministic
+    isolate: bool = True  # the plant FMU in a supervised process: a crash or hang costs only the run
+    watchdog_s: PosFloat = 60.0  # isolated runs: no plant or controller step for this long ends the run
 
 
 class Scenario(_Strict):

@@ -216,6 +216,11 @@ VARIANTS = {
     "discard-demo": _builtin,
     "fatal-demo": _builtin,
     "missing-export": _builtin,
+    "segv-demo": _builtin,
+    "abort-demo": _builtin,
+    "hang-demo": _builtin,
+    "exit-demo": _builtin,
+    "segv-instantiate-demo": _builtin,
 }
 
 # Compile-time defines per variant, written into the generated header.
@@ -227,6 +232,12 @@ VARIANT_DEFINES = {
     "discard-demo": {"SCARA_FAULT_TIME": "0.5", "SCARA_FAULT_STATUS": "ST_DISCARD"},
     "fatal-demo": {"SCARA_FAULT_TIME": "0.5", "SCARA_FAULT_STATUS": "ST_FATAL"},
     "missing-export": {"SCARA_OMIT_EXPORT": "1"},
+    # vendor binaries that crash or hang in doStep once the time passes 0.5 s, or crash in instantiate
+    "segv-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "1"},
+    "abort-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "2"},
+    "hang-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "3"},
+    "exit-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "4"},
+    "segv-instantiate-demo": {"SCARA_CRASH_INSTANTIATE": "1"},
 }
 
 

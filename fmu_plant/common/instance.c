@@ -7,6 +7,23 @@
 #include "instance.h"
 #include "scara_vars.h"
 
+#if defined(SCARA_CRASH_KIND) || defined(SCARA_CRASH_INSTANTIATE)
+/* Test variants that stand for vendor binaries that crash or hang (cosim's isolation tests).
+   The NULL is read through a volatile pointer so that the compiler emits a real store
+   (SIGSEGV) rather than a trap instruction. */
+static void crash_now(int kind) {
+    volatile int *volatile p = NULL;
+    volatile unsigned long spin = 0;
+    switch (kind) {
+    case 1: *p = 1; break;
+    case 2: abort();
+    case 3: for (;;) spin++;
+    case 4: exit(3);
+    default: break;
+    }
+}
+#endif
+
 void instance_log(ScaraInstance *inst, Status status, const char *fmt, ...) {
     char buf[512];
     va_list ap;
@@ -34,7 +51,11 @@ static void set_defaults(ScaraData *d) {
 }
 
 ScaraInstance *instance_new(const char *name, ScaraLogFn log, void *log_env, int logging_on) {
-    ScaraInstance *inst = (ScaraInstance *)calloc(1, sizeof(ScaraInstance));
+    ScaraInstance *inst;
+#ifdef SCARA_CRASH_INSTANTIATE
+    crash_now(1);
+#endif
+    inst = (ScaraInstance *)calloc(1, sizeof(ScaraInstance));
     if (!inst) return NULL;
     strncpy(inst->name, name ? name : "SCARA", sizeof inst->name - 1);
     inst->log = log;
@@ -194,6 +215,9 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
         instance_log(inst, ST_ERROR, "doStep: communication step %g s at t = %g s is negative or not finite", h, t);
         return ST_ERROR;
     }
+#ifdef SCARA_CRASH_KIND
+    if (t + h > SCARA_CRASH_TIME + 1e-12) crash_now(SCARA_CRASH_KIND);
+#endif
 #ifdef SCARA_FAULT_TIME
 #ifndef SCARA_FAULT_STATUS
 #define SCARA_FAULT_STATUS ST_ERROR

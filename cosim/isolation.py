@@ -1,0 +1,356 @@
+"""The plant loop in a supervised process: a crash or a hang of a vendor FMU costs only its run.
+
+Design. The parent prepares everything (reference, LTV and QP data, compiled
+kernels, the controller), then ``os.fork()``s. The child instantiates and
+initialises the FMU and runs the loop of :func:`cosim.master.simulate`,
+recording straight into an anonymous shared ``mmap``: the time series, the
+per-step compute times, the controller's per-step figures (encoded as a float
+matrix), the row counters and the code of the last call made into the FMU.
+Rare events (a new controller-table column, an FMU log line, the end of the
+loop) are appended to an unlinked temporary file. So the parent, which writes
+the results, holds every row recorded up to the instant the child died,
+whatever killed it: a signal (SIGSEGV, SIGABRT, SIGFPE, SIGBUS), ``exit()``
+inside the FMU, or the watchdog's SIGKILL.
+
+Why fork: the child inherits the prepared process (no re-import: ``spawn``
+would pay about 1.2 s of imports per run, and a forkserver would have to
+preload and still re-create the controller), and ``os.fork`` works inside
+daemonic processes, such as a Dask worker's or a process pool's, where
+``multiprocessing`` may not start children. The child leaves with
+``os._exit`` so that it never runs the parent's clean-up code.
+"""
+
+from __future__ import annotations
+
+import mmap
+import os
+import pickle
+import select
+import signal
+import struct
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from .master import CALL_NONE, Recording, new_recording, simulate
+from .runner import RunContext, instantiate, loop_options
+
+__all__ = ["execute_isolated", "CtrlTable"]
+
+_MAX_COLS = 64  # controller-table columns kept in shared memory (an MPC + UKF run uses 17)
+_ROWS, _CTRL, _STARTED, _CALL = range(4)  # the shared counters
+
+
+class CtrlTable:
+    """The controller's per-step ``info`` dicts as rows of a float matrix (shared with the parent).
+
+    A column's layout (key, first column, width, kind) is announced through ``emit`` when the
+    key first appears; strings are coded per column, each new one announced once.
+    """
+
+    def __init__(self, matrix: np.ndarray, emit) -> None:
+        self.m = matrix
+        self.emit = emit
+        self.cols: dict[str, tuple[int, int, str]] = {}
+        self.vocab: dict[tuple[str, str], int] = {}
+        self.next = 0
+        self.j = 0
+
+    def _add(self, key: str, v) -> tuple[int, int, str] | None:
+        if isinstance(v, (bool, np.bool_)):
+            kind, width = "bool", 1
+        elif isinstance(v, (int, np.integer)):
+            kind, width = "int", 1
+        elif isinstance(v, str):
+            kind, width = "str", 1
+        elif isinstance(v, (np.ndarray, list, tuple)):
+            kind, width = "array", len(v)
+        else:
+            kind, width = "float", 1
+        if self.next + width > self.m.shape[1]:
+            self.cols[key] = None
+            self.emit(("dropped", key))
+            return None
+        col = (self.next, width, kind)
+        self.next += width
+        self.cols[key] = col
+        self.emit(("col", key, *col))
+        return col
+
+    def append(self, info: dict) -> None:
+        row = self.m[self.j]
+        for key, v in info.items():
+            col = self.cols[key] if key in self.cols else self._add(key, v)
+            if col is None or v is None:
+                continue
+            start, width, kind = col
+            if kind == "array":
+                row[start : start + width] = v
+            elif kind == "str":
+                code = self.vocab.get((key, v))
+                if code is None:
+                    code = self.vocab[(key, v)] = len(self.vocab)
+                    self.emit(("str", code, v))
+                row[start] = code
+            else:
+                row[start] = v
+        self.j += 1
+
+    @staticmethod
+    def decode(m: np.ndarray, n: int, cols: list[tuple], strings: dict[int, str]) -> list[dict]:
+        out = []
+        for j in range(n):
+            row = m[j]
+            info = {}
+            for key, start, width, kind in cols:
+                v = row[start]
+                if kind == "array":
+                    info[key] = row[start : start + width].copy()
+                elif np.isnan(v):
+                    info[key] = None if kind != "float" else float(v)
+                elif kind == "bool":
+                    info[key] = bool(v)
+                elif kind == "int":
+                    info[key] = int(v)
+                elif kind == "str":
+                    info[key] = strings.get(int(v), "?")
+                else:
+                    info[key] = float(v)
+            out.append(info)
+        return out
+
+
+class _Shared:
+    """One anonymous shared mapping carved into the recording's arrays."""
+
+    def __init__(self, n_ticks: int, ratio: int) -> None:
+        rows, n_ctrl = n_ticks + 1, n_ticks // ratio + 1
+        shapes = {
+            "counters": ((8,), np.int64),
+            "x": ((rows, 8), np.float64),
+            "y": ((rows, 2), np.float64),
+            "u": ((rows, 2), np.float64),
+            "sigma": ((rows,), np.float64),
+            "step_time_s": ((n_ctrl,), np.float64),
+            "ctrl": ((n_ctrl, _MAX_COLS), np.float64),
+        }
+        size = sum(int(np.prod(s)) * 8 for s, _ in shapes.values())
+        self.mm = mmap.mmap(-1, max(size, 8))  # MAP_SHARED | MAP_ANONYMOUS: seen by parent and child
+        self.arrays: dict[str, np.ndarray] = {}
+        off = 0
+        for name, (shape, dtype) in shapes.items():
+            n = int(np.prod(shape))
+            self.arrays[name] = np.frombuffer(self.mm, dtype=dtype, count=n, offset=off).reshape(shape)
+            off += n * 8
+        self.arrays["counters"][:] = 0
+        self.arrays["ctrl"][:] = np.nan
+
+    def close(self) -> None:
+        self.arrays.clear()
+        try:
+            self.mm.close()
+        except BufferError:  # a view is still alive somewhere; the mapping goes with the process
+            pass
+
+
+def _emit_to(fd: int):
+    def emit(msg) -> None:
+        data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
+        os.write(fd, struct.pack("<I", len(data)) + data)
+
+    return emit
+
+
+def _messages(fd: int) -> list:
+    os.lseek(fd, 0, os.SEEK_SET)
+    raw = b""
+    while chunk := os.read(fd, 1 << 20):
+        raw += chunk
+    out, i = [], 0
+    while i + 4 <= len(raw):
+        (n,) = struct.unpack_from("<I", raw, i)
+        if i + 4 + n > len(raw):
+            break  # the child died while writing this one
+        try:
+            out.append(pickle.loads(raw[i + 4 : i + 4 + n]))
+        except Exception:
+            break
+        i += 4 + n
+    return out
+
+
+class _LogTee(list):
+    """The plant's log lines, each also sent to the parent as it arrives (rare events)."""
+
+    def __init__(self, emit) -> None:
+        super().__init__()
+        self.emit = emit
+
+    def append(self, line) -> None:
+        super().append(line)
+        self.emit(("log", line))
+
+
+def _child(ctx: RunContext, sh: _Shared, emit) -> None:
+    a = sh.arrays
+    C = a["counters"]
+    plant = ctx.plant
+    plant.trace = C[_CALL : _CALL + 1]
+    plant.log_lines = _LogTee(emit)
+    rec = new_recording(ctx.scn.n_ticks, ctx.scn.ratio, {k: a[k] for k in ("x", "y", "u", "sigma", "step_time_s")})
+    rec.ctrl_info = CtrlTable(a["ctrl"], emit)
+    try:
+        try:
+            instantiate(ctx)
+        except Exception as exc:
+            from .errors import InputError
+
+            emit(("input_error" if isinstance(exc, InputError) else "error", str(exc)))
+            return
+        C[_STARTED] = 1
+        out = simulate(plant, ctx.controller, ctx.encoder, counters=C[_ROWS : _CTRL + 1], rec=rec, **loop_options(ctx))
+        emit(("done", out.error, out.loop_s, out.sharing_violations, out.overrun_holds))
+    finally:
+        plant.terminate()
+        C[_CALL] = CALL_NONE
+
+
+def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
+    """Run the plant loop in a forked, supervised child; return what it recorded, crash or not."""
+    scn = ctx.scn
+    sh = _Shared(scn.n_ticks, scn.ratio)
+    log = tempfile.TemporaryFile(prefix="cosim-run-")
+    alive_r, alive_w = os.pipe()  # closes when the child ends, however it ends
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the supervised child
+        code = 0
+        try:
+            os.close(alive_r)
+            signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent writes what was recorded
+            _child(ctx, sh, _emit_to(log.fileno()))
+        except BaseException as exc:  # noqa: B036 - nothing may escape into the parent's code
+            try:
+                _emit_to(log.fileno())(("error", f"{type(exc).__name__}: {exc}"))
+            except BaseException:  # noqa: B036
+                pass
+            code = 70
+        finally:
+            os._exit(code)
+    os.close(alive_w)
+    try:
+        status, killed = _supervise(pid, alive_r, sh, scn, progress)
+        return _collect(ctx, sh, _messages(log.fileno()), status, killed)
+    finally:
+        os.close(alive_r)
+        log.close()
+        ctx.plant.terminate()  # the parent's copy: only removes the extracted FMU
+        sh.close()
+
+
+def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tuple[int, str | None]:
+    """Wait for the child; kill it if the loop stalls for ``options.watchdog_s``. Returns (status, why)."""
+    C = sh.arrays["counters"]
+    bar = None
+    if progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=scn.n_ticks + 1, desc=scn.name, unit="tick", unit_scale=True, leave=False, file=sys.stderr)
+    watchdog = scn.options.watchdog_s
+    last = (-1, -1)
+    last_change = time.monotonic()
+    killed = None
+    try:
+        while True:
+            ready, _, _ = select.select([alive_r], [], [], 0.05)
+            if ready:
+                break
+            now = time.monotonic()
+            seen = (int(C[_ROWS]), int(C[_CTRL]))
+            if bar is not None:
+                bar.n = seen[0]
+                bar.refresh()
+            if seen != last or not C[_STARTED]:
+                last, last_change = seen, now  # instantiation and precompute are not watched
+            elif now - last_change > watchdog:
+                killed = f"watchdog: no plant or controller step completed for {watchdog:g} s"
+                os.kill(pid, signal.SIGKILL)
+                break
+    except BaseException:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    _, status = os.waitpid(pid, 0)
+    return status, killed
+
+
+def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str | None) -> Recording:
+    from .errors import InputError
+
+    scn = ctx.scn
+    a = sh.arrays
+    C = a["counters"]
+    rows, n_ctrl, call = int(C[_ROWS]), int(C[_CTRL]), int(C[_CALL])
+    cols, strings, done = [], {}, None
+    for m in msgs:
+        if m[0] == "col":
+            cols.append(m[1:])
+        elif m[0] == "str":
+            strings[m[1]] = m[2]
+        elif m[0] == "log":
+            ctx.plant.log_lines.append(m[1])
+        elif m[0] == "input_error":
+            raise InputError(m[1])  # e.g. a GUID mismatch found at instantiation: bad input, as in process
+        elif m[0] in ("done", "error"):
+            done = m
+    dt, ratio = scn.plant.step, scn.ratio
+    rec = Recording(
+        t=np.arange(rows) * dt,
+        x=a["x"][:rows].copy(),
+        y=a["y"][:rows].copy(),
+        u=a["u"][:rows].copy(),
+        sigma=a["sigma"][:rows].copy(),
+        rows=rows,
+        ctrl_t=[(j * ratio) * dt for j in range(n_ctrl)],
+        ctrl_info=CtrlTable.decode(a["ctrl"], n_ctrl, cols, strings),
+        step_time_s=a["step_time_s"][:n_ctrl].copy(),
+    )
+    t_now = max(rows - 1, 0) * dt
+    where = ctx.plant.call_name(call)
+    if done is not None and done[0] == "done":
+        rec.error, rec.loop_s, rec.sharing_violations, rec.overrun_holds = done[1:]
+        if os.WIFSIGNALED(status) or killed:  # the loop had finished: only terminate/free was hit
+            ctx.plant.log_lines.append(f"[Error] the plant process died after the run: {_how(status, killed)}")
+        return rec
+    if done is not None:  # a Python error in the supervised process, outside the loop
+        rec.error = f"{done[1]} (in the plant process, at t = {t_now:.6g} s)"
+    elif killed:
+        rec.error = f"{killed}; {where} did not return (t = {t_now:.6g} s)"
+    elif os.WIFSIGNALED(status):
+        rec.error = f"FMU crashed ({_signame(os.WTERMSIG(status))}) at t = {t_now:.6g} s in {where}"
+    else:
+        code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else status
+        rec.error = f"the plant process exited (status {code}) at t = {t_now:.6g} s in {where}: the FMU called exit()"
+    tail = "; ".join(ctx.plant.log_lines[-3:])
+    if tail:
+        rec.error += f" (FMU log: {tail})"
+    return rec
+
+
+def _signame(sig: int) -> str:
+    try:
+        return signal.Signals(sig).name
+    except ValueError:
+        return f"signal {sig}"
+
+
+def _how(status: int, killed: str | None) -> str:
+    if killed:
+        return killed
+    return _signame(os.WTERMSIG(status))
