@@ -230,7 +230,7 @@ def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
         code = 0
         try:
             os.close(alive_r)
-            signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent writes what was recorded
+            _quiet_faults()
             _child(ctx, sh, _emit_to(log.fileno()))
         except BaseException as exc:  # noqa: B036 - nothing may escape into the parent's code
             try:
@@ -343,6 +343,14 @@ def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str 
     return rec
 
 
+def _quiet_faults() -> None:
+    """In the child: the supervisor reports a crash; a Python fault dump (pytest turns one on) is noise."""
+    import faulthandler
+
+    faulthandler.disable()
+    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends the child; the parent writes what was recorded
+
+
 def _signame(sig: int) -> str:
     try:
         return signal.Signals(sig).name
@@ -354,3 +362,59 @@ def _how(status: int, killed: str | None) -> str:
     if killed:
         return killed
     return _signame(os.WTERMSIG(status))
+
+
+def call_isolated(fn, timeout_s: float = 60.0):
+    """``fn(trace)`` in a forked child; ``trace`` is a shared one-element array of the last call code.
+
+    Returns ``("ok", value)``, ``("error", message)`` for a Python exception,
+    ``("crashed", signal name, code)``, ``("exited", status, code)`` or ``("hung", None, code)``.
+    """
+    mm = mmap.mmap(-1, 8)
+    trace = np.frombuffer(mm, dtype=np.int64, count=1)
+    trace[0] = CALL_NONE
+    out = tempfile.TemporaryFile(prefix="cosim-call-")
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:
+        code = 0
+        try:
+            _quiet_faults()
+            emit = _emit_to(out.fileno())
+            try:
+                emit(("ok", fn(trace)))
+            except Exception as exc:
+                emit(
+                    (
+                        "error",
+                        f"{type(exc).__name__}: {exc}" if not str(exc).startswith(type(exc).__name__) else str(exc),
+                    )
+                )
+        except BaseException:  # noqa: B036
+            code = 70
+        finally:
+            os._exit(code)
+    deadline = time.monotonic() + timeout_s
+    status = None
+    while time.monotonic() < deadline:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        time.sleep(0.01)
+    else:
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        status = None
+    code = int(trace[0])
+    msgs = _messages(out.fileno())
+    out.close()
+    del trace
+    mm.close()
+    if status is None:
+        return ("hung", None, code)
+    if msgs:
+        return msgs[-1]
+    if os.WIFSIGNALED(status):
+        return ("crashed", _signame(os.WTERMSIG(status)), code)
+    return ("exited", os.WEXITSTATUS(status) if os.WIFEXITED(status) else status, code)

@@ -226,15 +226,19 @@ def _missing_exports(path: Path, lib: str, version: str) -> list[str] | None:
 
 
 def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
-    """Instantiate, initialise and take 10 steps with zero input."""
-    import numpy as np
+    """Instantiate, initialise and take 10 steps with zero input, in a process of its own.
 
-    from .errors import CosimError
+    A crash or a hang of the FMU's binary is then a FAIL line, not the end of ``cosim check-fmu``.
+    """
+    from .isolation import call_isolated
     from .plant import FmuPlant
 
     step = scn.plant.step if scn is not None else 2e-4
     params = dict(scn.plant.parameters) if scn is not None else {}
-    try:
+
+    def smoke(trace) -> str:
+        import numpy as np
+
         with FmuPlant(
             path,
             mapping=mapping,
@@ -242,23 +246,32 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
             instance_name="check-fmu",
             scale=scn.plant.scale if scn is not None else None,
         ) as p:
+            p.trace = trace
             p.instantiate(parameters=params)
             for i in range(10):
                 p.set_inputs(0.0, 0.0)
                 p.do_step(i * step, step)
                 y = p.read()
             shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(p.out_names, y[:4], strict=False))
-            return Check(
-                "smoke run",
-                "PASS",
-                f"10 steps of {step:g} s, outputs finite ({shown})"
-                if np.all(np.isfinite(y[:4]))
-                else "outputs not finite",
-            )
-    except CosimError as exc:
-        return Check("smoke run", "FAIL", str(exc))
-    except Exception as exc:
-        return Check("smoke run", "FAIL", f"{type(exc).__name__}: {exc}")
+            if not np.all(np.isfinite(y[:4])):
+                raise ValueError("outputs not finite")
+            return f"10 steps of {step:g} s, outputs finite ({shown})"
+
+    watchdog = scn.options.watchdog_s if scn is not None else 60.0
+    result = call_isolated(smoke, timeout_s=watchdog)
+    if result[0] == "ok":
+        return Check("smoke run", "PASS", result[1])
+    if result[0] == "error":
+        return Check("smoke run", "FAIL", result[1])
+    try:
+        where = FmuPlant(path, mapping=mapping, full_state=full_state).call_name(result[2])
+    except Exception:
+        where = f"call {result[2]}"
+    if result[0] == "crashed":
+        return Check("smoke run", "FAIL", f"crashed ({result[1]}) in {where}")
+    if result[0] == "hung":
+        return Check("smoke run", "FAIL", f"hung: {where} did not return within {watchdog:g} s")
+    return Check("smoke run", "FAIL", f"the FMU called exit({result[1]}) in {where}")
 
 
 def format_checks(checks: list[Check]) -> str:

@@ -248,12 +248,19 @@ def _cls(cell: str) -> str:
     return "PASS" if cell.endswith("PASS") else ("FAIL" if cell.endswith("FAIL") else "")
 
 
-def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame) -> None:
-    """``figures/*.png``, ``report.md`` and ``report.html`` of one run."""
+def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame) -> dict[str, bytes]:
+    """Render and write ``figures/*.png`` of one run; returns them for the HTML report."""
     figs = figures([(summary["name"], summary, ts)]) if len(ts) else {}
     (out_dir / "figures").mkdir(exist_ok=True)
     for name, png in figs.items():
         (out_dir / "figures" / f"{name}.png").write_bytes(png)
+    return figs
+
+
+def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str, bytes] | None = None) -> None:
+    """``figures/*.png`` (unless given, already written), ``report.md`` and ``report.html`` of one run."""
+    if figs is None:
+        figs = write_figures(out_dir, summary, ts)
     links = {k: f"figures/{k}.png" for k in figs}
     (out_dir / "report.md").write_text(markdown([summary], links))
     (out_dir / "report.html").write_text(html_page([summary], figs))

@@ -404,7 +404,10 @@ def pass_rates(table: pd.DataFrame) -> pd.DataFrame:
         }
         for c in t.columns:
             if c.startswith("pass."):
-                row[c.replace("pass.", "pass_rate.")] = float(t[c].fillna(False).astype(bool).mean())
+                # only the runs where the spec was evaluated count: a window outside a run is skipped there
+                evaluated = t[c].dropna()
+                rate = float(evaluated.astype(bool).mean()) if len(evaluated) else "skipped"
+                row[c.replace("pass.", "pass_rate.")] = rate
         rows.append(row)
     return pd.DataFrame(rows)
 

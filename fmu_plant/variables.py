@@ -221,6 +221,7 @@ VARIANTS = {
     "hang-demo": _builtin,
     "exit-demo": _builtin,
     "segv-instantiate-demo": _builtin,
+    "segv-first-step-demo": _builtin,
 }
 
 # Compile-time defines per variant, written into the generated header.
@@ -238,6 +239,7 @@ VARIANT_DEFINES = {
     "hang-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "3"},
     "exit-demo": {"SCARA_CRASH_TIME": "0.5", "SCARA_CRASH_KIND": "4"},
     "segv-instantiate-demo": {"SCARA_CRASH_INSTANTIATE": "1"},
+    "segv-first-step-demo": {"SCARA_CRASH_TIME": "0.0", "SCARA_CRASH_KIND": "1"},
 }
 
 
