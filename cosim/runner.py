@@ -111,7 +111,10 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     check_memory(scn, file)
     fmu_path = resolve_fmu(scn, base_dir, file)
     params = nominal_params(scn, file)
-    traj = make_trajectory(scn, params, file)
+    try:
+        traj = make_trajectory(scn, params, file)
+    except ValueError as exc:  # e.g. waypoint times that collapse in floating point
+        raise InputError(str(exc), file=file, key="trajectory") from None
     pad_ctrl = 64  # controller samples past the end: prediction horizons read ahead
     ratio = scn.ratio
     n_plant = scn.n_ticks + 1 + pad_ctrl * ratio

@@ -71,18 +71,18 @@ class ExtendRetractCfg(_Strict):
     alpha_retracted_deg: Annotated[float, Field(ge=0, lt=180)] = 70.0
     alpha_extended_deg: Annotated[float, Field(ge=0, lt=180)] = 0.0
     phi_deg: Finite = 180.0
-    move_s: PosFloat = 0.9
-    dwell_s: Annotated[float, Field(ge=0)] = 0.5
+    move_s: Annotated[float, Field(gt=0, le=1.0e4, allow_inf_nan=False)] = 0.9
+    dwell_s: Annotated[float, Field(ge=0, le=1.0e4, allow_inf_nan=False)] = 0.5
 
 
 class JointPoint(_Strict):
-    t: Annotated[float, Field(ge=0)]
+    t: Annotated[float, Field(ge=0, allow_inf_nan=False)]
     theta1_deg: Finite
     theta2_deg: Finite
 
 
 class PolarPoint(_Strict):
-    t: Annotated[float, Field(ge=0)]
+    t: Annotated[float, Field(ge=0, allow_inf_nan=False)]
     R: PosFloat
     phi_deg: Finite
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 import ast
 import itertools
 import json
+import math
 import os
 import sys
 import time
@@ -111,8 +112,14 @@ def _draw(spec: dict, key: str, base_value, rng, drawn: dict, file: str):
         )
     ((kind, arg),) = spec.items()
     if kind in ("uniform", "scale_uniform"):
-        if not (isinstance(arg, list) and len(arg) == 2 and all(isinstance(a, (int, float)) for a in arg)):
-            raise InputError(f"expected [low, high], got {arg!r}", file=file, key=f"montecarlo.vary.{key}.{kind}")
+        ok = isinstance(arg, list) and len(arg) == 2
+        ok = ok and all(isinstance(a, (int, float)) and not isinstance(a, bool) and math.isfinite(a) for a in arg)
+        if not ok or not arg[0] <= arg[1] or not math.isfinite(arg[1] - arg[0]):
+            raise InputError(
+                f"expected [low, high] with finite low <= high, got {arg!r}",
+                file=file,
+                key=f"montecarlo.vary.{key}.{kind}",
+            )
         value = float(rng.uniform(arg[0], arg[1]))
         if kind == "scale_uniform":
             if base_value is None:
