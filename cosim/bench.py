@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -108,12 +109,48 @@ def bench_plant_step(fmu_path=None, blocks: int = 40, block: int = 500) -> dict:
     return out
 
 
+def bench_isolation(scen: Path, repeat: int = 3) -> dict:
+    """Cost of running the plant loop in a supervised child (``options.isolate``) against in process.
+
+    The same scenarios alternately with and without isolation, medians over ``repeat`` pairs: per
+    plant step (loop time / rows of a 1 s LTI run at 5 kHz, the controller at every plant step) and
+    per run (the whole ``run_file`` of a 1 s MPC + UKF run, figures included).
+    """
+    import tempfile
+
+    from .commands import run_file
+
+    cases = {
+        "per_step": (scen / "lti_switched_12bit.yaml", "loop_s"),
+        "per_run": (scen / "mpc_ukf_switched_12bit.yaml", "wall_s"),
+    }
+    out: dict = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, (scenario, field) in cases.items():
+            figures = {True: [], False: []}
+            for r in range(repeat + 1):  # the first pair warms the caches and is dropped
+                for isolate in (False, True):
+                    _, summary, _ = run_file(
+                        scenario, ["duration=1.0", f"options.isolate={isolate}"], out=Path(tmp) / f"{name}{r}{isolate}"
+                    )
+                    v = summary["timing"][field]
+                    if name == "per_step":
+                        v = v / (summary["timing"]["sim_s"] / 2e-4 + 1) * 1e6  # us per plant step
+                    if r:
+                        figures[isolate].append(v)
+            a, b = float(np.median(figures[False])), float(np.median(figures[True]))
+            unit = "us" if name == "per_step" else "s"
+            out[name] = {f"in_process_{unit}": a, f"isolated_{unit}": b, "ratio": b / a, "added": b - a}
+    return out
+
+
 def _record_instances(scenario, seconds: float):
     """Run a scenario in-process and record every MPC backend call and the run's time series."""
     from .runner import execute, prepare
     from .scenario import load_scenario
 
-    scn, base = load_scenario(scenario, [f"duration={seconds}"])
+    # in-process: the recorder patched in below must see the calls (an isolated loop runs in a child)
+    scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false"])
     ctx = prepare(scn, base, str(scenario))
     calls = []
     orig = ctx.controller.backend.solve
@@ -223,6 +260,9 @@ def run_bench(repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, 
     progress("plant step through the master ...")
     out["plant_step"] = bench_plant_step()["master"]
 
+    progress("isolation: the same runs in process and in a supervised child ...")
+    out["isolation"] = bench_isolation(scen, repeat=repeat)
+
     progress("closed loop: mpc_ukf_switched_12bit, 3 s ...")
     import tempfile
 
@@ -269,5 +309,13 @@ def format_bench(b: dict) -> str:
         f"{cl['deadline_misses']} of "
         f"{int(cl['controller_steps'])}"
     )
+    iso = b.get("isolation")
+    if iso:
+        st, rn = iso["per_step"], iso["per_run"]
+        lines.append(
+            f"isolation: per plant step {st['in_process_us']:.2f} -> {st['isolated_us']:.2f} us "
+            f"({(st['ratio'] - 1) * 100:+.1f} %); per 1 s run {rn['in_process_s']:.2f} -> {rn['isolated_s']:.2f} s "
+            f"({rn['added']:+.3f} s)"
+        )
     lines.append("compile/set-up (excluded above): " + ", ".join(f"{k} {v:.2f} s" for k, v in b["compile_s"].items()))
     return "\n".join(lines)
