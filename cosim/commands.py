@@ -171,6 +171,11 @@ def _cmd_check_fmu(args: argparse.Namespace) -> int:
     return 2 if any(c.status == "FAIL" for c in checks) else 0
 
 
+def _parallel_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed), or local:N")
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the co-simulation sub-commands to the ``cosim`` parser."""
     r = sub.add_parser(
@@ -205,8 +210,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     w.add_argument("sweep", help="sweep YAML file")
     w.add_argument("--out", metavar="DIR", help="default results/sweeps/<file name>/")
-    w.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
-    w.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
+    _parallel_arguments(w)
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 
@@ -218,8 +222,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     t.add_argument("tune", help="tune YAML file")
     t.add_argument("--trials", type=int, default=20, help="finished trials the study should have (default 20)")
-    t.add_argument("--workers", type=int, metavar="N", help="local worker processes (default: the number of cores)")
-    t.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster (dask.distributed) instead")
+    _parallel_arguments(t)
     t.add_argument("--out", metavar="DIR", help="default results/tune/<file name>/")
     t.add_argument("--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<out>/study.db)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -301,17 +301,12 @@ def run_tune(
                     _advance(bar, study)
                 waiting = {n: set(keys) for n, keys in plan["needs"].items()}
                 results: dict[str, dict] = dict(plan["reused"])
-                for n in [n for n, keys in waiting.items() if keys <= set(results)]:
-                    done += _tell(spec, study, in_flight.pop(n), [results[k] for k in plan["needs"][n]])
-                    _advance(bar, study)
-                    waiting.pop(n)
+
+                ctx = (spec, study, waiting, results, in_flight, plan["needs"], bar, out)
+                done += _settle(*ctx)
                 for job, summary in ex.run(jobs):
                     results[job.key] = summary
-                    for n in [n for n, keys in waiting.items() if keys <= set(results)]:
-                        done += _tell(spec, study, in_flight.pop(n), [results[k] for k in plan["needs"][n]])
-                        waiting.pop(n)
-                        _advance(bar, study)
-                        write_outputs(spec, study, out)
+                    done += _settle(*ctx)
                 write_outputs(spec, study, out)
     except KeyboardInterrupt:
         for t in in_flight.values():  # the database stays consistent: nothing is left RUNNING
@@ -360,20 +355,32 @@ def _plan(spec: TuneSpec, asked: list, out: Path):
     return list(jobs.values()), {"reused": reused, "needs": needs, "invalid": invalid}
 
 
-def _tell(spec: TuneSpec, study, trial, summaries: list[dict]) -> int:
+def _settle(spec, study, waiting: dict, results: dict, in_flight: dict, needs: dict, bar, out: Path) -> int:
+    """Tell the study every trial whose runs are all in, rewriting the outputs; returns how many."""
+    from .tune_report import write_outputs
+
+    ready = [n for n, keys in waiting.items() if keys <= results.keys()]
+    for n in ready:
+        _tell(spec, study, in_flight.pop(n), [results[k] for k in needs[n]])
+        waiting.pop(n)
+        _advance(bar, study)
+        write_outputs(spec, study, out)
+    return len(ready)
+
+
+def _tell(spec: TuneSpec, study, trial, summaries: list[dict]) -> None:
     aborted = [s for s in summaries if s.get("status") != "completed"]
     if aborted:
         _tell_fail(study, trial, f"{len(aborted)} of {len(summaries)} runs aborted; first: {aborted[0].get('error')}")
-        return 1
+        return
     try:
         value, passed, per_run = trial_objective(spec, summaries)
     except ValueError as exc:
         _tell_fail(study, trial, str(exc))
-        return 1
+        return
     trial.set_user_attr("passed", passed)
     trial.set_user_attr("per_run", per_run)
     study.tell(trial, value)
-    return 1
 
 
 def _tell_fail(study, trial, error: str) -> None:

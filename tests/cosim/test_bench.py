@@ -12,4 +12,7 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
         assert 0 < b[key]["p50_us"] <= b[key]["p99_us"] <= b[key]["max_us"]
     assert {"scenario", "wall_s", "sim_s"} <= set(b["closed_loop"])
     assert b["cvxpy_reference"]["agrees_with_fast"] is True
+    iso = b["isolation"]  # the isolated and the in-process path, measured in the same run
+    assert iso["per_step"]["in_process_us"] > 0 and iso["per_step"]["isolated_us"] > 0
+    assert iso["per_run"]["in_process_s"] > 0 and iso["per_run"]["ratio"] > 0
     assert "fast / CVXPY reference" in capsys.readouterr().out

@@ -119,3 +119,36 @@ def test_compare_catches_a_degraded_run_and_passes_an_identical_one(tmp_path, ca
     out = capsys.readouterr().out
     assert "| abs_error_mean_m |" in out and "REGRESSION" in out
     assert main(["compare", str(tmp_path / "nope"), str(base)]) == 2
+
+
+def test_pass_rate_counts_only_evaluated_runs(tmp_path):
+    from cosim.sweep import pass_rates
+
+    table = pd.DataFrame(
+        {
+            "status": ["completed"] * 3,
+            "passed": [True, False, True],
+            "pass.line_error": [True, False, True],
+            "pass.abs_error_extended": [True, None, None],  # evaluated in one run only
+            "pass.abs_error_retracted": [None, None, None],  # a window outside every run
+        }
+    )
+    r = pass_rates(table).iloc[0]
+    assert r["pass_rate.line_error"] == pytest.approx(2 / 3)
+    assert r["pass_rate.abs_error_extended"] == 1.0
+    assert r["pass_rate.abs_error_retracted"] == "skipped"
+
+
+def test_summary_and_report_show_one_wall_time(tmp_path):
+    import json
+    import re
+
+    out = tmp_path / "run"
+    assert (
+        main(["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--quiet", "--out", str(out), "--set", "duration=0.2"])
+        == 0
+    )
+    wall = json.loads((out / "summary.json").read_text())["timing"]["wall_s"]
+    for name in ("report.md", "report.html"):
+        shown = re.search(r"wall / simulated time[^0-9]*([0-9.]+) s", (out / name).read_text())
+        assert shown and float(shown.group(1)) == pytest.approx(wall, abs=0.005), name
