@@ -34,7 +34,8 @@ import time
 
 import numpy as np
 
-from .master import CALL_NONE, Recording, new_recording, simulate
+from .master import Recording, new_recording, simulate
+from .plant import CALL_NONE
 from .runner import RunContext, instantiate, loop_options
 
 __all__ = ["execute_isolated", "CtrlTable"]

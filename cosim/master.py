@@ -18,7 +18,7 @@ import numpy as np
 from controller.base import Controller, Measurement
 
 from .errors import CosimError, RunAborted
-from .plant import FmuPlant
+from .plant import CALL_CONTROLLER, FmuPlant
 from .sensors import Encoder
 
 __all__ = ["Recording", "simulate", "new_recording"]
@@ -50,12 +50,6 @@ class Recording:
         return dataclasses.replace(
             self, t=self.t[:n], x=self.x[:n], y=self.y[:n], u=self.u[:n], sigma=self.sigma[:n], step_time_s=steps
         )
-
-
-# Codes of the last call made into the plant (or the controller), kept where a supervisor can read
-# them after a crash: ``trace[0]`` is written before each call.
-CALL_NONE, CALL_INSTANTIATE, CALL_SET_START, CALL_INIT, CALL_SET_INPUTS, CALL_DO_STEP, CALL_GET = range(7)
-CALL_TERMINATE, CALL_CONTROLLER = 7, 8
 
 
 def new_recording(n_ticks: int, ratio: int, buffers: dict[str, np.ndarray] | None = None) -> Recording:

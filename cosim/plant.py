@@ -29,6 +29,21 @@ OUTPUT_NAMES = STATE_NAMES
 REQUIRED_OUTPUTS = STATE_NAMES[:4]
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
+# Codes of the last call made into the plant (or the controller), written to ``FmuPlant.trace[0]``
+# before each call, so that a supervisor can name the call after a crash.
+CALL_NONE, CALL_INSTANTIATE, CALL_SET_START, CALL_INIT, CALL_SET_INPUTS, CALL_DO_STEP, CALL_GET = range(7)
+CALL_TERMINATE, CALL_CONTROLLER = 7, 8
+_CALLS = {  # code -> (FMI 2.0 name, FMI 3.0 name)
+    CALL_INSTANTIATE: ("fmi2Instantiate", "fmi3InstantiateCoSimulation"),
+    CALL_SET_START: ("fmi2SetReal (start values)", "fmi3SetFloat64 (start values)"),
+    CALL_INIT: ("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"),
+    CALL_SET_INPUTS: ("fmi2SetReal", "fmi3SetFloat64"),
+    CALL_DO_STEP: ("fmi2DoStep", "fmi3DoStep"),
+    CALL_GET: ("fmi2GetReal", "fmi3GetFloat64"),
+    CALL_TERMINATE: ("fmi2Terminate", "fmi3Terminate"),
+    CALL_CONTROLLER: ("the controller step", "the controller step"),
+}
+
 
 class PlantError(RunAborted):
     """The FMU returned Discard, Error or Fatal, or produced a non-finite value."""
@@ -150,12 +165,12 @@ class FmuPlant:
         ``parameters`` are by the FMU's own names; ``start`` by contract
         names (initial state through the state outputs' start values).
         """
-        self.trace[0] = 1  # CALL_INSTANTIATE
+        self.trace[0] = CALL_INSTANTIATE
         if self.v3:
             self._instantiate3(t0)
         else:
             self._instantiate2(t0)
-        self.trace[0] = 2  # CALL_SET_START
+        self.trace[0] = CALL_SET_START
         for name, value in (parameters or {}).items():
             self._set_start(name, value, f"plant.parameters.{name}")
         for contract, value in (start or {}).items():
@@ -165,7 +180,7 @@ class FmuPlant:
             else:
                 factor = self.units[contract][0] if contract in self.units else 1.0
                 self._set_start(self.mapping[contract], value / factor, f"initial state {contract}")
-        self.trace[0] = 3  # CALL_INIT
+        self.trace[0] = CALL_INIT
         self._call("exitInitializationMode", self._fmu.exitInitializationMode)
         self.time = t0
         self.read()
@@ -276,7 +291,7 @@ class FmuPlant:
         """Terminate and free the instance (safe to call twice)."""
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
-            self.trace[0] = 7  # CALL_TERMINATE
+            self.trace[0] = CALL_TERMINATE
             try:
                 fmu.terminate()
             except Exception:
@@ -295,7 +310,7 @@ class FmuPlant:
 
     # -- hot path --------------------------------------------------------
     def set_inputs(self, u1: float, u2: float) -> None:
-        self.trace[0] = 4  # CALL_SET_INPUTS
+        self.trace[0] = CALL_SET_INPUTS
         self._u[0] = u1 / self._f_in[0]
         self._u[1] = u2 / self._f_in[1]
         if self.v3:
@@ -306,7 +321,7 @@ class FmuPlant:
             raise PlantError(self._with_log(f"setting u1={u1}, u2={u2} returned {_STATUS[min(status, 5)]}"))
 
     def do_step(self, t: float, h: float) -> None:
-        self.trace[0] = 5  # CALL_DO_STEP
+        self.trace[0] = CALL_DO_STEP
         if self.v3:
             status = self._do_step(self._c, t, h, True, *self._refs)
         else:
@@ -319,7 +334,7 @@ class FmuPlant:
     def read(self) -> np.ndarray:
         """Read the outputs into ``self.outputs`` (contract order, SI) and return it."""
         n = len(self._y)
-        self.trace[0] = 6  # CALL_GET
+        self.trace[0] = CALL_GET
         if self.v3:
             status = self._get_real(self._c, self._vr_out, n, self._y, n)
         else:
@@ -333,31 +348,9 @@ class FmuPlant:
         return self.outputs
 
     def call_name(self, code: int) -> str:
-        """The FMI function behind a trace code (cosim.master's CALL_* codes)."""
-        v2 = (
-            "",
-            "fmi2Instantiate",
-            "fmi2SetReal (start values)",
-            "fmi2ExitInitializationMode",
-            "fmi2SetReal",
-            "fmi2DoStep",
-            "fmi2GetReal",
-            "fmi2Terminate",
-            "the controller step",
-        )
-        v3 = (
-            "",
-            "fmi3InstantiateCoSimulation",
-            "fmi3SetFloat64 (start values)",
-            "fmi3ExitInitializationMode",
-            "fmi3SetFloat64",
-            "fmi3DoStep",
-            "fmi3GetFloat64",
-            "fmi3Terminate",
-            "the controller step",
-        )
-        names = v3 if self.v3 else v2
-        return names[code] if 0 < code < len(names) else "no call yet"
+        """The FMI function behind a trace code (``CALL_*``)."""
+        names = _CALLS.get(code)
+        return names[self.v3] if names else "no call yet"
 
     # -- conveniences (not for the hot path) -------------------------------
     def get(self, names: list[str]) -> list[float]:
