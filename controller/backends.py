@@ -2,11 +2,12 @@
 
 - ``fast``: compiled exact enumeration over ``S`` with pruning (:mod:`controller.qp`);
 - ``cvxpy_enum``: one CVXPY QP per sequence of ``S`` (the reference);
-- ``cvxpy``: one Boolean MIQP through CVXPY (``solver``: GUROBI or SCIP),
-  its ``sigma`` confirmed by re-solving that sequence's QP exactly.
+- ``cvxpy``: one Boolean MIQP through CVXPY (``solver``: SCIP, GUROBI or
+  CPLEX), scaled per instance, its ``sigma`` confirmed by re-solving that
+  sequence's QP exactly (:mod:`controller.miqp`).
 
-All give the same optimum; ties (within ``TIE_ABS``) go to the first
-sequence of ``S`` in its fixed order.
+All give the same optimum; ties (exact costs within ``TIE_REL`` of the
+minimum) go to the first sequence of ``S`` in its fixed order.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mpc_data import MpcData
-from .qp import TIE_ABS, reduce_sequence, solve_sequences
+from .qp import reduce_sequence, solve_sequences, tie_band
 from .qp_bb import solve_full_bb
 from .status import SolverStatus
 
@@ -72,16 +73,11 @@ def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):
 
 
 def _solver_kwargs(name: str) -> dict:
-    """Tolerances tight enough that the CVXPY path is exact at our cost scale."""
+    """QP tolerances tight enough that the CVXPY enumeration is exact at our cost scale (the QP is scaled to O(1))."""
     if name == "OSQP":  # only with polishing and tight tolerances (MODEL.md section 10)
         return {"polish": True, "eps_abs": 1e-12, "eps_rel": 1e-12, "max_iter": 200000}
     if name == "CLARABEL":
         return {"tol_gap_abs": 1e-14, "tol_gap_rel": 1e-14, "tol_feas": 1e-12}
-    if name == "SCIP":
-        # a tight gap only: tightening numerics/feastol makes SCIP stall on this problem
-        return {"scip_params": {"limits/gap": 1e-10}}
-    if name == "GUROBI":
-        return {"MIPGap": 1e-12, "MIPGapAbs": 1e-14, "FeasibilityTol": 1e-9, "OptimalityTol": 1e-9}
     return {}
 
 
@@ -135,95 +131,37 @@ class CvxpyEnumBackend:
         return z, cost
 
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
-        best, best_idx, best_z = np.inf, -1, None
-        for s, seq in enumerate(seqs):
-            z, cost = self.solve_one(k, f, const, seq)
-            if z is not None and (cost < best - TIE_ABS or (abs(cost - best) <= TIE_ABS and s < best_idx)):
-                best, best_idx, best_z = cost, s, z
-        if best_z is None:
+        plans = [self.solve_one(k, f, const, seq) for seq in seqs]
+        costs = np.array([cost for _, cost in plans])
+        if not np.isfinite(costs).any():
             return Solution(np.zeros(2 * self.data.N), -1, np.inf, len(seqs), SolverStatus.FAILED)
-        return Solution(best_z, best_idx, best, len(seqs), SolverStatus.OPTIMAL)
+        s = int(np.flatnonzero(costs <= tie_band(costs.min()))[0])
+        return Solution(plans[s][0], s, float(costs[s]), len(seqs), SolverStatus.OPTIMAL)
 
 
 class CvxpyMiqpBackend:
-    """Problem (28) as one Boolean MIQP in ``U^v`` and ``sigma``, formulated once (DPP).
+    """Problem (28) as one Boolean MIQP through CVXPY, scaled per instance (:mod:`controller.miqp`).
 
-    Tight big-M from the voltage limits; constraints for ``i = 0..N-1``;
-    the set ``S`` as linear equalities on ``sigma`` (alternation after the
-    switch horizon). The returned ``sigma`` is rounded and confirmed by
-    re-solving its sequence's QP exactly; the unserved input is then
-    exactly 0 V (an integrality tolerance would otherwise leave ~1e-5 V).
+    ``solver``: SCIP (open, the default), GUROBI or CPLEX. The returned ``sigma``
+    is confirmed by re-solving its sequence's QP exactly, so the unserved input
+    is exactly 0 V; ties follow the enumeration's rule.
     """
 
     def __init__(self, data: MpcData, solver: str | None = None) -> None:
-        import cvxpy as cp
+        from .miqp import MiqpFormulation
 
         self.data = data
         opts = data.opts
-        N, n2 = opts.N, 2 * opts.N
-        if solver is None:
-            solver = "GUROBI" if "GUROBI" in cp.installed_solvers() else "SCIP"
-        self.solver = solver.upper()
-        if self.solver not in cp.installed_solvers():
-            raise ValueError(f"MIQP solver {self.solver} is not installed (pip install pyscipopt or gurobipy)")
-        self.Dinv = np.linalg.inv(data.D)
-        self.Uv = cp.Variable(n2)
-        self.sigma = cp.Variable(N, boolean=True)
-        self.S_uv = cp.Parameter((n2, n2))
-        self.c0 = cp.Parameter(n2)
-        self.u_base = cp.Parameter(n2)  # u* stacked plus u~_{k-1} on every step
-        self.last = cp.Parameter()
-        # the cost is scaled to O(1) per sample (solver tolerances are absolute); the scale
-        # enters through parameter values only, so the problem stays DPP
-        self.Qh = np.sqrt(np.diag(data.Qbar))
-        self.Rh = np.sqrt(np.diag(data.Rbar))
-        self.Rh_s = cp.Parameter(n2, nonneg=True)
-        Lc = np.kron(np.tril(np.ones((N, N))), np.eye(2))  # cumulative sum of increments
-        u = self.u_base + Lc @ self.Uv
-        um, uM = data.params.u_m, data.params.u_M
-        cons = [u >= um, u <= uM]
-        if opts.sharing:
-            cons += [
-                um * self.sigma <= u[0::2],
-                u[0::2] <= uM * self.sigma,
-                um * (1 - self.sigma) <= u[1::2],
-                u[1::2] <= uM * (1 - self.sigma),
-            ]
-            start = max(opts.Ns - 1, 0)
-            cons += [self.sigma[i + 1] == 1 - self.sigma[i] for i in range(start, N - 1)]
-            if opts.Ns == 0:
-                cons.append(self.sigma[0] == 1 - self.last)
-        else:
-            cons.append(self.sigma == 1)  # unused without sharing
-        obj = cp.sum_squares(self.S_uv @ self.Uv + self.c0) + cp.sum_squares(cp.multiply(self.Rh_s, self.Uv))
-        self.prob = cp.Problem(cp.Minimize(obj), cons)
-        self.kwargs = _solver_kwargs(self.solver)
-        self.fast = FastBackend(data)
+        self.solver = (solver or "SCIP").upper()
+        self.miqp = MiqpFormulation(opts.N, opts.Ns, opts.sharing, self.solver)
+        self.z = np.zeros(2 * opts.N)
 
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
         d = self.data
-        S_uv = d.Sz[k] @ self.Dinv
-        root = 1.0 / np.sqrt(max(float(np.trace(d.H[k])) * 1e-4, 1e-30))
-        self.S_uv.value = root * self.Qh[:, None] * S_uv
-        self.c0.value = root * self.Qh * (c + S_uv @ (d.E @ u_prev))
-        self.Rh_s.value = root * self.Rh
-        self.u_base.value = d.u_star_stack[k] + np.tile(u_prev, d.N)
-        self.last.value = float(last_sigma)
-        try:
-            self.prob.solve(solver=self.solver, **self.kwargs)
-        except Exception:
-            return Solution(np.zeros(2 * d.N), -1, np.inf, 1, SolverStatus.FAILED)
-        if self.prob.status not in ("optimal", "optimal_inaccurate") or self.sigma.value is None:
-            return Solution(np.zeros(2 * d.N), -1, np.inf, 1, SolverStatus.INFEASIBLE)
-        sig = np.round(self.sigma.value).astype(np.int8)
-        match = np.flatnonzero((seqs == sig).all(axis=1)) if d.opts.sharing else np.array([0])
-        if match.size == 0:
-            return Solution(np.zeros(2 * d.N), -1, np.inf, 1, SolverStatus.FAILED)
-        # confirm: the exact QP of the returned sequence gives the plan and the cost
-        sol = self.fast.solve(k, f, const, c, u_prev, seqs[match[:1]], last_sigma)
-        sol.seq_index = int(match[0])
-        sol.n_qp += 1
-        return sol
+        row, cost, n_qp, status = self.miqp.solve(
+            d.H[k], f, const, d.lb[k], d.ub[k], -d.u_star_stack[k], seqs, last_sigma, self.z
+        )
+        return Solution(self.z.copy(), row, cost, n_qp, status)
 
 
 def make_backend(data: MpcData):

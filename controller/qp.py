@@ -19,7 +19,14 @@ from numba import njit
 
 __all__ = ["box_qp", "solve_sequences", "reduce_sequence", "TIE_ABS"]
 
-TIE_ABS = 1e-12  # costs equal within this are ties: the first sequence in S's order wins
+TIE_REL = 1e-9  # exact costs within this relative distance of the minimum are ties
+TIE_ABS = 1e-300  # only so that a zero minimum still has a tie band
+
+
+@njit(cache=True)
+def tie_band(best):
+    """Costs up to this value tie with the minimum ``best``; the lowest sequence index among them wins."""
+    return best + TIE_REL * abs(best) + TIE_ABS
 
 
 @njit(cache=True)
@@ -201,14 +208,47 @@ def reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f):
 
 
 @njit(cache=True)
+def _na(seq, sharing):
+    return seq.shape[0] if sharing else 2 * seq.shape[0]
+
+
+@njit(cache=True)
+def _store(zfix, idx_a, na, za, z_out):
+    for i in range(z_out.shape[0]):
+        z_out[i] = zfix[i]
+    for a in range(na):
+        z_out[idx_a[a]] = za[a]
+
+
+@njit(cache=True)
+def _solve_one(H, f, const, lb, ub, zfix, seq, sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba):
+    """Exact cost of one sequence; its active inputs are left in ``za`` (indices in ``idx_a``)."""
+    na, cs = reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f)
+    for a in range(na):
+        lba[a] = lb[idx_a[a]]
+        uba[a] = ub[idx_a[a]]
+    st, _it = box_qp(Ha[:na, :na], ga[:na], lba[:na], uba[:na], za[:na], work_idx, L, work_v)
+    if st != 0:
+        return np.inf
+    cost = cs
+    for a in range(na):
+        hz = 0.0
+        for b in range(na):
+            hz += Ha[a, b] * za[b]
+        cost += za[a] * hz + 2.0 * ga[a] * za[a]
+    return cost
+
+
+@njit(cache=True)
 def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out):
     """Exact minimum of ``z'Hz + 2f'z + const`` over the sequences ``seqs`` (rows, in S's order).
 
     ``z`` is the full input-deviation vector (``2N``: ``u~1, u~2`` per step);
     an unserved input is fixed at ``zfix`` (``-u*``: 0 V in total), the served
     ones are boxed by ``lb``, ``ub``. Candidates are visited by increasing
-    lower bound and pruned once the bound exceeds the best cost; ties within
-    ``TIE_ABS`` go to the earlier row. Without sharing every input is active
+    lower bound and pruned once the bound exceeds the tie band of the best
+    cost; among the costs tied with the minimum (``tie_band``) the earliest
+    row wins. Without sharing every input is active
     and only the first row matters.
 
     Returns ``(best_index, best_cost, n_qp, status)``; ``z_out`` holds the optimum.
@@ -232,33 +272,37 @@ def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out):
         lower[s] = v
     order = np.argsort(lower, kind="mergesort")
     best = np.inf
-    best_idx = -1
+    costs = np.full(n_seq, np.inf)
+    held = -1  # the candidate whose plan is in z_out
     n_qp = 0
-    status = 3
     for r in range(n_seq):
         s = order[r]
-        if lower[s] > best + TIE_ABS:
-            break  # every later candidate is bounded below by more than the best found
-        na, cs = reduce_sequence(H, f, const, zfix, seqs[s], sharing, Ha, ga, idx_a, idx_f)
-        for a in range(na):
-            lba[a] = lb[idx_a[a]]
-            uba[a] = ub[idx_a[a]]
-        st, _ = box_qp(Ha[:na, :na], ga[:na], lba[:na], uba[:na], za[:na], work_idx, L, work_v)
+        if lower[s] > tie_band(best):
+            break  # every later candidate is bounded below by more than the tie band of the best
+        cost = _solve_one(
+            H, f, const, lb, ub, zfix, seqs[s], sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba
+        )
         n_qp += 1
-        if st != 0:
-            continue
-        cost = cs
-        for a in range(na):
-            hz = 0.0
-            for b in range(na):
-                hz += Ha[a, b] * za[b]
-            cost += za[a] * hz + 2.0 * ga[a] * za[a]
-        if cost < best - TIE_ABS or (abs(cost - best) <= TIE_ABS and s < best_idx):
+        costs[s] = cost
+        if cost < best:
             best = cost
+        if held < 0 or cost < costs[held] - TIE_REL * abs(costs[held]) or (cost <= tie_band(costs[held]) and s < held):
+            held = s
+            _store(zfix, idx_a, _na(seqs[s], sharing), za, z_out)
+    if best == np.inf:
+        return -1, best, n_qp, 3
+    # the lowest index among the costs tied with the minimum: the rule every solver path follows
+    band = tie_band(best)
+    best_idx = -1
+    for s in range(n_seq):
+        if costs[s] <= band:
             best_idx = s
-            status = 0
-            for i in range(n):
-                z_out[i] = zfix[i]
-            for a in range(na):
-                z_out[idx_a[a]] = za[a]
+            break
+    if best_idx != held:  # rare: re-solve the chosen one for its plan
+        costs[best_idx] = _solve_one(
+            H, f, const, lb, ub, zfix, seqs[best_idx], sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba
+        )
+        n_qp += 1
+        _store(zfix, idx_a, _na(seqs[best_idx], sharing), za, z_out)
+    best, status = costs[best_idx], 0
     return best_idx, best, n_qp, status

@@ -5,8 +5,10 @@ inputs and the box is dropped, which can only lower the cost: the node's
 unconstrained optimum is a lower bound for every sequence below it. Depth
 first, the better child first; the incumbent starts from the previous plan
 shifted by one sample (a warm start). Leaves are solved exactly by the
-active-set box QP. Ties (within ``TIE_ABS``) go to the sequence that comes
-first in ``switching_set(N, N)``'s order (the larger binary code).
+active-set box QP. Ties (costs within ``TIE_REL`` of the minimum) go to the
+sequence that comes first in ``switching_set(N, N)``'s order (the larger
+binary code): leaves inside the tie band are kept, so the choice does not
+depend on the order of the search.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .qp import TIE_ABS, _chol_solve, box_qp, gather, workspace
+from .qp import TIE_REL, _chol_solve, box_qp, gather, tie_band, workspace
 
 __all__ = ["solve_full_bb"]
 
@@ -83,20 +85,21 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
     n = 2 * N
     Ha, ga, ia, ifx, L, widx, wv, za, lba, uba = workspace(n)
     z_try = np.empty(n)
+    leaf_cost = np.full(2**N, np.inf)
     best = np.inf
-    best_code = -1
+    held = -1  # the leaf whose plan is in z_out
     n_qp = 0
     n_nodes = 0
     if hint_code >= 0:
-        best = _leaf(H, f, const, lb, ub, zfix, N, hint_code, Ha, ga, ia, ifx, L, widx, wv, za, lba, uba, z_out)
+        cost = _leaf(H, f, const, lb, ub, zfix, N, hint_code, Ha, ga, ia, ifx, L, widx, wv, za, lba, uba, z_out)
         n_qp += 1
-        if best < np.inf:
-            best_code = hint_code
+        leaf_cost[hint_code] = cost
+        if cost < np.inf:
+            best, held = cost, hint_code
     # explicit DFS stack of (prefix code, depth); the prefix occupies the top `depth` bits
     stack_code = np.empty(2 * N + 2, np.int64)
     stack_depth = np.empty(2 * N + 2, np.int64)
     stack_lb = np.empty(2 * N + 2)
-    top = 0
     stack_code[0] = 0
     stack_depth[0] = 0
     stack_lb[0] = -np.inf
@@ -104,16 +107,22 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
     while top > 0:
         top -= 1
         code, depth, node_lb = stack_code[top], stack_depth[top], stack_lb[top]
-        if node_lb > best + TIE_ABS:
+        if node_lb > tie_band(best):
             continue
         if depth == N:
-            if code == best_code:
+            if code == hint_code:
                 continue
             cost = _leaf(H, f, const, lb, ub, zfix, N, code, Ha, ga, ia, ifx, L, widx, wv, za, lba, uba, z_try)
             n_qp += 1
-            if cost < best - TIE_ABS or (abs(cost - best) <= TIE_ABS and code > best_code):
+            leaf_cost[code] = cost
+            if cost < best:
                 best = cost
-                best_code = code
+            if (
+                held < 0
+                or cost < leaf_cost[held] - TIE_REL * abs(leaf_cost[held])
+                or (cost <= tie_band(leaf_cost[held]) and code > held)
+            ):
+                held = code
                 for i in range(n):
                     z_out[i] = z_try[i]
             continue
@@ -128,15 +137,27 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
             first_c, first_lb, second_c, second_lb = c0, lb0, c1, lb1
         else:
             first_c, first_lb, second_c, second_lb = c1, lb1, c0, lb0
-        if first_lb <= best + TIE_ABS:
+        if first_lb <= tie_band(best):
             stack_code[top] = first_c
             stack_depth[top] = depth + 1
             stack_lb[top] = first_lb
             top += 1
-        if second_lb <= best + TIE_ABS:
+        if second_lb <= tie_band(best):
             stack_code[top] = second_c
             stack_depth[top] = depth + 1
             stack_lb[top] = second_lb
             top += 1
-    status = 0 if best_code >= 0 else 3
-    return best_code, best, n_qp, n_nodes, status
+    if best == np.inf:
+        return -1, best, n_qp, n_nodes, 3
+    band = tie_band(best)
+    best_code = -1
+    for code in range(2**N - 1, -1, -1):  # the largest code in the band: the first row of S
+        if leaf_cost[code] <= band:
+            best_code = code
+            break
+    if best_code != held:  # rare: re-solve the chosen leaf for its plan
+        leaf_cost[best_code] = _leaf(
+            H, f, const, lb, ub, zfix, N, best_code, Ha, ga, ia, ifx, L, widx, wv, za, lba, uba, z_out
+        )
+        n_qp += 1
+    return best_code, leaf_cost[best_code], n_qp, n_nodes, 0

@@ -144,13 +144,13 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
     return out
 
 
-def _record_instances(scenario, seconds: float):
+def _record_instances(scenario, seconds: float, overrides=()):
     """Run a scenario in-process and record every MPC backend call and the run's time series."""
     from .runner import execute, prepare
     from .scenario import load_scenario
 
     # in-process: the recorder patched in below must see the calls (an isolated loop runs in a child)
-    scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false"])
+    scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false", *overrides])
     ctx = prepare(scn, base, str(scenario))
     calls = []
     orig = ctx.controller.backend.solve
@@ -184,7 +184,33 @@ def _time_calls(fn, calls, repeat: int) -> tuple[dict, list]:
     return merged, results
 
 
-def run_bench(repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, progress=print) -> dict:
+def bench_miqp(data, calls, expected) -> dict:
+    """Per-solve time of the scaled MIQP (:mod:`controller.miqp`) for each installed solver, and agreement."""
+    import cvxpy as cp
+
+    from controller.backends import CvxpyMiqpBackend
+    from controller.miqp import MIQP_SOLVERS
+
+    out = {}
+    for solver in MIQP_SOLVERS:
+        if solver not in cp.installed_solvers():
+            out[solver] = {"installed": False}
+            continue
+        be = CvxpyMiqpBackend(data, solver)
+        be.solve(*calls[0])  # CVXPY's compilation of the problem, once
+        st, res = _time_calls(be.solve, calls, 1)
+        st["installed"] = True
+        pairs = zip(res, expected, strict=True)
+        st["agrees_with_fast"] = all(
+            a.seq_index == b.seq_index and abs(a.cost - b.cost) <= 1e-9 * abs(b.cost) for a, b in pairs
+        )
+        out[solver] = st
+    return out
+
+
+def run_bench(
+    repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, miqp_instances: int = 30, progress=print
+) -> dict:
     """Every figure of ``cosim bench`` (see the README's performance table)."""
     import platform
     from pathlib import Path
@@ -241,6 +267,10 @@ def run_bench(repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, 
     )
     out["cvxpy_reference"]["agrees_with_fast"] = bool(agree)
     out["ratio_fast_over_reference"] = out["mpc_ns3"]["p50_us"] / out["cvxpy_reference"]["p50_us"]
+
+    miqp_calls = calls[:: max(len(calls) // miqp_instances, 1)][:miqp_instances]
+    progress(f"CVXPY MIQP (backend: cvxpy) per installed solver on {len(miqp_calls)} instances ...")
+    out["miqp"] = bench_miqp(data3, miqp_calls, [r for r in res3[:: max(len(calls) // miqp_instances, 1)]])
 
     progress("UKF step (compiled) on recorded measurements ...")
     ctx_u, _, rec_u = _record_instances(scen / "mpc_ukf_switched_12bit.yaml", seconds)
@@ -309,6 +339,14 @@ def format_bench(b: dict) -> str:
         f"{cl['deadline_misses']} of "
         f"{int(cl['controller_steps'])}"
     )
+    for solver, m in b.get("miqp", {}).items():
+        if not m.get("installed"):
+            lines.append(f"MIQP (cvxpy, {solver}): not installed (pip install 'scara-cosim[miqp]')")
+            continue
+        lines.append(
+            f"MIQP (cvxpy, {solver}) per solve: p50 {m['p50_us'] / 1e3:.1f} ms, p99 {m['p99_us'] / 1e3:.1f} ms, "
+            f"max {m['max_us'] / 1e3:.1f} ms over {m['n']} instances; agrees with fast: {m['agrees_with_fast']}"
+        )
     iso = b.get("isolation")
     if iso:
         st, rn = iso["per_step"], iso["per_run"]

@@ -140,7 +140,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from .bench import format_bench, run_bench
 
     b = run_bench(
-        repeat=args.repeat, progress=(lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr))
+        repeat=args.repeat,
+        miqp_instances=args.miqp_instances,
+        progress=(lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr)),
     )
     print(format_bench(b))
     if args.json:
@@ -231,6 +233,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     b = sub.add_parser("bench", help="per-step timings: MPC (Ns=3, full set), CVXPY reference, UKF, plant, loop")
     b.add_argument("--json", metavar="FILE", help="also write every figure as one JSON object")
     b.add_argument("--repeat", type=int, default=3, help="passes over the recorded instances (median taken)")
+    b.add_argument(
+        "--miqp-instances", type=int, default=30, metavar="N", help="instances for the MIQP per-solver timing"
+    )
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
 

@@ -68,6 +68,16 @@ def _versions() -> dict[str, str]:
     return versions()
 
 
+def _at_bound(ts: pd.DataFrame, ratio: int, params) -> float | None:
+    """Fraction of controller samples with an input at the controller's voltage limit (u_m or u_M)."""
+    if not len(ts) or params is None:
+        return None
+    u = ts[["u1", "u2"]].to_numpy()[::ratio]
+    tol = 1e-9 * max(abs(params.u_m), abs(params.u_M))
+    hit = (u >= params.u_M - tol) | (u <= params.u_m + tol)
+    return float(hit.any(axis=1).mean())
+
+
 def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
     scn = ctx.scn
     completed = rec.error is None and rec.rows == scn.n_ticks + 1
@@ -99,6 +109,7 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
             "switches": count_switches(ts["sigma"].to_numpy()[:: scn.ratio]),
             "solver_fallbacks": int(fallbacks),
             "u_abs_max_v": float(np.nanmax(np.abs(ts[["u1", "u2"]].to_numpy()))) if len(ts) else None,
+            "u_at_bound_fraction": _at_bound(ts, scn.ratio, ctx.params),
         },
         "timing": {
             "wall_s": wall_s,

@@ -5,7 +5,7 @@ from cosim.cli import main
 
 def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     out = tmp_path / "bench.json"
-    assert main(["bench", "--json", str(out), "--repeat", "1", "--quiet"]) == 0
+    assert main(["bench", "--json", str(out), "--repeat", "1", "--miqp-instances", "3", "--quiet"]) == 0
     b = json.loads(out.read_text())
     for key in ("mpc_ns3", "mpc_full", "cvxpy_reference", "ukf", "plant_step"):
         assert set(b[key]) >= {"p50_us", "p99_us", "max_us", "n"} and b[key]["n"] > 0
@@ -15,4 +15,6 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     iso = b["isolation"]  # the isolated and the in-process path, measured in the same run
     assert iso["per_step"]["in_process_us"] > 0 and iso["per_step"]["isolated_us"] > 0
     assert iso["per_run"]["in_process_s"] > 0 and iso["per_run"]["ratio"] > 0
+    assert b["miqp"]["SCIP"]["installed"] and b["miqp"]["SCIP"]["agrees_with_fast"] is True
+    assert b["miqp"]["SCIP"]["n"] == 3
     assert "fast / CVXPY reference" in capsys.readouterr().out

@@ -1,0 +1,155 @@
+"""The CVXPY MIQP (``backend: cvxpy``) returns the enumeration's sequence on the recorded corpus.
+
+The corpus (``tests/data/miqp_corpus.npz``, recorded by
+``benchmarks/record_miqp_corpus.py``) holds start-up, move, standstill and
+bound-active instances of both +-10 V and +-1.5 V closed loops for
+Ns = 0, 1, 3, 10, each with the exact answer of two enumerations. CI checks
+a stratified subset on SCIP; ``-m slow`` runs the whole corpus.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controller.miqp import MIQP_SOLVERS, MiqpFormulation
+from controller.qp import TIE_REL, solve_sequences, tie_band
+from controller.qp_bb import solve_full_bb
+from controller.switching import switching_set
+
+CORPUS = Path(__file__).resolve().parents[1] / "data" / "miqp_corpus.npz"
+
+
+def load():
+    with np.load(CORPUS) as z:
+        return {k: z[k] for k in z.files}
+
+
+@pytest.fixture(scope="module")
+def corpus():
+    return load()
+
+
+def subset(c, per_group: int):
+    """``per_group`` instances of every (label, Ns, scenario) group, spread over the group."""
+    keys = [f"{lab}|{ns}|{src.split(':')[0]}" for lab, ns, src in zip(c["label"], c["Ns"], c["source"], strict=True)]
+    out = []
+    for key in sorted(set(keys)):
+        idx = [i for i, k in enumerate(keys) if k == key]
+        out += [idx[j] for j in np.linspace(0, len(idx) - 1, min(per_group, len(idx))).astype(int)]
+    return sorted(set(out))
+
+
+def check(c, idx, solver):
+    forms = {}
+    bad = []
+    for i in idx:
+        Ns = int(c["Ns"][i])
+        if Ns not in forms:
+            forms[Ns] = MiqpFormulation(10, Ns, True, solver)
+        seqs = switching_set(10, Ns, int(c["last_sigma"][i]))
+        z = np.empty(20)
+        row, cost, _, st = forms[Ns].solve(
+            c["H"][i], c["f"][i], float(c["const"][i]), c["lb"][i], c["ub"][i], c["zfix"][i], seqs,
+            int(c["last_sigma"][i]), z,
+        )  # fmt: skip
+        if st != 0 or row != c["row"][i] or abs(cost - c["cost"][i]) > 1e-9 * abs(c["cost"][i]) + 1e-300:
+            bad.append(f"{c['source'][i]} ({c['label'][i]}): row {row} cost {cost:.6e}, expected row "
+                       f"{c['row'][i]} cost {c['cost'][i]:.6e}")  # fmt: skip
+    return bad
+
+
+def test_corpus_covers_what_it_claims(corpus):
+    labels = set(corpus["label"])
+    assert {"startup", "move", "standstill", "bound"} <= labels
+    assert set(corpus["Ns"]) == {0, 1, 3, 10}
+    assert len(corpus["row"]) >= 300
+    start = corpus["label"] == "startup"
+    assert np.median(corpus["cost"][start]) < 1e-6  # the tiny start-up costs that broke the unscaled MIQP
+
+
+def test_compiled_paths_reproduce_the_corpus(corpus):
+    """The recorded answers are today's exact answer (enumeration and branch and bound)."""
+    for i in range(len(corpus["row"])):
+        Ns, last = int(corpus["Ns"][i]), int(corpus["last_sigma"][i])
+        args = (corpus["H"][i], corpus["f"][i], float(corpus["const"][i]), corpus["lb"][i], corpus["ub"][i])
+        z = np.empty(20)
+        row, cost, _, st = solve_sequences(*args, corpus["zfix"][i], switching_set(10, Ns, last), True, z)
+        assert st == 0 and row == corpus["row"][i], corpus["source"][i]
+        if Ns == 10:
+            code, cost_bb, *_ = solve_full_bb(*args, corpus["zfix"][i], 10, -1, z)
+            assert 1023 - code == row and abs(cost_bb - cost) <= TIE_REL * abs(cost) + 1e-300
+
+
+def test_miqp_on_scip_equals_the_enumeration_on_a_subset(corpus):
+    idx = subset(corpus, 2)
+    assert len(idx) >= 50
+    assert check(corpus, idx, "SCIP") == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("solver", MIQP_SOLVERS)
+def test_miqp_equals_the_enumeration_on_the_whole_corpus(corpus, solver):
+    import cvxpy as cp
+
+    if solver not in cp.installed_solvers():
+        pytest.skip(f"{solver} not installed (pip install 'scara-cosim[miqp]')")
+    assert check(corpus, range(len(corpus["row"])), solver) == []
+
+
+@pytest.mark.parametrize("solver", ["GUROBI", "CPLEX"])
+def test_commercial_solvers_where_installed(corpus, solver):
+    import cvxpy as cp
+
+    if solver not in cp.installed_solvers():
+        pytest.skip(f"{solver} not installed (pip install 'scara-cosim[miqp]')")
+    assert check(corpus, subset(corpus, 1), solver) == []
+
+
+def test_ties_go_to_the_lowest_row():
+    """A plan that is optimal for several sequences: every path picks the lowest of their rows.
+
+    At step 0 both inputs want exactly 0 V (as at a start-up sample), so ``sigma_0`` is free: the
+    rows that differ only there tie exactly. The MIQP may return either; its tie rule gives the lower.
+    """
+    rng = np.random.default_rng(7)
+    H = np.eye(20)
+    z0 = rng.uniform(-1.0, 1.0, 20)
+    z0[:2] = 0.0
+    f, const = -z0, float(z0 @ z0)  # J = ||z - z0||^2
+    lb, ub, zfix = -2 * np.ones(20), 2 * np.ones(20), np.zeros(20)
+    z = np.empty(20)
+    for Ns in (2, 3, 10):  # Ns >= 2: sigma_0 can change alone
+        seqs = switching_set(10, Ns, 0)
+        row, cost, _, st = solve_sequences(H, f, const, lb, ub, zfix, seqs, True, z)
+        assert st == 0 and seqs[row][0] == 1  # sigma_0 = 1 comes first in S's order
+        tied = np.flatnonzero(
+            [solve_sequences(H, f, const, lb, ub, zfix, seqs[r : r + 1], True, z)[1] <= tie_band(cost) for r in
+             range(len(seqs))]
+        )  # fmt: skip
+        assert len(tied) >= 2 and tied[0] == row
+        m = MiqpFormulation(10, Ns, True, "SCIP")
+        r2, c2, _, st2 = m.solve(H, f, const, lb, ub, zfix, seqs, 0, z)
+        assert (st2, r2) == (0, row) and c2 == pytest.approx(cost, rel=1e-12)
+    code, cost_bb, *_ = solve_full_bb(H, f, const, lb, ub, zfix, 10, 5, z)  # a warm start that is not the answer
+    assert 1023 - code == solve_sequences(H, f, const, lb, ub, zfix, switching_set(10, 10), True, z)[0]
+
+
+def test_symmetric_ties_between_different_plans():
+    """Every sequence costs the same with a different plan (H = I, both inputs want 1 V).
+
+    The enumerations give row 0; the MIQP returns one of the tied rows (documented in
+    :mod:`controller.miqp`: only ties of one plan are resolved by its rule, others by the gap).
+    """
+    H, f, const = np.eye(20), -np.ones(20), 20.0
+    lb, ub, zfix = -2 * np.ones(20), 2 * np.ones(20), np.zeros(20)
+    z = np.empty(20)
+    seqs = switching_set(10, 3, 0)
+    assert solve_sequences(H, f, const, lb, ub, zfix, seqs, True, z)[:2] == (0, pytest.approx(10.0, rel=1e-12))
+    r, c, _, st = MiqpFormulation(10, 3, True, "SCIP").solve(H, f, const, lb, ub, zfix, seqs, 0, z)
+    assert st == 0 and c == pytest.approx(10.0, rel=1e-9)
+
+
+def test_tie_band_is_relative():
+    assert tie_band(1e-10) - 1e-10 == pytest.approx(1e-19, rel=1e-6)
+    assert tie_band(0.0) > 0.0
