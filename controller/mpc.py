@@ -58,15 +58,17 @@ class MpcController:
         Controller samples in the run.
     estimator : object
         ``update(j, meas, u_prev) -> x_hat`` and ``info() -> dict``.
+    data : MpcData, optional
+        Precomputed data for exactly these arguments (e.g. from a cache); built here otherwise.
     """
 
     def __init__(
-        self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int, estimator=None
+        self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int, estimator=None, data=None
     ) -> None:
         self.opts = opts
         self.rate_hz = 1.0 / ref.dt
         t0 = time.perf_counter()
-        self.data = MpcData(ref, params, opts, n_samples)
+        self.data = data if data is not None else MpcData(ref, params, opts, n_samples)
         self.backend = make_backend(self.data)
         self._warm_up()
         self.precompute_s = time.perf_counter() - t0

@@ -113,6 +113,19 @@ class MpcData:
         self.x_star = ref.x_star
         self.u_star = u_star
 
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every precomputed array, by name (what a cache stores; :meth:`from_arrays` restores)."""
+        return {k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)}
+
+    @classmethod
+    def from_arrays(cls, params: ScaraParams, opts: MpcOptions, Ts: float, arrays: dict[str, np.ndarray]) -> MpcData:
+        """The data of :meth:`arrays`, without recomputing it."""
+        self = cls.__new__(cls)
+        self.opts, self.params, self.Ts, self.N = opts, params, Ts, opts.N
+        for k, v in arrays.items():
+            setattr(self, k, v)
+        return self
+
     def linear_term(self, k: int, v: np.ndarray, u_prev: np.ndarray, e_k: np.ndarray):
         """``(c, f, const)`` at sample ``k`` for feature vector ``v`` (see the module docstring)."""
         c = self.G[k] @ v

@@ -18,7 +18,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import lfilter
+from numba import njit
 
 from .model import ScaraModel, ScaraParams
 
@@ -175,6 +175,19 @@ def _arm_torque(model: ScaraModel, th, w, a, jerk):
     return tau, dtau
 
 
+@njit(cache=True)
+def _first_order(b0, b1, phi, x, z0):
+    """``y[n] = b0 x[n] + b1 x[n-1] + phi y[n-1]`` from state ``z0``, in the operation order of
+    ``scipy.signal.lfilter([b0, b1], [1, -phi], x, zi=[z0])`` (transposed direct form II), so the
+    reference is bit-identical to the scipy version without importing ``scipy.signal`` (0.5-1 s)."""
+    y = np.empty_like(x)
+    z = z0
+    for n in range(x.shape[0]):
+        y[n] = b0 * x[n] + z
+        z = b1 * x[n] - (-phi) * y[n]
+    return y
+
+
 def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples: int, fine: int = 20) -> ReferenceTable:
     """Sample the exact ``x*``, ``u*`` of ``traj`` at ``t = i dt``, ``i < n_samples``.
 
@@ -208,7 +221,7 @@ def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples:
         g1 = (phi - 1.0 - ai * h) / (ai * ai * h)
         c1, c0 = bi * g1, bi * (g0 - g1)
         delta0 = tau[0, i] / k[i]
-        delta[:, i], _ = lfilter([c1, c0], [1.0, -phi], tau[:, i], zi=[delta0 - c1 * tau[0, i]])
+        delta[:, i] = _first_order(c1, c0, phi, np.ascontiguousarray(tau[:, i]), delta0 - c1 * tau[0, i])
     ddelta = (tau - k * delta) / d
     dddelta = (dtau - k * ddelta) / d
     sl = slice(None, None, fine)

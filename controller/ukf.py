@@ -21,14 +21,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 
 from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
 from .ukf_model import NZ, pack_params, propagate, propagate_batch
 
-__all__ = ["UkfOptions", "BatchedUKF", "UkfEstimator", "noise_matrices"]
+__all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
 
 
 @dataclass(frozen=True)
@@ -92,16 +91,24 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
     return Q, R, P0
 
 
-class BatchedUKF(UnscentedKalmanFilter):
-    """filterpy's UKF with the sigma points propagated in one compiled call."""
+def _filterpy_ukf(batched: bool):
+    """filterpy's UKF class (imported here: only ``impl: filterpy`` pays for importing filterpy)."""
+    from filterpy.kalman import UnscentedKalmanFilter
 
-    def compute_process_sigmas(self, dt, fx=None, **fx_args):
-        sigmas = self.points_fn.sigma_points(self.x, self.P)
-        out = np.empty_like(sigmas)
-        propagate_batch(
-            fx_args["p"], sigmas, fx_args["xs0"], fx_args["xs1"], fx_args["u"], fx_args["h"], fx_args["n_sub"], out
-        )
-        self.sigmas_f = out
+    if not batched:
+        return UnscentedKalmanFilter
+
+    class BatchedUKF(UnscentedKalmanFilter):
+        """filterpy's UKF with the sigma points propagated in one compiled call."""
+
+        def compute_process_sigmas(self, dt, fx=None, **fx_args):
+            sigmas = self.points_fn.sigma_points(self.x, self.P)
+            out = np.empty_like(sigmas)
+            a = fx_args
+            propagate_batch(a["p"], sigmas, a["xs0"], a["xs1"], a["u"], a["h"], a["n_sub"], out)
+            self.sigmas_f = out
+
+    return BatchedUKF
 
 
 def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
@@ -135,13 +142,16 @@ class UkfEstimator:
             self.reset()
 
     def reset(self) -> None:
-        pts = MerweScaledSigmaPoints(NZ, alpha=self.opts.alpha, beta=self.opts.beta, kappa=self.opts.kappa)
-        if self.opts.impl == "compiled":
-            from .ukf_fast import CompiledUKF
+        o = self.opts
+        if o.impl == "compiled":
+            from .ukf_fast import CompiledUKF, MerwePoints
 
-            self.kf = CompiledUKF(pts, self.Q, self.R)
+            self.kf = CompiledUKF(MerwePoints(NZ, o.alpha, o.beta, o.kappa), self.Q, self.R)
         else:
-            cls = BatchedUKF if self.batched else UnscentedKalmanFilter
+            from filterpy.kalman import MerweScaledSigmaPoints
+
+            pts = MerweScaledSigmaPoints(NZ, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
+            cls = _filterpy_ukf(self.batched)
             self.kf = cls(dim_x=NZ, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
             self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
         self.kf.x = np.zeros(NZ)
@@ -163,10 +173,10 @@ class UkfEstimator:
                 n_sub=self.opts.n_sub,
             )
         else:  # first sample: correct the initial guess, from sigma points of (x0, P0)
-            if isinstance(self.kf, UnscentedKalmanFilter):
-                self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
-            else:
+            if hasattr(self.kf, "prime"):  # the compiled filter
                 self.kf.prime()
+            else:
+                self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         k = min(j, last)
         self.kf.update(np.asarray(meas.y, float) - ref.theta_m[k])
         P = self.kf.P

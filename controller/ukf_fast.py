@@ -16,7 +16,21 @@ from numba import njit
 
 from .ukf_model import propagate_batch
 
-__all__ = ["CompiledUKF"]
+__all__ = ["CompiledUKF", "MerwePoints"]
+
+
+class MerwePoints:
+    """The weights of filterpy's ``MerweScaledSigmaPoints``, computed as it does (bit for bit, tested),
+    so that the compiled path does not import filterpy (which imports ``scipy.stats``: about 1 s)."""
+
+    def __init__(self, n: int, alpha: float, beta: float, kappa: float) -> None:
+        self.n, self.alpha, self.beta, self.kappa = n, alpha, beta, kappa
+        lambda_ = alpha**2 * (n + kappa) - n
+        c = 0.5 / (n + lambda_)
+        self.Wc = np.full(2 * n + 1, c)
+        self.Wm = np.full(2 * n + 1, c)
+        self.Wc[0] = lambda_ / (n + lambda_) + (1 - alpha**2 + beta)
+        self.Wm[0] = lambda_ / (n + lambda_)
 
 
 @njit(cache=True)

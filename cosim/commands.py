@@ -79,6 +79,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
     for d in dirs:
         if not d.is_dir():
             raise InputError("results directory not found", file=str(d))
+    if len(dirs) == 1:
+        from .report import ensure_figures
+
+        if ensure_figures(dirs[0]):  # a sweep's or a study's run: its figures were left for now
+            print(f"rendered {dirs[0] / 'figures'}", file=sys.stderr)
     fmt = args.format or ("html" if args.out and str(args.out).endswith(".html") else "md")
     text = compare_runs(dirs, fmt, Path(args.figures) if args.figures else None)
     if args.out:
@@ -95,7 +100,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.sweep).stem
     code, table, out_dir = run_sweep(
-        args.sweep, out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler
+        args.sweep, out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler, figures=args.figures
     )
     n = len(table)
     completed = int((table["status"] == "completed").sum())
@@ -213,6 +218,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("sweep", help="sweep YAML file")
     w.add_argument("--out", metavar="DIR", help="default results/sweeps/<file name>/")
     _parallel_arguments(w)
+    w.add_argument(
+        "--figures", action="store_true", help="render each run's figures now (default: later, by cosim report DIR)"
+    )
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 

@@ -28,8 +28,11 @@ def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, fil
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1
     estimator = FullStateEstimator() if c.estimator.kind == "full_state" else _ukf(scn, ref, params, file)
+    from .precompute import mpc_data
+
     try:
-        return MpcController(ref, params, opts, n_samples, estimator)
+        data = mpc_data(ref, params, opts, n_samples)
+        return MpcController(ref, params, opts, n_samples, estimator, data=data)
     except ValueError as exc:  # e.g. an MIQP solver that is not installed
         raise InputError(str(exc), file=file, key="controller.mpc.solver") from None
 

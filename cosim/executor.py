@@ -23,6 +23,7 @@ class Job:
     data: dict
     base_dir: str
     run_dir: str
+    figures: bool = False  # sweeps and studies render figures only when asked (cosim report DIR does later)
 
 
 class RunExecutor:
@@ -75,7 +76,7 @@ class RunExecutor:
             return
         if self.workers == 1:
             for job in jobs:
-                yield job, run_one(job.data, job.base_dir, job.run_dir)
+                yield job, run_one(job.data, job.base_dir, job.run_dir, job.figures)
             return
         yield from self._run_local(jobs)
 
@@ -92,7 +93,7 @@ class RunExecutor:
 
         if self._pool is None:
             self._pool = self._new_pool(self.workers)
-        futures = {self._pool.submit(run_one, j.data, j.base_dir, j.run_dir): j for j in jobs}
+        futures = {self._pool.submit(run_one, j.data, j.base_dir, j.run_dir, j.figures): j for j in jobs}
         broken: list[Job] = []
         for fut in as_completed(futures):
             job = futures[fut]
@@ -111,7 +112,7 @@ class RunExecutor:
             for job in broken:
                 solo = self._new_pool(1)
                 try:
-                    yield job, solo.submit(run_one, job.data, job.base_dir, job.run_dir).result()
+                    yield job, solo.submit(run_one, job.data, job.base_dir, job.run_dir, job.figures).result()
                 except BrokenProcessPool:
                     yield job, _failed(_death_message(job))
                 finally:

@@ -31,6 +31,28 @@ def _plt():
     return plt
 
 
+def _env(t, y, n_max: int = 1500):
+    """At most ``2 n_max`` points that draw like all of them: the min and max of each of ``n_max``
+    buckets (in time order), so peaks and chatter envelopes survive; short series pass unchanged."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    n = len(t)
+    if n <= 2 * n_max:
+        return t, y
+    per = n // n_max
+    m = per * n_max
+    yb = y[:m].reshape(n_max, per)
+    tb = t[:m].reshape(n_max, per)
+    nan = np.isnan(yb)
+    i_lo = np.where(nan, np.inf, yb).argmin(axis=1)  # an all-NaN bucket stays a gap
+    i_hi = np.where(nan, -np.inf, yb).argmax(axis=1)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    rows = np.arange(n_max)
+    tt = np.stack([tb[rows, first], tb[rows, second]], axis=1).ravel()
+    yy = np.stack([yb[rows, first], yb[rows, second]], axis=1).ravel()
+    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
+
+
 def _windows(summary: dict) -> list[tuple[str, list[float], float]]:
     return [(s["name"], s["window"], s["limit"]) for s in summary["specs"] if s["signal"] == "e_abs" and s["window"]]
 
@@ -43,11 +65,12 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
     ncol = max(1, len(windows))
 
     # absolute error, full run on top, one zoom per spec window below
-    fig = plt.figure(figsize=(10, 6.5), constrained_layout=True)
-    grid = fig.add_gridspec(2, ncol)
+    # fixed margins, not constrained_layout: the layout solver took most of the rendering time
+    fig = plt.figure(figsize=(10, 6.5))
+    grid = fig.add_gridspec(2, ncol, left=0.08, right=0.98, top=0.95, bottom=0.08, hspace=0.35, wspace=0.25)
     ax = fig.add_subplot(grid[0, :])
     for label, _, ts in runs:
-        ax.plot(ts["t"], ts["e_abs"] * UM, lw=0.8, label=label)
+        ax.plot(*_env(ts["t"], ts["e_abs"] * UM), lw=0.8, label=label)
     for _, (a, b), _lim in windows:
         ax.axvspan(a, b, color="0.9", zorder=0)
     ax.set_yscale("log")
@@ -62,7 +85,7 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
         top = lim * UM
         for label, _, ts in runs:
             m = (ts["t"] >= a) & (ts["t"] <= b)
-            axz.plot(ts["t"][m], ts["e_abs"][m] * UM, lw=0.8, label=label)
+            axz.plot(*_env(ts["t"][m], ts["e_abs"][m] * UM), lw=0.8, label=label)
             if m.any():
                 top = max(top, float(ts["e_abs"][m].max() * UM))
         axz.axhline(lim * UM, color="r", ls="--", lw=1, label=f"spec {lim * UM:g} um")
@@ -74,9 +97,10 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
         axz.grid(True, alpha=0.3)
     out["abs_error"] = _png(fig)
 
-    fig, ax = plt.subplots(figsize=(10, 3.5), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10, 3.5))
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.15)
     for label, _, ts in runs:
-        ax.plot(ts["t"], ts["e_line"] * MM, lw=0.8, label=label)
+        ax.plot(*_env(ts["t"], ts["e_line"] * MM), lw=0.8, label=label)
     lims = [s["limit"] for s in runs[0][1]["specs"] if s["signal"] == "e_line"]
     for lim in lims:
         ax.axhline(lim * MM, color="r", ls="--", lw=1)
@@ -95,9 +119,10 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
     out["line_error"] = _png(fig)
 
     label, summary, ts = runs[0]
-    fig, axes = plt.subplots(3, 1, figsize=(10, 7), constrained_layout=True, gridspec_kw={"height_ratios": [3, 3, 1.4]})
-    axes[0].plot(ts["t"], ts["u1"], lw=0.6, label="u1")
-    axes[0].plot(ts["t"], ts["u2"], lw=0.6, label="u2", alpha=0.8)
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7), gridspec_kw={"height_ratios": [3, 3, 1.4]})
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.07, hspace=0.45)
+    axes[0].plot(*_env(ts["t"], ts["u1"]), lw=0.6, label="u1")
+    axes[0].plot(*_env(ts["t"], ts["u2"]), lw=0.6, label="u2", alpha=0.8)
     axes[0].set_ylabel("command [V]")
     axes[0].set_title(f"Amplifier commands ({label})")
     axes[0].legend(loc="upper right", fontsize=8)
@@ -255,6 +280,20 @@ def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame) -> dict[str, b
     for name, png in figs.items():
         (out_dir / "figures" / f"{name}.png").write_bytes(png)
     return figs
+
+
+def ensure_figures(run_dir: Path) -> bool:
+    """Render a run's figures if they are missing (and its reports with them). True if it rendered."""
+    from .results import load_run
+
+    run_dir = Path(run_dir)
+    if any((run_dir / "figures").glob("*.png")):
+        return False
+    summary, ts = load_run(run_dir)
+    if not len(ts):
+        return False
+    write_report(run_dir, summary, ts, write_figures(run_dir, summary, ts))
+    return True
 
 
 def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str, bytes] | None = None) -> None:

@@ -136,8 +136,13 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
     }
 
 
-def write_results(ctx: RunContext, rec: Recording, out_dir: Path, wall_start: float, junit: Path | None = None) -> dict:
-    """Write every result file; returns the summary. Works for aborted runs too."""
+def write_results(
+    ctx: RunContext, rec: Recording, out_dir: Path, wall_start: float, junit: Path | None = None, figures: bool = True
+) -> dict:
+    """Write every result file; returns the summary. Works for aborted runs too.
+
+    ``figures=False`` (sweeps, studies) leaves ``figures/`` out; ``cosim report DIR`` renders it on demand.
+    """
     from .report import write_figures, write_junit, write_report
 
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -146,7 +151,7 @@ def write_results(ctx: RunContext, rec: Recording, out_dir: Path, wall_start: fl
     controller_frame(rec).to_parquet(out_dir / "controller.parquet", index=False)
     (out_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(ctx.scn.resolved(), sort_keys=False))
     summary = summarise(ctx, rec, ts, 0.0)
-    figs = write_figures(out_dir, summary, ts)
+    figs = write_figures(out_dir, summary, ts) if figures else {}
     # wall_s: from the command's start to here, figures rendered; only the text files after it are left
     # out, so summary.json and the reports show one and the same figure
     summary["timing"]["wall_s"] = time.perf_counter() - wall_start

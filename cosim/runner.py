@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from controller.model import ParameterError, ScaraParams
-from controller.reference import Pose, ReferenceTable, Trajectory, build_reference, polar_to_joint
+from controller.reference import Pose, ReferenceTable, Trajectory, polar_to_joint
 
+from . import precompute
 from .errors import InputError
 from .master import Recording, simulate
 from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
@@ -118,7 +119,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     pad_ctrl = 64  # controller samples past the end: prediction horizons read ahead
     ratio = scn.ratio
     n_plant = scn.n_ticks + 1 + pad_ctrl * ratio
-    ref_plant = build_reference(traj, params, scn.plant.step, n_plant)
+    ref_plant = precompute.reference(traj, params, scn.plant.step, n_plant)
     ref_ctrl = ref_plant.every(ratio)
     full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
     for contract in list(scn.plant.variables) + list(scn.plant.scale):

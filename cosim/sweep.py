@@ -258,8 +258,11 @@ def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def run_one(data: dict, base_dir: str, run_dir: str) -> dict:
-    """Run one resolved scenario into ``run_dir`` (in a worker process). Returns its summary."""
+def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> dict:
+    """Run one resolved scenario into ``run_dir`` (in a worker process). Returns its summary.
+
+    ``figures``: render the PNG figures now; otherwise ``cosim report RUN_DIR`` renders them later.
+    """
     from .results import write_results
     from .runner import execute, prepare
 
@@ -268,7 +271,7 @@ def run_one(data: dict, base_dir: str, run_dir: str) -> dict:
     try:
         ctx = prepare(scn, Path(base_dir), run_dir)
         rec = execute(ctx)
-        return write_results(ctx, rec, Path(run_dir), wall)
+        return write_results(ctx, rec, Path(run_dir), wall, figures=figures)
     except Exception as exc:  # recorded in the table; the sweep goes on
         Path(run_dir).mkdir(parents=True, exist_ok=True)
         summary = {
@@ -318,9 +321,14 @@ def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
 
 
 def run_sweep(
-    path: str | Path, out: str | Path, workers: int | None = None, progress: bool = True, scheduler: str | None = None
+    path: str | Path,
+    out: str | Path,
+    workers: int | None = None,
+    progress: bool = True,
+    scheduler: str | None = None,
+    figures: bool = False,
 ) -> tuple[int, pd.DataFrame, Path]:
-    """Run (or resume) a sweep. Returns ``(exit_code, table, out_dir)``."""
+    """Run (or resume) a sweep. Returns ``(exit_code, table, out_dir)``; ``figures``: render each run's."""
     runs, opts = expand_sweep(path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -335,7 +343,7 @@ def run_sweep(
     workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
     bar = _bar(progress, len(runs), len(runs) - len(todo))
     failed = 0
-    for run, summary in _execute(todo, out, workers, scheduler):
+    for run, summary in _execute(todo, out, workers, scheduler, figures):
         rows[run.index] = _row(run, summary, False)
         failed += summary.get("status") != "completed" or not summary.get("passed")
         if bar is not None:
@@ -361,7 +369,7 @@ def run_sweep(
     return code, table, out
 
 
-def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None):
+def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):
     """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
     from .executor import Job, RunExecutor
 
@@ -370,7 +378,7 @@ def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | Non
     # an FMU that allows one instance per process gets a fresh worker process for every run
     fresh = any(_once_per_process(r) for r in todo)
     by_key = {str(r.index): r for r in todo}
-    jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16])) for r in todo]
+    jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16]), figures) for r in todo]
     with RunExecutor(workers, scheduler, fresh_process=fresh) as ex:
         for job, summary in ex.run(jobs):
             yield by_key[job.key], summary

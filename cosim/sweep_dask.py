@@ -61,7 +61,7 @@ def execute_dask(client, jobs):
     futures = {}
     for job in jobs:
         key = f"run-{job.key}-{uuid.uuid4().hex[:12]}"
-        fut = client.submit(run_one, job.data, job.base_dir, job.run_dir, key=key, pure=False, retries=0)
+        fut = client.submit(run_one, job.data, job.base_dir, job.run_dir, job.figures, key=key, pure=False, retries=0)
         futures[fut] = job
     for fut in as_completed(list(futures)):
         job = futures[fut]

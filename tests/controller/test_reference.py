@@ -106,3 +106,15 @@ def test_open_loop_feedforward_tracks_on_the_fmu(fmu_path):
         err = max(err, float(np.abs(p.read()[:2] - ref.theta[i + 1]).max()))
     p.terminate()
     assert err < 2e-6  # rad over 0.3 s of the extension, no feedback at all
+
+
+def test_first_order_recursion_is_scipys_lfilter_bit_for_bit():
+    """The reference's transmission-deflection filter replaced scipy.signal.lfilter (an import of ~1 s)."""
+    from scipy.signal import lfilter
+
+    from controller.reference import _first_order
+
+    x = np.random.default_rng(0).normal(size=5000)
+    for b0, b1, phi, z0 in ((0.3, 0.2, 0.97, 0.1), (1e-6, 2e-6, 0.999999, -3.0)):
+        want = lfilter([b0, b1], [1.0, -phi], x, zi=[z0])[0]
+        assert np.array_equal(_first_order(b0, b1, phi, x, z0), want)

@@ -88,3 +88,31 @@ def test_disturbance_states_converge_to_an_injected_torque():
         cmd = ctrl.step(j, Measurement(j * 1e-3, y))
         x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=injected)
     assert est.disturbance == pytest.approx(injected, rel=0.05)
+
+
+def test_merwe_weights_equal_filterpys_bit_for_bit():
+    from filterpy.kalman import MerweScaledSigmaPoints
+
+    from controller.ukf_fast import MerwePoints
+
+    for alpha, beta, kappa in ((0.5, 2.0, 0.0), (1.0, 2.0, 3.0 - 10), (0.1, 0.0, 1.0)):
+        a, b = MerweScaledSigmaPoints(10, alpha, beta, kappa), MerwePoints(10, alpha, beta, kappa)
+        assert np.array_equal(a.Wm, b.Wm) and np.array_equal(a.Wc, b.Wc)
+
+
+def test_the_compiled_path_does_not_import_filterpy():
+    """filterpy imports scipy.stats (about 1 s); a compiled-path run must not pay for it."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np\n"
+        "from controller.model import ScaraParams\n"
+        "from controller.reference import Trajectory, build_reference\n"
+        "from controller.ukf import UkfEstimator, UkfOptions\n"
+        "p = ScaraParams(); ref = build_reference(Trajectory.extend_retract(1.2, 0.0), p, 1e-3, 50)\n"
+        "UkfEstimator(ref, p, UkfOptions())\n"
+        "print('filterpy' in sys.modules, 'scipy.signal' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False"]

@@ -95,6 +95,19 @@ def test_sweep_runs_once_and_resumes(tmp_path, capsys):
     assert "1 runs: 1 completed" in capsys.readouterr().out
 
 
+def test_sweep_runs_leave_figures_to_cosim_report(tmp_path, capsys):
+    f = write(tmp_path, "base: BASE\nset: {duration: 0.2}\ngrid: {controller.lti.gain_scale: [1.0]}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(f), "--out", str(out), "--quiet", "--workers", "1"]) == 0
+    (run,) = [p.parent for p in out.glob("*/summary.json")]
+    assert (run / "report.md").is_file() and not list(run.glob("figures/*.png"))
+    assert main(["report", str(run)]) == 0  # renders the missing figures on demand
+    assert {p.name for p in run.glob("figures/*.png")} == {"abs_error.png", "line_error.png", "commands.png"}
+    assert "figures/abs_error.png" in (run / "report.md").read_text()
+    assert main(["sweep", str(f), "--out", str(tmp_path / "o2"), "--quiet", "--workers", "1", "--figures"]) == 0
+    assert len(list((tmp_path / "o2").glob("*/figures/abs_error.png"))) == 1
+
+
 def test_dask_local_cluster_gives_the_same_table_as_local_processes(tmp_path):
     f = write(
         tmp_path,

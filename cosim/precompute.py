@@ -1,0 +1,145 @@
+"""The reference and the MPC's LTV/QP data, cached on disk across runs.
+
+A run spends longer building its reference (sampled 20 times finer than the
+plant step) and the MPC's per-sample prediction and QP matrices than in its
+loop. Both depend only on the trajectory, the nominal model, the steps and
+the MPC weights, so sweeps over anything else (Ns, estimators, plant
+parameters the controller is not told about, encoder offsets) and repeated
+runs reuse them. Entries live under ``$SCARA_COSIM_CACHE/precompute/``
+(default ``~/.cache/scara-cosim/``, as the FMU cache), keyed by a SHA-256 of
+every input *and of the source of* :mod:`controller` (a code change is a new
+key); each is written to a temporary file and renamed into place, so
+parallel workers never read a half-written entry. A damaged entry is
+rebuilt. The least recently used entries are removed once the cache holds
+more than ``SCARA_COSIM_PRECOMPUTE_MAX_MB`` (default 2000 MB).
+``SCARA_COSIM_PRECOMPUTE_CACHE=0`` turns the cache off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import json
+import os
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["cached_arrays", "code_version", "cache_enabled", "reference", "mpc_data"]
+
+
+@functools.cache
+def code_version() -> str:
+    """SHA-256 of the controller package's sources (the code every cached array comes from)."""
+    import controller
+
+    h = hashlib.sha256()
+    for p in sorted(Path(controller.__file__).parent.glob("*.py")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def cache_enabled() -> bool:
+    return os.environ.get("SCARA_COSIM_PRECOMPUTE_CACHE", "1") != "0"
+
+
+def _root() -> Path:
+    from fmu_plant.build import cache_dir
+
+    return cache_dir().parent / "precompute"  # beside the FMU cache
+
+
+def _key(kind: str, parts: dict) -> str:
+    text = json.dumps({"kind": kind, "code": code_version(), **parts}, sort_keys=True, default=repr)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def cached_arrays(kind: str, parts: dict, build: Callable[[], dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """``build()``'s arrays, from the cache when an entry for ``(kind, parts, code)`` exists."""
+    if not cache_enabled():
+        return build()
+    path = _root() / f"{kind}-{_key(kind, parts)}.npz"
+    if path.is_file():
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                out = {k: z[k] for k in z.files}
+            os.utime(path)  # recently used: the last to be pruned
+            return out
+        except (OSError, ValueError, EOFError):
+            pass  # damaged (e.g. a disk that filled up): rebuilt and replaced below
+    arrays = build()
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.stem, suffix=".tmp")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)  # atomic: a reader sees the old entry, the new one, or none
+        _prune(path.parent)
+    except OSError:
+        pass  # a read-only or full cache costs the speed-up, never the run
+    return arrays
+
+
+def _prune(root: Path) -> None:
+    limit = float(os.environ.get("SCARA_COSIM_PRECOMPUTE_MAX_MB", "2000")) * 1e6
+    entries = []
+    for p in root.glob("*.npz"):
+        try:
+            st = p.stat()
+        except OSError:  # removed by another worker meanwhile
+            continue
+        entries.append((st.st_mtime, st.st_size, p))
+    total = sum(e[1] for e in entries)
+    for _, size, p in sorted(entries):
+        if total <= limit:
+            break
+        p.unlink(missing_ok=True)
+        total -= size
+
+
+def _params_key(params) -> dict:
+    return dataclasses.asdict(params)
+
+
+def reference(traj, params, dt: float, n_samples: int):
+    """:func:`controller.reference.build_reference`, cached."""
+    from controller.reference import ReferenceTable, build_reference
+
+    parts = {
+        "poses": [[p.t, p.theta1, p.theta2] for p in traj.poses],
+        "params": _params_key(params),
+        "dt": dt,
+        "n": n_samples,
+    }
+
+    def build():
+        ref = build_reference(traj, params, dt, n_samples)
+        return {k: v for k, v in ref.__dict__.items() if isinstance(v, np.ndarray)}
+
+    return ReferenceTable(dt=dt, **cached_arrays("reference", parts, build))
+
+
+def mpc_data(ref, params, opts, n_samples: int):
+    """:class:`controller.mpc_data.MpcData`, cached (the parts of ``opts`` it depends on are in the key)."""
+    from controller.mpc_data import MpcData
+
+    h = hashlib.sha256()
+    for name in ("x_star", "u_star"):
+        h.update(np.ascontiguousarray(getattr(ref, name)).tobytes())
+    parts = {
+        "ref": h.hexdigest(),
+        "dt": ref.dt,
+        "params": _params_key(params),
+        "N": opts.N,
+        "form": opts.form,
+        "Q": list(opts.Q),
+        "P": list(opts.P),
+        "R": list(opts.R),
+        "n": n_samples,
+    }
+    arrays = cached_arrays("mpc", parts, lambda: MpcData(ref, params, opts, n_samples).arrays())
+    return MpcData.from_arrays(params, opts, ref.dt, arrays)

@@ -1,0 +1,88 @@
+"""The on-disk cache of the reference and the MPC data: same numbers warm or cold, safe to share."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from cosim import precompute
+from cosim.commands import run_file
+from tests.cosim.test_sweep import SCENARIOS
+
+
+@pytest.fixture
+def cache(tmp_path, monkeypatch):
+    root = tmp_path / "cache"
+    monkeypatch.setattr(precompute, "_root", lambda: root)
+    return root
+
+
+def _run(tmp_path, name):
+    _, summary, out = run_file(SCENARIOS / "mpc_fullstate_switched.yaml", ["duration=0.15"], out=tmp_path / name)
+    return summary, pd.read_parquet(out / "timeseries.parquet")
+
+
+def test_cold_warm_and_off_give_identical_runs(tmp_path, cache, monkeypatch):
+    s_cold, ts_cold = _run(tmp_path, "cold")
+    entries = sorted(p.name.split("-")[0] for p in cache.glob("*.npz"))
+    assert entries == ["mpc", "reference"]
+    s_warm, ts_warm = _run(tmp_path, "warm")
+    monkeypatch.setenv("SCARA_COSIM_PRECOMPUTE_CACHE", "0")
+    s_off, ts_off = _run(tmp_path, "off")
+    pd.testing.assert_frame_equal(ts_cold, ts_warm, check_exact=True)
+    pd.testing.assert_frame_equal(ts_cold, ts_off, check_exact=True)
+    assert s_cold["metrics"] == s_warm["metrics"] == s_off["metrics"]
+
+
+def test_a_damaged_entry_is_rebuilt_and_a_code_change_is_a_new_key(tmp_path, cache, monkeypatch):
+    calls = []
+
+    def build():
+        calls.append(1)
+        return {"a": np.arange(5.0)}
+
+    a = precompute.cached_arrays("t", {"x": 1}, build)
+    (entry,) = cache.glob("t-*.npz")
+    assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"]) and len(calls) == 1
+    entry.write_bytes(b"not an npz")  # e.g. a disk that filled up mid-write by another tool
+    assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"]) and len(calls) == 2
+    precompute.cached_arrays("t", {"x": 2}, build)
+    assert len(calls) == 3 and len(list(cache.glob("t-*.npz"))) == 2
+    monkeypatch.setattr(precompute, "code_version", lambda: "another version")
+    precompute.cached_arrays("t", {"x": 1}, build)
+    assert len(calls) == 4
+    assert not list(cache.glob("*.tmp"))  # written to a temporary file and renamed
+
+
+def test_the_least_recently_used_entries_go_beyond_the_size_limit(cache, monkeypatch):
+    import os
+    import time
+
+    monkeypatch.setenv("SCARA_COSIM_PRECOMPUTE_MAX_MB", "0.25")  # room for three 80 kB entries
+    for i in range(3):
+        precompute.cached_arrays("t", {"i": i}, lambda: {"a": np.zeros(10000)})
+    old = time.time() - 100
+    for p in cache.glob("*.npz"):
+        os.utime(p, (old, old))
+    precompute.cached_arrays("t", {"i": 0}, lambda: {"a": np.zeros(10000)})  # a hit: now the most recent
+    precompute.cached_arrays("t", {"i": 3}, lambda: {"a": np.zeros(10000)})  # one too many
+    keys = {precompute._key("t", {"i": i}) for i in (0, 3)}
+    assert {p.stem.split("-")[1] for p in cache.glob("*.npz")} >= keys and len(list(cache.glob("*.npz"))) == 3
+
+
+def test_parallel_writers_never_leave_a_partial_entry(tmp_path, cache):
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(2) as ex:
+        outs = list(ex.map(_write_big, [str(cache)] * 6))
+    assert all(outs)
+    (entry,) = cache.glob("big-*.npz")
+    with np.load(entry) as z:
+        assert z["a"].shape == (2000, 500)
+
+
+def _write_big(root):
+    from pathlib import Path
+
+    precompute._root = lambda: Path(root)
+    arr = precompute.cached_arrays("big", {"k": 1}, lambda: {"a": np.ones((2000, 500))})["a"]
+    return bool(arr.shape == (2000, 500) and arr.sum() == 1e6)
