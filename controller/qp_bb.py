@@ -2,7 +2,9 @@
 
 A node fixes ``sigma_0..sigma_{d-1}``; the undecided steps may use both
 inputs and the box is dropped, which can only lower the cost: the node's
-unconstrained optimum is a lower bound for every sequence below it. Depth
+unconstrained optimum is a lower bound for every sequence below it. A child
+fixes one more input at 0 V, so its bound and state follow from the parent's
+by a rank-one update (no factorisation per node). Depth
 first, the better child first; the incumbent starts from the previous plan
 shifted by one sample (a warm start). Leaves are solved exactly by the
 active-set box QP. Ties (costs within ``TIE_REL`` of the minimum) go to the
@@ -76,11 +78,43 @@ def _leaf(H, f, const, lb, ub, zfix, N, code, Ha, ga, ia, ifx, L, widx, wv, za, 
 
 
 @njit(cache=True)
+def _fix(Hi_p, z_p, J_p, Hi_c, z_c, j, v, n):
+    """The child state: the parent's problem with input ``j`` fixed at ``v``; returns its bound.
+
+    ``J = Jmin + (z - z*)' H (z - z*)``: fixing ``z_j = v`` and minimising over the rest gives
+    ``z* + Hinv[:, j] (v - z*_j) / Hinv[j, j]`` and adds ``(v - z*_j)^2 / Hinv[j, j]`` to the minimum;
+    the inverse of the remaining block is the rank-one downdate of ``Hinv``. O(n^2), no factorisation.
+    """
+    hjj = Hi_p[j, j]
+    dv = v - z_p[j]
+    for a in range(n):
+        z_c[a] = z_p[a] + Hi_p[a, j] * dv / hjj
+        for b in range(n):
+            Hi_c[a, b] = Hi_p[a, b] - Hi_p[a, j] * Hi_p[j, b] / hjj
+    for a in range(n):
+        Hi_c[a, j] = 0.0
+        Hi_c[j, a] = 0.0
+    z_c[j] = v
+    return J_p + dv * dv / hjj
+
+
+@njit(cache=True)
+def _unserved(N, code, depth):
+    """Index of the input that step ``depth - 1`` of prefix ``code`` leaves at 0 V."""
+    i = depth - 1
+    s = (code >> (N - 1 - i)) & 1
+    return 2 * i + 1 if s == 1 else 2 * i
+
+
+@njit(cache=True)
 def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
     """Exact minimum over every sequence. Returns ``(code, cost, n_qp, n_nodes, status)``.
 
     ``code`` is the sequence as a binary number with ``sigma_k`` the most
     significant bit; its row in ``switching_set(N, N)`` is ``2^N - 1 - code``.
+    Node bounds are updated incrementally from the parent (:func:`_fix`): the
+    state of depth ``d`` (optimum, inverse Hessian of the free inputs, bound) is
+    kept in slot ``d``, valid while the depth-first search is below that node.
     """
     n = 2 * N
     Ha, ga, ia, ifx, L, widx, wv, za, lba, uba = workspace(n)
@@ -96,6 +130,29 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
         leaf_cost[hint_code] = cost
         if cost < np.inf:
             best, held = cost, hint_code
+    # root state: every input free, no box
+    Hi = np.empty((N + 1, n, n))
+    Zs = np.empty((N + 1, n))
+    Js = np.empty(N + 1)
+    for a in range(n):
+        widx[a] = a
+    eye = np.zeros(n)
+    for c in range(n):
+        for a in range(n):
+            eye[a] = 0.0
+        eye[c] = 1.0
+        if not _chol_solve(H, widx, n, eye, wv, L):
+            return -1, np.inf, n_qp, n_nodes, 3
+        for a in range(n):
+            Hi[0, a, c] = wv[a]
+    Jr = const
+    for a in range(n):
+        s = 0.0
+        for b in range(n):
+            s -= Hi[0, a, b] * f[b]
+        Zs[0, a] = s
+        Jr += f[a] * s
+    Js[0] = Jr
     # explicit DFS stack of (prefix code, depth); the prefix occupies the top `depth` bits
     stack_code = np.empty(2 * N + 2, np.int64)
     stack_depth = np.empty(2 * N + 2, np.int64)
@@ -126,11 +183,18 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
                 for i in range(n):
                     z_out[i] = z_try[i]
             continue
+        if depth > 0:  # this node's state from its parent's (slot depth - 1 is still the parent's)
+            j = _unserved(N, code, depth)
+            Js[depth] = _fix(Hi[depth - 1], Zs[depth - 1], Js[depth - 1], Hi[depth], Zs[depth], j, zfix[j], n)
+        # the children fix step `depth`: sigma = 1 leaves input 2 depth + 1 at 0 V, sigma = 0 input 2 depth
         bit = 1 << (N - 1 - depth)
         c1 = code | bit
         c0 = code
-        _, lb1, _ = _node(H, f, const, zfix, N, c1, depth + 1, Ha, ga, ia, ifx, L, widx, wv, za)
-        _, lb0, _ = _node(H, f, const, zfix, N, c0, depth + 1, Ha, ga, ia, ifx, L, widx, wv, za)
+        Hd, Zd, Jd = Hi[depth], Zs[depth], Js[depth]
+        j1, j0 = 2 * depth + 1, 2 * depth
+        d1, d0 = zfix[j1] - Zd[j1], zfix[j0] - Zd[j0]
+        lb1 = Jd + d1 * d1 / Hd[j1, j1]
+        lb0 = Jd + d0 * d0 / Hd[j0, j0]
         n_nodes += 2
         # push the worse child first so the better one is explored first
         if lb1 <= lb0:

@@ -13,18 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .bench_solvers import bench_daqp, bench_miqp, tail_breakdown
+from .bench_timing import stats, time_calls
+
 __all__ = ["stats", "bench_plant_step", "run_bench", "format_bench"]
-
-
-def stats(samples_s: np.ndarray) -> dict:
-    """``{"p50_us", "p99_us", "max_us", "n"}`` of per-step times given in seconds."""
-    a = np.asarray(samples_s, dtype=float) * 1e6
-    return {
-        "p50_us": float(np.median(a)),
-        "p99_us": float(np.percentile(a, 99)),
-        "max_us": float(a.max()),
-        "n": int(a.size),
-    }
 
 
 class _NullController:
@@ -164,50 +156,6 @@ def _record_instances(scenario, seconds: float, overrides=()):
     return ctx, calls, rec
 
 
-def _time_calls(fn, calls, repeat: int) -> tuple[dict, list]:
-    """Per-call times; the figures are the medians over ``repeat`` passes of p50, p99 and max."""
-    passes, results = [], []
-    for r in range(repeat):
-        times = np.empty(len(calls))
-        out = []
-        for i, args in enumerate(calls):
-            t0 = time.perf_counter()
-            res = fn(*args)
-            times[i] = time.perf_counter() - t0
-            if r == 0:
-                out.append(res)
-        passes.append(stats(times))
-        if r == 0:
-            results = out
-    merged = {k: float(np.median([p[k] for p in passes])) for k in ("p50_us", "p99_us", "max_us")}
-    merged["n"] = len(calls)
-    return merged, results
-
-
-def bench_miqp(data, calls, expected) -> dict:
-    """Per-solve time of the scaled MIQP (:mod:`controller.miqp`) for each installed solver, and agreement."""
-    import cvxpy as cp
-
-    from controller.backends import CvxpyMiqpBackend
-    from controller.miqp import MIQP_SOLVERS
-
-    out = {}
-    for solver in MIQP_SOLVERS:
-        if solver not in cp.installed_solvers():
-            out[solver] = {"installed": False}
-            continue
-        be = CvxpyMiqpBackend(data, solver)
-        be.solve(*calls[0])  # CVXPY's compilation of the problem, once
-        st, res = _time_calls(be.solve, calls, 1)
-        st["installed"] = True
-        pairs = zip(res, expected, strict=True)
-        st["agrees_with_fast"] = all(
-            a.seq_index == b.seq_index and abs(a.cost - b.cost) <= 1e-9 * abs(b.cost) for a, b in pairs
-        )
-        out[solver] = st
-    return out
-
-
 def run_bench(
     repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, miqp_instances: int = 30, progress=print
 ) -> dict:
@@ -221,6 +169,7 @@ def run_bench(
     from controller.switching import switching_set
     from controller.ukf import UkfEstimator, UkfOptions
 
+    from .bench_daqp import daqp_installed
     from .cli import versions
 
     scen = Path(__file__).resolve().parents[1] / "scenarios"
@@ -239,7 +188,8 @@ def run_bench(
     data3 = ctx.controller.data
     fast3 = FastBackend(data3)
     out["compile_s"] = {"mpc_setup_and_warm_up": ctx.controller.precompute_s}
-    out["mpc_ns3"], res3 = _time_calls(fast3.solve, calls, repeat)
+    t_ns3: list = []
+    out["mpc_ns3"], res3 = time_calls(fast3.solve, calls, repeat, t_ns3)
 
     progress("full 2^10 set by branch and bound ...")
     t1 = time.perf_counter()
@@ -252,14 +202,45 @@ def run_bench(
     out["compile_s"]["mpc_full_setup"] = time.perf_counter() - t1
 
     def full_in_order(*args):
-        return fast_full.solve(*args)
+        return fast_full.solve(*args), fast_full.n_nodes
 
-    out["mpc_full"], _ = _time_calls(full_in_order, calls_full, repeat)
+    t_full: list = []
+    out["mpc_full"], res_full = time_calls(full_in_order, calls_full, repeat, t_full)
+
+    progress("bound-active instances: mpc_fullstate_switched_tight, Ns = 10 (B&B) ...")
+    ctx_t, calls_t, _ = _record_instances(scen / "mpc_fullstate_switched_tight.yaml", seconds, ["controller.mpc.Ns=10"])
+    fast_t = FastBackend(ctx_t.controller.data)
+    fast_t.solve(*calls_t[0])
+
+    def tight_in_order(*args):
+        return fast_t.solve(*args), fast_t.n_nodes
+
+    t_tight: list = []
+    out["mpc_full_tight"], res_tight = time_calls(tight_in_order, calls_t, repeat, t_tight)
+    out["tails"] = {
+        "mpc_ns3": tail_breakdown(t_ns3, [(r, 0) for r in res3]),
+        "mpc_full": tail_breakdown(t_full, res_full),
+        "mpc_full_tight": tail_breakdown(t_tight, res_tight),
+    }
+    if daqp_installed():
+        progress("DAQP's mixed-integer branch and bound on the same instances ...")
+        out["daqp_ns3"], out["daqp_ns3_agrees"] = bench_daqp(data3, calls, res3, 3, repeat)
+        sub_full = calls_full[:: max(len(calls_full) // 300, 1)]
+        sub_res = [r for r, _ in res_full[:: max(len(calls_full) // 300, 1)]]
+        out["daqp_full"], out["daqp_full_agrees"] = bench_daqp(data_full, sub_full, sub_res, 10, 1)
+        out["ratio_fast_over_daqp"] = {
+            "ns3_p50": out["mpc_ns3"]["p50_us"] / out["daqp_ns3"]["p50_us"],
+            "ns3_p99": out["mpc_ns3"]["p99_us"] / out["daqp_ns3"]["p99_us"],
+            "full_p50": out["mpc_full"]["p50_us"] / out["daqp_full"]["p50_us"],
+            "full_p99": out["mpc_full"]["p99_us"] / out["daqp_full"]["p99_us"],
+        }
+    else:
+        out["daqp_ns3"] = out["daqp_full"] = {"installed": False, "note": "pip install daqp for the DAQP peer"}
 
     progress(f"CVXPY reference (cvxpy_enum, CLARABEL) on every {reference_every}th instance ...")
     ref_calls = calls[::reference_every]
     cv = CvxpyEnumBackend(data3, "CLARABEL")
-    out["cvxpy_reference"], ref_res = _time_calls(cv.solve, ref_calls, 1)
+    out["cvxpy_reference"], ref_res = time_calls(cv.solve, ref_calls, 1)
     fast_res = res3[::reference_every]
     agree = all(
         a.seq_index == b.seq_index and abs(a.cost - b.cost) <= max(1e-9 * abs(b.cost), 1e-12)
@@ -268,9 +249,10 @@ def run_bench(
     out["cvxpy_reference"]["agrees_with_fast"] = bool(agree)
     out["ratio_fast_over_reference"] = out["mpc_ns3"]["p50_us"] / out["cvxpy_reference"]["p50_us"]
 
-    miqp_calls = calls[:: max(len(calls) // miqp_instances, 1)][:miqp_instances]
+    every = max(len(calls) // miqp_instances, 1)
+    miqp_calls, miqp_expected = calls[::every][:miqp_instances], res3[::every][:miqp_instances]
     progress(f"CVXPY MIQP (backend: cvxpy) per installed solver on {len(miqp_calls)} instances ...")
-    out["miqp"] = bench_miqp(data3, miqp_calls, [r for r in res3[:: max(len(calls) // miqp_instances, 1)]])
+    out["miqp"] = bench_miqp(data3, miqp_calls, miqp_expected)
 
     progress("UKF step (compiled) on recorded measurements ...")
     ctx_u, _, rec_u = _record_instances(scen / "mpc_ukf_switched_12bit.yaml", seconds)
@@ -285,7 +267,13 @@ def run_bench(
             est.reset()
         return est.update(j, meas, u)
 
-    out["ukf"], _ = _time_calls(ukf_pass, ukf_calls, repeat)
+    out["ukf"], _ = time_calls(ukf_pass, ukf_calls, repeat)
+
+    # the estimator as the bundled scenario configures it: everything it does in one 1 ms sample
+    from .controllers import _ukf
+
+    est = _ukf(ctx_u.scn, ctx_u.ref_ctrl, ctx_u.params, "mpc_ukf_switched_12bit.yaml")
+    out["estimator"], _ = time_calls(ukf_pass, ukf_calls, repeat)
 
     progress("plant step through the master ...")
     out["plant_step"] = bench_plant_step()["master"]
@@ -317,8 +305,10 @@ def format_bench(b: dict) -> str:
     rows = [
         ("MPC N=10, Ns=3 (fast)", b["mpc_ns3"]),
         ("MPC full 2^10 (fast, B&B)", b["mpc_full"]),
+        ("MPC full 2^10, bounds active (tight)", b["mpc_full_tight"]),
         ("CVXPY reference (enum, CLARABEL)", b["cvxpy_reference"]),
         ("UKF step (compiled)", b["ukf"]),
+        ("estimator per 1 ms sample (bundled)", b["estimator"]),
         ("plant step via master", b["plant_step"]),
     ]
     lines = [
@@ -329,6 +319,27 @@ def format_bench(b: dict) -> str:
     for name, s in rows:
         lines.append(f"{name:36} {s['p50_us']:10.1f} {s['p99_us']:10.1f} {s['max_us']:10.1f} {s['n']:6d}")
     cl = b["closed_loop"]
+    for key in ("daqp_ns3", "daqp_full"):
+        d = b.get(key, {})
+        if d.get("installed") is False:
+            lines.append(f"{key}: {d['note']}")
+        elif d:
+            lines.append(
+                f"{'DAQP B&B ' + key[5:]:36} {d['p50_us']:10.1f} {d['p99_us']:10.1f} {d['max_us']:10.1f} {d['n']:6d}"
+                f"  (agrees with fast on {100 * b[key + '_agrees']:.0f} %)"
+            )
+    if "ratio_fast_over_daqp" in b:
+        r = b["ratio_fast_over_daqp"]
+        lines.append(
+            f"fast / DAQP: Ns=3 p50 {r['ns3_p50']:.2f}, p99 {r['ns3_p99']:.2f}; full p50 {r['full_p50']:.2f}, "
+            f"p99 {r['full_p99']:.2f}"
+        )
+    for key, t in b.get("tails", {}).items():
+        lines.append(
+            f"tail {key}: slowest 1 % ({t['slowest_1pct_n']}) {t['time_us_slowest']:.0f} us vs {t['time_us_rest']:.0f};"
+            f" QPs {t['n_qp_slowest']:.1f} vs {t['n_qp_rest']:.1f}; nodes {t['nodes_slowest']:.0f} vs "
+            f"{t['nodes_rest']:.0f}; us/QP {t['us_per_qp_slowest']:.1f} vs {t['us_per_qp_rest']:.1f}"
+        )
     lines.append(
         f"fast / CVXPY reference (p50): {b['ratio_fast_over_reference']:.2e}; reference agrees: "
         f"{b['cvxpy_reference']['agrees_with_fast']}"

@@ -21,7 +21,6 @@ def run_file(
     overlay: str | Path | None = None,
 ) -> tuple[int, dict, Path]:
     """Validate, run and write one scenario. Returns ``(exit_code, summary, out_dir)``."""
-    from .results import write_results
     from .runner import execute, prepare
     from .scenario import load_scenario
 
@@ -30,6 +29,8 @@ def run_file(
     out_dir = Path(out) if out else Path("results") / scn.name
     ctx = prepare(scn, base, str(path))
     rec = execute(ctx, progress=progress)
+    from .results import write_results  # pandas and pyarrow: imported while the loop ran (cosim.isolation)
+
     summary = write_results(ctx, rec, out_dir, wall, Path(junit) if junit else None)
     if summary["status"] != "completed":
         code = EXIT_ABORTED

@@ -243,6 +243,7 @@ def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
             os._exit(code)
     os.close(alive_w)
     try:
+        _preload_while_waiting()
         status, killed = _supervise(pid, alive_r, sh, scn, progress)
         return _collect(ctx, sh, _messages(log.fileno()), status, killed)
     finally:
@@ -250,6 +251,21 @@ def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
         log.close()
         ctx.plant.terminate()  # the parent's copy: only removes the extracted FMU
         sh.close()
+
+
+def _preload_while_waiting() -> None:
+    """Import what writing the results needs (pandas, pyarrow, matplotlib: about 1 s) while the child
+    runs the loop on the other core, instead of after it. Best effort: a failure here shows later."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+
+        from . import report, results  # noqa: F401
+    except Exception:  # noqa: S110
+        pass
 
 
 def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tuple[int, str | None]:

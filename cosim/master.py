@@ -9,6 +9,7 @@ The last row is at ``t = duration``: ``n_ticks + 1`` rows.
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
 from dataclasses import dataclass, field
@@ -120,6 +121,12 @@ def simulate(
     y = np.full(2, np.nan)
     X, Y, U, S = rec.x, rec.y, rec.u, rec.sigma
     perf = time.perf_counter
+    # no cyclic garbage collection inside the loop: a collection of the objects a run holds (pandas,
+    # matplotlib, the recorded info dicts) costs up to milliseconds and lands in a random step. The
+    # loop makes no reference cycles, so reference counting frees everything it drops meanwhile.
+    gc_was_enabled = gc.isenabled()
+    gc.collect()
+    gc.disable()
     t_loop = perf()
     i = 0
     try:
@@ -168,6 +175,8 @@ def simulate(
         rec.error = f"{type(exc).__name__} at t = {i * dt:.6g} s: {exc}"
     finally:
         rec.loop_s = perf() - t_loop
+        if gc_was_enabled:
+            gc.enable()
         rec.rows = int(C[0])
         if bar is not None:
             bar.close()

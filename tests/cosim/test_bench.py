@@ -7,7 +7,7 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--json", str(out), "--repeat", "1", "--miqp-instances", "3", "--quiet"]) == 0
     b = json.loads(out.read_text())
-    for key in ("mpc_ns3", "mpc_full", "cvxpy_reference", "ukf", "plant_step"):
+    for key in ("mpc_ns3", "mpc_full", "mpc_full_tight", "cvxpy_reference", "ukf", "estimator", "plant_step"):
         assert set(b[key]) >= {"p50_us", "p99_us", "max_us", "n"} and b[key]["n"] > 0
         assert 0 < b[key]["p50_us"] <= b[key]["p99_us"] <= b[key]["max_us"]
     assert {"scenario", "wall_s", "sim_s"} <= set(b["closed_loop"])
@@ -17,4 +17,7 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     assert iso["per_run"]["in_process_s"] > 0 and iso["per_run"]["ratio"] > 0
     assert b["miqp"]["SCIP"]["installed"] and b["miqp"]["SCIP"]["agrees_with_fast"] is True
     assert b["miqp"]["SCIP"]["n"] == 3
+    assert b["tails"]["mpc_full_tight"]["slowest_1pct_n"] >= 1
+    if b["daqp_ns3"].get("installed", True):  # the DAQP peer, where daqp is installed
+        assert b["daqp_ns3_agrees"] > 0.95 and b["daqp_ns3"]["n"] == b["mpc_ns3"]["n"]
     assert "fast / CVXPY reference" in capsys.readouterr().out
