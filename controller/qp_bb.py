@@ -99,6 +99,37 @@ def _fix(Hi_p, z_p, J_p, Hi_c, z_c, j, v, n):
 
 
 @njit(cache=True)
+def _inverse(H, L, w, out):
+    """``out = H^-1`` by one Cholesky factorisation and ``n`` pairs of triangular solves."""
+    n = H.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            s = H[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i == j:
+                if s <= 0.0:
+                    return False
+                L[i, i] = np.sqrt(s)
+            else:
+                L[i, j] = s / L[j, j]
+    for c in range(n):
+        for i in range(n):
+            s = 1.0 if i == c else 0.0
+            for k in range(i):
+                s -= L[i, k] * w[k]
+            w[i] = s / L[i, i]
+        for i in range(n - 1, -1, -1):
+            s = w[i]
+            for k in range(i + 1, n):
+                s -= L[k, i] * w[k]
+            w[i] = s / L[i, i]
+        for i in range(n):
+            out[i, c] = w[i]
+    return True
+
+
+@njit(cache=True)
 def _unserved(N, code, depth):
     """Index of the input that step ``depth - 1`` of prefix ``code`` leaves at 0 V."""
     i = depth - 1
@@ -134,17 +165,8 @@ def solve_full_bb(H, f, const, lb, ub, zfix, N, hint_code, z_out):
     Hi = np.empty((N + 1, n, n))
     Zs = np.empty((N + 1, n))
     Js = np.empty(N + 1)
-    for a in range(n):
-        widx[a] = a
-    eye = np.zeros(n)
-    for c in range(n):
-        for a in range(n):
-            eye[a] = 0.0
-        eye[c] = 1.0
-        if not _chol_solve(H, widx, n, eye, wv, L):
-            return -1, np.inf, n_qp, n_nodes, 3
-        for a in range(n):
-            Hi[0, a, c] = wv[a]
+    if not _inverse(H, L, wv, Hi[0]):
+        return -1, np.inf, n_qp, n_nodes, 3
     Jr = const
     for a in range(n):
         s = 0.0
