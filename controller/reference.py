@@ -175,6 +175,9 @@ def _arm_torque(model: ScaraModel, th, w, a, jerk):
     return tau, dtau
 
 
+TINY = 1e-200
+
+
 @njit(cache=True)
 def _first_order(b0, b1, phi, x, z0):
     """``y[n] = b0 x[n] + b1 x[n-1] + phi y[n-1]`` from state ``z0``, in the operation order of
@@ -235,18 +238,11 @@ def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples:
     u_star = (Jm * ddtheta_m + tau / n + bm * dtheta_m) / params.K
     x_star = np.concatenate([th, theta_m, w, dtheta_m], axis=1)
     xl, yl = model.load_position(th[:, 0], th[:, 1])
-    return ReferenceTable(
-        dt=dt,
-        t=np.arange(n_samples) * dt,
-        theta=th,
-        dtheta=w,
-        ddtheta=a,
-        tau=tau,
-        theta_m=theta_m,
-        dtheta_m=dtheta_m,
-        ddtheta_m=ddtheta_m,
-        u_star=u_star,
-        x_star=x_star,
-        x_load=xl,
-        y_load=yl,
-    )
+    arrays = {"theta": th, "dtheta": w, "ddtheta": a, "tau": tau, "theta_m": theta_m, "dtheta_m": dtheta_m}
+    arrays.update(ddtheta_m=ddtheta_m, u_star=u_star, x_star=x_star, x_load=xl, y_load=yl)
+    for v in arrays.values():
+        # the deflection transient decays geometrically at standstill and reaches subnormal numbers
+        # (u* ~ 1e-317 V); arithmetic on those is ~100 times slower in every solver that reads the
+        # reference (the MPC step went from 14 to 115 us). Below 1e-200 (of any unit) is exactly zero.
+        v[np.abs(v) < TINY] = 0.0
+    return ReferenceTable(dt=dt, t=np.arange(n_samples) * dt, **arrays)

@@ -85,5 +85,22 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
+def entry() -> None:  # pragma: no cover - the console script
+    """``cosim``: :func:`main`, then exit without tearing the interpreter down.
+
+    A run leaves pandas, pyarrow, matplotlib and numba's compiler loaded; freeing them module by
+    module took 0.5 s after the work was done. Every result file is closed by then; the exit
+    handlers (``atexit``, ``weakref.finalize``: temporary files, pools) still run.
+    """
+    import atexit
+    import os
+
+    code = main()
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -10,6 +10,7 @@ from __future__ import annotations
 import base64
 import html
 import io
+import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -57,10 +58,55 @@ def _windows(summary: dict) -> list[tuple[str, list[float], float]]:
     return [(s["name"], s["window"], s["limit"]) for s in summary["specs"] if s["signal"] == "e_abs" and s["window"]]
 
 
-def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
-    """PNG figures (name -> bytes) overlaying one or more runs."""
-    plt = _plt()
+def figures(runs: list[tuple[str, dict, pd.DataFrame]], parallel: bool = True) -> dict[str, bytes]:
+    """PNG figures (name -> bytes) overlaying one or more runs.
+
+    ``parallel``: the largest figure is drawn in a forked process while this one draws the others
+    (matplotlib's drawing is single-threaded and took most of a run's reporting time).
+    """
     out = {}
+    pid, fd = _fork_render(_abs_error_png, runs) if parallel else (0, -1)
+    out["line_error"] = _line_error_png(runs)
+    out["commands"] = _commands_png(runs)
+    png = _collect_render(pid, fd)
+    out["abs_error"] = png if png is not None else _abs_error_png(runs)
+    return {k: out[k] for k in ("abs_error", "line_error", "commands")}
+
+
+def _fork_render(fn, runs) -> tuple[int, int]:
+    """Start ``fn(runs)`` in a forked child writing its PNG to a pipe; ``(0, -1)`` if that cannot be done."""
+    if not hasattr(os, "fork"):
+        return 0, -1
+    try:
+        r, w = os.pipe()
+        pid = os.fork()
+    except OSError:
+        return 0, -1
+    if pid == 0:  # the child: draw, write, leave without running the parent's clean-up
+        code = 1
+        try:
+            os.close(r)
+            data = fn(runs)
+            with os.fdopen(w, "wb") as fh:
+                fh.write(data)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(w)
+    return pid, r
+
+
+def _collect_render(pid: int, fd: int) -> bytes | None:
+    if pid <= 0:
+        return None
+    with os.fdopen(fd, "rb") as fh:
+        data = fh.read()
+    _, status = os.waitpid(pid, 0)
+    return data if status == 0 and data else None  # a failed child: drawn here instead
+
+
+def _abs_error_png(runs) -> bytes:
+    plt = _plt()
     windows = _windows(runs[0][1])
     ncol = max(1, len(windows))
 
@@ -95,8 +141,11 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
         axz.set_xlabel("t [s]")
         axz.set_ylabel("absolute error [um]")
         axz.grid(True, alpha=0.3)
-    out["abs_error"] = _png(fig)
+    return _png(fig)
 
+
+def _line_error_png(runs) -> bytes:
+    plt = _plt()
     fig, ax = plt.subplots(figsize=(10, 3.5))
     fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.15)
     for label, _, ts in runs:
@@ -116,8 +165,11 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
     )
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper right", fontsize=8)
-    out["line_error"] = _png(fig)
+    return _png(fig)
 
+
+def _commands_png(runs) -> bytes:
+    plt = _plt()
     label, summary, ts = runs[0]
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), gridspec_kw={"height_ratios": [3, 3, 1.4]})
     fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.07, hspace=0.45)
@@ -145,8 +197,7 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]]) -> dict[str, bytes]:
         )
         axes[2].set_yticks([])
     axes[2].set_xlabel("t [s]")
-    out["commands"] = _png(fig)
-    return out
+    return _png(fig)
 
 
 def _png(fig) -> bytes:

@@ -118,3 +118,12 @@ def test_first_order_recursion_is_scipys_lfilter_bit_for_bit():
     for b0, b1, phi, z0 in ((0.3, 0.2, 0.97, 0.1), (1e-6, 2e-6, 0.999999, -3.0)):
         want = lfilter([b0, b1], [1.0, -phi], x, zi=[z0])[0]
         assert np.array_equal(_first_order(b0, b1, phi, x, z0), want)
+
+
+def test_no_subnormal_numbers_in_the_reference(paper_ref):
+    """The decaying deflection transient used to reach 1e-317: every solver then ran ~100 times slower."""
+    tiny = np.finfo(float).tiny
+    for name, v in paper_ref.__dict__.items():
+        if isinstance(v, np.ndarray):
+            assert np.all((v == 0.0) | (np.abs(v) >= tiny)), name
+    assert np.any(paper_ref.u_star[-100:] == 0.0)  # the standstill at the end is exactly zero now

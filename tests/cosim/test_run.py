@@ -194,3 +194,29 @@ def test_options_reach_the_master(tmp_path):
     ) in (0, 1)
     s = json.loads((out / "summary.json").read_text())
     assert s["deterministic"] is False and "overrun_holds" in s["timing"]
+
+
+def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
+    import json
+    import os
+
+    import pandas as pd
+
+    from cosim import report
+    from cosim.commands import run_file
+
+    _, _, out = run_file(SCENARIOS / "lti_switched_12bit.yaml", ["duration=0.3"], out=tmp_path / "r")
+    summary, ts = json.loads((out / "summary.json").read_text()), pd.read_parquet(out / "timeseries.parquet")
+    runs = [(summary["name"], summary, ts)]
+    serial = report.figures(runs, parallel=False)
+    assert report.figures(runs, parallel=True) == serial
+    parent = os.getpid()
+    draw = report._abs_error_png
+
+    def fails_in_the_child(r):
+        if os.getpid() != parent:
+            raise RuntimeError("child")
+        return draw(r)
+
+    monkeypatch.setattr(report, "_abs_error_png", fails_in_the_child)
+    assert report.figures(runs, parallel=True) == serial  # drawn in the parent instead
