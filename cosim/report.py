@@ -241,6 +241,10 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None) 
             f"| sharing violations | {m['sharing_violations']} |",
             f"| switches | {m['switches']} |",
             f"| solver fallbacks | {m['solver_fallbacks']} |",
+            *[
+                f"| motors moving in {name} (motor 1 / 2) | {100 * f[0]:.0f} % / {100 * f[1]:.0f} % |"
+                for name, f in (m.get("motor_moving_fraction") or {}).items()
+            ],
             f"| controller step p50 / p99 / max | {tm['controller_step']['p50_us']:.0f} / "
             f"{tm['controller_step']['p99_us']:.0f} / {tm['controller_step']['max_us']:.0f} us |",
             f"| deadline misses | {tm['deadline_misses']} |",

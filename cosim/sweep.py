@@ -310,7 +310,12 @@ def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
         "reused": reused,
     }
     for k, v in (summary.get("metrics") or {}).items():
-        row[k] = v
+        if isinstance(v, dict):  # per-spec figures (motor_moving_fraction): one column per spec and motor
+            for name, vals in v.items():
+                for i, x in enumerate(vals, 1):
+                    row[f"{k}.{name}.m{i}"] = x
+        else:
+            row[k] = v
     for s in summary.get("specs") or []:
         row[f"spec.{s['name']}"] = s["value"]
         row[f"pass.{s['name']}"] = s["passed"]

@@ -40,3 +40,29 @@ def test_count_switches():
     assert count_switches(np.array([1, 0, 1, 0])) == 3
     assert count_switches(np.array([1, 1, 1])) == 0
     assert count_switches(np.array([np.nan, np.nan])) == 0
+
+
+def test_motor_moving_fraction_counts_steps_above_one_percent_of_a_code():
+    from types import SimpleNamespace
+
+    import pandas as pd
+
+    from cosim.results import motor_moving_fraction
+
+    q = 2 * np.pi / 4096
+    t = np.arange(0, 2.0, 2e-4)
+    th1 = np.zeros_like(t)
+    win = (t >= 1.0) & (t <= 1.5)
+    moving = np.flatnonzero(win)[::50]  # 2 % of the window's samples step by 2 % of a code
+    for i in moving:
+        th1[i:] += 0.02 * q
+    th2 = np.cumsum(np.full_like(t, 0.005 * q))  # creeps by 0.5 % of a code a sample: "still"
+    ts = pd.DataFrame({"t": t, "theta_m1": th1, "theta_m2": th2})
+    specs = [
+        SimpleNamespace(name="w", window=[1.0, 1.5]),
+        SimpleNamespace(name="line", window=None),
+        SimpleNamespace(name="late", window=[3.0, 3.5]),
+    ]
+    out = motor_moving_fraction(ts, specs, q)
+    assert set(out) == {"w"}  # only windowed specs the run reached
+    assert out["w"][0] == pytest.approx(len(moving) / win.sum(), rel=1e-9) and out["w"][1] == 0.0

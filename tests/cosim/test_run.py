@@ -49,6 +49,10 @@ def test_switched_lti_writes_every_file(switched_run):
     assert s["status"] == "completed" and s["metrics"]["sharing_violations"] == 0
     assert s["metrics"]["switches"] == 15000  # alternates every sample at 5 kHz
     assert {"abs_error_mean_m", "line_error_max_m", "solver_fallbacks"} <= set(s["metrics"])
+    moving = s["metrics"]["motor_moving_fraction"]  # per windowed spec, per motor; specs list unchanged
+    assert set(moving) == {"abs_error_extended", "abs_error_retracted"} and all(len(v) == 2 for v in moving.values())
+    assert all(0.0 <= f <= 1.0 for v in moving.values() for f in v)
+    assert [x["name"] for x in s["specs"]] == ["line_error", "abs_error_extended", "abs_error_retracted"]
     assert {"p50_us", "p99_us", "max_us"} == set(s["timing"]["controller_step"])
     assert len(s["provenance"]["fmu_sha256"]) == 64 and s["provenance"]["fmi_version"] == "2.0"
 
