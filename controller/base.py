@@ -22,11 +22,18 @@ class Measurement:
         Quantised motor angles [rad].
     x_true : ndarray, shape (8,) or None
         The plant's true state, only in full-state scenarios.
+    samples_t, samples_y : ndarray, shape (r,) and (r, 2), or None
+        A drive's encoder interface: every encoder sample latched since the
+        previous controller call (the plant ticks ``(j-1) r + 1 .. j r``, ``r``
+        plant ticks per controller tick; at ``j = 0`` the one sample at
+        ``t = 0``), the last equal to ``(t, y)``. Controllers may ignore them.
     """
 
     t: float
     y: np.ndarray
     x_true: np.ndarray | None = None
+    samples_t: np.ndarray | None = None
+    samples_y: np.ndarray | None = None
 
 
 @dataclass

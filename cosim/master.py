@@ -133,10 +133,15 @@ def simulate(
         for i in range(rows):
             t = i * dt
             x = plant.outputs  # read after the previous step (or at initialisation)
+            X[i] = x
             if i % ratio == 0:
                 j = i // ratio
                 y = encoder(x[2:4])
-                meas = Measurement(t=t, y=y, x_true=x.copy() if full_state else None)
+                first = max(i - ratio + 1, 0)
+                # the encoder samples latched since the previous call, quantised by the same formula
+                samples_y = encoder(X[first : i + 1, 2:4])
+                samples_t = np.arange(first, i + 1) * dt
+                meas = Measurement(t, y, x.copy() if full_state else None, samples_t, samples_y)
                 trace[0] = CALL_CONTROLLER
                 t0 = perf()
                 cmd = controller.step(j, meas)
@@ -158,7 +163,6 @@ def simulate(
                     if fatal_sharing_violation:
                         raise RunAborted(f"sharing violation at t = {t:.6g} s: u1 = {u1:g} V and u2 = {u2:g} V")
                 plant.set_inputs(u1, u2)
-            X[i] = x
             Y[i] = y
             U[i, 0] = u1
             U[i, 1] = u2

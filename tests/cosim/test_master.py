@@ -94,3 +94,25 @@ def test_hold_on_overrun_keeps_the_previous_command(plant):
     assert rec.overrun_holds == 5  # j = 1, 3, 5, 7, 9
     u = rec.u[::5, 0]
     assert np.array_equal(u[1::2], u[0:-1:2])  # odd samples repeat the even sample before them
+
+
+def test_the_encoder_interface_hands_over_every_latched_sample(plant):
+    """At tick j: the quantised motor angles of plant ticks (j-1) r + 1 .. j r, the last equal to y."""
+
+    class Latch(Counter):
+        def step(self, j, meas):
+            self.seen.append((j, meas.t, meas.y.copy(), meas.samples_t.copy(), meas.samples_y.copy()))
+            return Command(u=np.array([0.5, 0.0]), sigma=1)  # moves motor 1 so its codes change
+
+    enc = Encoder(1e-4, zero_offset_rad=3e-5)
+    c = Latch()
+    rec = simulate(plant, c, enc, n_ticks=200, dt=2e-4, ratio=5)
+    j0, t0, y0, st0, sy0 = c.seen[0]
+    assert st0.tolist() == [0.0] and np.array_equal(sy0[-1], y0)
+    changed = 0
+    for j, t, y, st, sy in c.seen[1:]:
+        ticks = np.arange((j - 1) * 5 + 1, j * 5 + 1)
+        assert np.allclose(st, ticks * 2e-4, rtol=0, atol=1e-15) and st[-1] == t
+        assert np.array_equal(sy, enc(rec.x[ticks, 2:4])) and np.array_equal(sy[-1], y)
+        changed += int((np.diff(sy[:, 0]) != 0).any())
+    assert changed > 5  # the samples between controller ticks carry information y alone does not
