@@ -44,12 +44,15 @@ class UkfOptions:
     arm_process_std: float | None = None  # rad/s^2 per sqrt(Hz) on the arms; None: process_std / n
     resolution_rad: float = 2 * math.pi / 4096
     n_sub: int = 5  # RK4 sub-steps per controller sample
+    update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1.5:
             raise ValueError(f"alpha: expected 0 < alpha <= 1.5, got {self.alpha}")
         if self.impl not in ("compiled", "filterpy"):
             raise ValueError(f"impl: expected compiled or filterpy, got {self.impl!r}")
+        if self.update_rate not in ("controller", "encoder"):
+            raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
         if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
             raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
 
@@ -129,17 +132,37 @@ class UkfEstimator:
     one sample with the previously applied command and corrects with ``y_j``.
     """
 
-    def __init__(self, ref: ReferenceTable, params: ScaraParams, opts: UkfOptions, batched: bool = True) -> None:
+    def __init__(
+        self,
+        ref: ReferenceTable,
+        params: ScaraParams,
+        opts: UkfOptions,
+        batched: bool = True,
+        ref_fine: ReferenceTable | None = None,
+    ) -> None:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
         self.p = pack_params(params)
         self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
         self.batched = batched
+        self.fine = ref_fine
+        if opts.update_rate == "encoder":
+            if ref_fine is None:
+                raise ValueError("update_rate: encoder needs the reference at the encoder (plant) rate")
+            self.Q_fine = noise_matrices(opts, params, ref_fine.dt)[0]
         self.reset()
         if opts.impl == "compiled":  # load the compiled kernels now, not in the first timed step
-            self.update(0, Measurement(0.0, ref.theta_m[0]), np.zeros(2))
-            self.update(1, Measurement(ref.dt, ref.theta_m[1]), np.zeros(2))
+            self.update(0, self._ref_measurement(0), np.zeros(2))
+            self.update(1, self._ref_measurement(1), np.zeros(2))
             self.reset()
+
+    def _ref_measurement(self, j: int) -> Measurement:
+        """The reference as a measurement (the warm-up), with latched samples when updating at the encoder rate."""
+        if self.fine is None:
+            return Measurement(j * self.Ts, self.ref.theta_m[j])
+        r = int(round(self.Ts / self.fine.dt))
+        ticks = np.arange(max((j - 1) * r + 1, 0), j * r + 1)
+        return Measurement(j * self.Ts, self.ref.theta_m[j], None, ticks * self.fine.dt, self.fine.theta_m[ticks])
 
     def reset(self) -> None:
         o = self.opts
@@ -162,6 +185,8 @@ class UkfEstimator:
     def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
         ref = self.ref
         last = len(ref.t) - 1
+        if self.opts.update_rate == "encoder" and self.j >= 0 and meas.samples_y is not None:
+            return self._update_encoder_rate(j, meas, u_prev)
         if self.j >= 0:
             k0, k1 = min(self.j, last), min(j, last)
             self.kf.predict(
@@ -183,6 +208,27 @@ class UkfEstimator:
         self.kf.P = 0.5 * (P + P.T)  # symmetric by construction, kept so against round-off
         self.j = j
         self._xhat = ref.x_star[k] + self.kf.x[:8]
+        return self._xhat
+
+    def _update_encoder_rate(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
+        """Predict one plant step (one RK4 step, ``Q`` of that step) and update, for every latched sample."""
+        fine = self.fine
+        last = len(fine.t) - 1
+        ticks = np.minimum(np.rint(np.asarray(meas.samples_t) / fine.dt).astype(np.int64), last)
+        prev = np.concatenate([[max(ticks[0] - 1, 0)], ticks])
+        u = np.asarray(u_prev, float)
+        ys = np.asarray(meas.samples_y, float)
+        kf = self.kf
+        if hasattr(kf, "encoder_steps"):  # compiled: the whole sample in one call
+            kf.encoder_steps(self.Q_fine, self.p, fine.x_star[prev], fine.theta_m[ticks], u, fine.dt, ys)
+        else:
+            for m in range(len(ticks)):
+                kf.Q = self.Q_fine
+                kf.predict(p=self.p, xs0=fine.x_star[prev[m]], xs1=fine.x_star[prev[m + 1]], u=u, h=fine.dt, n_sub=1)
+                kf.update(ys[m] - fine.theta_m[ticks[m]])
+                kf.P = 0.5 * (kf.P + kf.P.T)
+        self.j = j
+        self._xhat = fine.x_star[ticks[-1]] + kf.x[:8]
         return self._xhat
 
     @property

@@ -97,6 +97,23 @@ def _update(x, P, R, Wm, Wc, sig_f, z):
             P[i, j] -= KSK[i, j]
 
 
+@njit(cache=True)
+def _encoder_steps(x, P, Q, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f):
+    """Predict one step and update, for each latched sample, as the filterpy loop does."""
+    n = x.shape[0]
+    z = np.empty(2)
+    for m in range(ys.shape[0]):
+        _predict(x, P, Q, Wm, Wc, scale, p, xs[m], xs[m + 1], u, h, 1, sig, sig_f)
+        z[0] = ys[m, 0] - thm[m, 0]
+        z[1] = ys[m, 1] - thm[m, 1]
+        _update(x, P, R, Wm, Wc, sig_f, z)
+        for i in range(n):  # 0.5 (P + P'), as the estimator does after every update
+            for k in range(i + 1, n):
+                s = 0.5 * (P[i, k] + P[k, i])
+                P[i, k] = s
+                P[k, i] = s
+
+
 class CompiledUKF:
     """Drop-in for the parts of filterpy's UKF that :class:`~controller.ukf.UkfEstimator` uses."""
 
@@ -124,3 +141,13 @@ class CompiledUKF:
 
     def update(self, z) -> None:
         _update(self.x, self.P, self.R, self.Wm, self.Wc, self.sigmas_f, np.asarray(z, dtype=np.float64))
+
+    def encoder_steps(self, Q, p, xs, thm, u, h, ys) -> None:
+        """One predict and update per latched sample (``xs``: the reference before and at each sample)."""
+        self.x = np.ascontiguousarray(self.x, dtype=np.float64)
+        self.P = np.ascontiguousarray(self.P, dtype=np.float64)
+        c = np.ascontiguousarray
+        _encoder_steps(
+            self.x, self.P, c(Q), self.R, self.Wm, self.Wc, self.scale, p, c(xs), c(thm), u, h, c(ys), self.sig,
+            self.sigmas_f,
+        )  # fmt: skip

@@ -272,8 +272,14 @@ def run_bench(
     # the estimator as the bundled scenario configures it: everything it does in one 1 ms sample
     from .controllers import _ukf
 
-    est = _ukf(ctx_u.scn, ctx_u.ref_ctrl, ctx_u.params, "mpc_ukf_switched_12bit.yaml")
-    out["estimator"], _ = time_calls(ukf_pass, ukf_calls, repeat)
+    est = _ukf(ctx_u.scn, ctx_u.ref_ctrl, ctx_u.params, "mpc_ukf_switched_12bit.yaml", ctx_u.ref_plant)
+    enc, dt = ctx_u.encoder, ctx_u.scn.plant.step
+    est_calls = []
+    for j, (_, meas, u) in enumerate(ukf_calls):  # with every latched encoder sample, as the master hands them
+        ticks = np.arange(max((j - 1) * ratio + 1, 0), j * ratio + 1)
+        est_calls.append((j, Measurement(meas.t, meas.y, None, ticks * dt, enc(rec_u.x[ticks, 2:4])), u))
+    out["estimator"], _ = time_calls(ukf_pass, est_calls, repeat)
+    out["estimator"]["update_rate"] = est.opts.update_rate
 
     progress("plant step through the master ...")
     out["plant_step"] = bench_plant_step()["master"]

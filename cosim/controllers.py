@@ -12,7 +12,14 @@ from .scenario import Scenario
 __all__ = ["make_controller"]
 
 
-def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str = "<scenario>"):
+def make_controller(
+    scn: Scenario,
+    ref: ReferenceTable,
+    params: ScaraParams,
+    file: str = "<scenario>",
+    ref_fine: ReferenceTable | None = None,
+):
+    """The scenario's controller on the controller-rate reference ``ref`` (``ref_fine``: at the plant rate)."""
     c = scn.controller
     if c.kind == "lti":
         cfg = c.lti.model_dump()
@@ -27,7 +34,7 @@ def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, fil
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1
-    estimator = FullStateEstimator() if c.estimator.kind == "full_state" else _ukf(scn, ref, params, file)
+    estimator = FullStateEstimator() if c.estimator.kind == "full_state" else _ukf(scn, ref, params, file, ref_fine)
     from .precompute import mpc_data
 
     try:
@@ -37,7 +44,7 @@ def make_controller(scn: Scenario, ref: ReferenceTable, params: ScaraParams, fil
         raise InputError(str(exc), file=file, key="controller.mpc.solver") from None
 
 
-def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str):
+def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str, ref_fine: ReferenceTable | None = None):
     from controller.ukf import UkfEstimator, UkfOptions
 
     u = scn.controller.estimator.ukf
@@ -45,4 +52,4 @@ def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str):
         opts = UkfOptions(**u.model_dump(), resolution_rad=scn.sensors.resolution)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.estimator.ukf") from None
-    return UkfEstimator(ref, params, opts)
+    return UkfEstimator(ref, params, opts, ref_fine=ref_fine)

@@ -134,7 +134,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
     plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
-        controller = make_controller(scn, ref_ctrl, params, file)
+        controller = make_controller(scn, ref_ctrl, params, file, ref_fine=ref_plant)
     except BaseException:
         plant.terminate()
         raise

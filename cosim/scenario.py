@@ -138,6 +138,7 @@ class UkfCfg(_Strict):
     process_std: PosFloat = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
     r_scale: PosFloat = 1.0  # measurement variance in units of q^2 / 12
     arm_process_std: PosFloat | None = None  # on the arms (inertia mismatch); default process_std / n
+    update_rate: Literal["controller", "encoder"] = "controller"  # encoder: predict + update per latched sample
 
 
 class EstimatorCfg(_Strict):

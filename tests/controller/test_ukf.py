@@ -116,3 +116,54 @@ def test_the_compiled_path_does_not_import_filterpy():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["False", "False"]
+
+
+def replay_encoder_rate(ts_fine, ref, ref_fine, params, opts, batched=True, q=Q12):
+    """Replay a plant-rate recording with every encoder sample latched, as the master hands them over."""
+    est = UkfEstimator(ref, params, opts, batched=batched, ref_fine=ref_fine)
+    th = ts_fine[["theta_m1", "theta_m2"]].to_numpy()
+    ys = q * np.round(th / q)
+    u = ts_fine[["u1", "u2"]].to_numpy()
+    xs, u_prev = [], np.zeros(2)
+    for j in range(len(ts_fine) // 5):
+        ticks = np.arange(max((j - 1) * 5 + 1, 0), j * 5 + 1)
+        meas = Measurement(j * 1e-3, ys[j * 5], None, ticks * 2e-4, ys[ticks])
+        xs.append(est.update(j, meas, u_prev).copy())
+        u_prev = u[j * 5]
+    return np.array(xs), est
+
+
+@pytest.fixture(scope="module")
+def recorded_fine(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ukf_fine") / "run"
+    main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(out), "--quiet", "--set", "duration=0.8"])
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    params = ScaraParams()
+    traj = Trajectory.extend_retract(math.radians(70), 0.0)
+    return ts, build_reference(traj, params, 2e-4, len(ts) + 100), params
+
+
+@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
+def test_encoder_rate_updates_equal_plain_filterpy(recorded_fine, impl):
+    ts, ref_fine, params = recorded_fine
+    ref = ref_fine.every(5)
+    opts = UkfOptions(impl="filterpy", update_rate="encoder")
+    plain, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, opts, batched=False)
+    other, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, UkfOptions(impl=impl, update_rate="encoder"))
+    assert np.max(np.abs(other - plain)) < 1e-9
+
+
+def test_encoder_rate_updates_use_the_samples_between_ticks(recorded_fine):
+    """With the samples between controller ticks the motor-angle estimate is closer to the truth."""
+    ts, ref_fine, params = recorded_fine
+    ref = ref_fine.every(5)
+    fast, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(update_rate="encoder"))
+    slow, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions())
+    true = ts[["theta_m1", "theta_m2"]].to_numpy()[::5][: len(fast)]
+    moving = slice(50, 700)
+    err = lambda xs: np.sqrt(np.mean((xs[moving, 2:4] - true[moving]) ** 2))  # noqa: E731
+    assert err(fast) < 0.9 * err(slow)
+    with pytest.raises(ValueError, match="encoder"):
+        UkfEstimator(ref, params, UkfOptions(update_rate="encoder"))
+    with pytest.raises(ValueError, match="update_rate"):
+        UkfOptions(update_rate="sometimes")
