@@ -30,8 +30,8 @@ def tie_band(best):
 
 
 @njit(cache=True)
-def _chol_solve(H, idx, nf, rhs, out, L):
-    """Solve H[idx, idx] x = rhs (first nf entries of idx) by Cholesky; returns False if not PD."""
+def chol_factor(H, idx, nf, L):
+    """Lower Cholesky factor of ``H[idx, idx]`` (first ``nf`` entries of ``idx``) into ``L``; False if not PD."""
     for i in range(nf):
         for j in range(i + 1):
             s = H[idx[i], idx[j]]
@@ -43,6 +43,21 @@ def _chol_solve(H, idx, nf, rhs, out, L):
                 L[i, i] = np.sqrt(s)
             else:
                 L[i, j] = s / L[j, j]
+    return True
+
+
+@njit(cache=True)
+def _chol_solve(H, idx, nf, rhs, out, L):
+    """Solve H[idx, idx] x = rhs (first nf entries of idx) by Cholesky; returns False if not PD."""
+    if not chol_factor(H, idx, nf, L):
+        return False
+    chol_substitute(L, nf, rhs, out)
+    return True
+
+
+@njit(cache=True)
+def chol_substitute(L, nf, rhs, out):
+    """``out = (L L')^-1 rhs``: forward then backward substitution with the factor of :func:`chol_factor`."""
     for i in range(nf):
         s = rhs[i]
         for k in range(i):
@@ -53,7 +68,6 @@ def _chol_solve(H, idx, nf, rhs, out, L):
         for k in range(i + 1, nf):
             s -= L[k, i] * out[k]
         out[i] = s / L[i, i]
-    return True
 
 
 @njit(cache=True)
@@ -224,6 +238,12 @@ def _store(zfix, idx_a, na, za, z_out):
 def _solve_one(H, f, const, lb, ub, zfix, seq, sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba):
     """Exact cost of one sequence; its active inputs are left in ``za`` (indices in ``idx_a``)."""
     na, cs = reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f)
+    return boxed_cost(Ha, ga, cs, na, lb, ub, idx_a, lba, uba, za, work_idx, L, work_v)
+
+
+@njit(cache=True)
+def boxed_cost(Ha, ga, cs, na, lb, ub, idx_a, lba, uba, za, work_idx, L, work_v):
+    """Exact cost of a reduced problem (``na`` free inputs ``idx_a``) under the box; plan in ``za``."""
     for a in range(na):
         lba[a] = lb[idx_a[a]]
         uba[a] = ub[idx_a[a]]

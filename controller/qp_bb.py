@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .qp import TIE_REL, _chol_solve, box_qp, gather, tie_band, workspace
+from .qp import TIE_REL, _chol_solve, boxed_cost, chol_factor, chol_substitute, gather, tie_band, workspace
 
 __all__ = ["solve_full_bb"]
 
@@ -58,18 +58,9 @@ def _node(H, f, const, zfix, N, code, depth, Ha, ga, ia, ifx, L, widx, wv, za):
 @njit(cache=True)
 def _leaf(H, f, const, lb, ub, zfix, N, code, Ha, ga, ia, ifx, L, widx, wv, za, lba, uba, z_full):
     na, bound, cs = _node(H, f, const, zfix, N, code, N, Ha, ga, ia, ifx, L, widx, wv, za)
-    for a in range(na):
-        lba[a] = lb[ia[a]]
-        uba[a] = ub[ia[a]]
-    st, _ = box_qp(Ha[:na, :na], ga[:na], lba[:na], uba[:na], za[:na], widx, L, wv)
-    if st != 0:
+    cost = boxed_cost(Ha, ga, cs, na, lb, ub, ia, lba, uba, za, widx, L, wv)
+    if cost == np.inf:
         return np.inf
-    cost = cs
-    for a in range(na):
-        hz = 0.0
-        for b in range(na):
-            hz += Ha[a, b] * za[b]
-        cost += za[a] * hz + 2.0 * ga[a] * za[a]
     for i in range(2 * N):
         z_full[i] = zfix[i]
     for a in range(na):
@@ -102,28 +93,14 @@ def _fix(Hi_p, z_p, J_p, Hi_c, z_c, j, v, n):
 def _inverse(H, L, w, out):
     """``out = H^-1`` by one Cholesky factorisation and ``n`` pairs of triangular solves."""
     n = H.shape[0]
-    for i in range(n):
-        for j in range(i + 1):
-            s = H[i, j]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if s <= 0.0:
-                    return False
-                L[i, i] = np.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
+    idx = np.arange(n)
+    if not chol_factor(H, idx, n, L):
+        return False
+    e = np.zeros(n)
     for c in range(n):
-        for i in range(n):
-            s = 1.0 if i == c else 0.0
-            for k in range(i):
-                s -= L[i, k] * w[k]
-            w[i] = s / L[i, i]
-        for i in range(n - 1, -1, -1):
-            s = w[i]
-            for k in range(i + 1, n):
-                s -= L[k, i] * w[k]
-            w[i] = s / L[i, i]
+        e[c] = 1.0
+        chol_substitute(L, n, e, w)
+        e[c] = 0.0
         for i in range(n):
             out[i, c] = w[i]
     return True
