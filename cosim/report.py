@@ -64,13 +64,13 @@ def figures(runs: list[tuple[str, dict, pd.DataFrame]], parallel: bool = True) -
     ``parallel``: the largest figure is drawn in a forked process while this one draws the others
     (matplotlib's drawing is single-threaded and took most of a run's reporting time).
     """
-    out = {}
-    pid, fd = _fork_render(_abs_error_png, runs) if parallel else (0, -1)
-    out["line_error"] = _line_error_png(runs)
-    out["commands"] = _commands_png(runs)
-    png = _collect_render(pid, fd)
-    out["abs_error"] = png if png is not None else _abs_error_png(runs)
-    return {k: out[k] for k in ("abs_error", "line_error", "commands")}
+    draw = {"abs_error": _abs_error_png, "line_error": _line_error_png, "commands": _commands_png}
+    # the two slower ones in children, the quick one here; a child that fails is drawn here instead
+    children = {k: _fork_render(draw[k], runs) for k in ("abs_error", "commands")} if parallel else {}
+    out = {"line_error": _line_error_png(runs)}
+    for k, (pid, fd) in children.items():
+        out[k] = _collect_render(pid, fd)
+    return {k: out.get(k) or draw[k](runs) for k in ("abs_error", "line_error", "commands")}
 
 
 def _fork_render(fn, runs) -> tuple[int, int]:
