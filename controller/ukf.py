@@ -45,12 +45,15 @@ class UkfOptions:
     resolution_rad: float = 2 * math.pi / 4096
     n_sub: int = 5  # RK4 sub-steps per controller sample
     update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
+    measurement: str = "point"  # or "interval": a code says the angle is inside it (truncated Gaussian)
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1.5:
             raise ValueError(f"alpha: expected 0 < alpha <= 1.5, got {self.alpha}")
         if self.impl not in ("compiled", "filterpy"):
             raise ValueError(f"impl: expected compiled or filterpy, got {self.impl!r}")
+        if self.measurement not in ("point", "interval"):
+            raise ValueError(f"measurement: expected point or interval, got {self.measurement!r}")
         if self.update_rate not in ("controller", "encoder"):
             raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
         if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
@@ -112,6 +115,31 @@ def _filterpy_ukf(batched: bool):
             self.sigmas_f = out
 
     return BatchedUKF
+
+
+def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q: float) -> None:
+    """:func:`controller.ukf_fast.interval_update` for both motors, in numpy (the reference)."""
+    erf = math.erf
+    for m in range(2):
+        i, lo, hi = 2 + m, z[m] - 0.5 * q, z[m] + 0.5 * q
+        s2 = P[i, i]
+        s, mu = math.sqrt(s2), x[i]
+        a, b = (lo - mu) / s, (hi - mu) / s
+        Z = 0.5 * (erf(b / math.sqrt(2.0)) - erf(a / math.sqrt(2.0)))
+        col = P[:, i].copy()
+        if Z < 1e-12 or not s2 > 0.0:
+            g = 1.0 / (s2 + (hi - lo) ** 2 / 12.0)
+            x += col * g * (0.5 * (lo + hi) - mu)
+            P -= np.outer(col, col) * g
+            continue
+        pa, pb = math.exp(-0.5 * a * a) / math.sqrt(2 * math.pi), math.exp(-0.5 * b * b) / math.sqrt(2 * math.pi)
+        ratio = (pa - pb) / Z
+        v = max(s2 * (1.0 + (a * pa - b * pb) / Z - ratio * ratio), 0.0)
+        x += col * (mu + s * ratio - mu) / s2
+        x[i] = min(max(x[i], lo), hi)
+        P -= np.outer(col, col) * ((s2 - v) / (s2 * s2))
+    for m in range(2):
+        x[2 + m] = min(max(x[2 + m], z[m] - 0.5 * q), z[m] + 0.5 * q)
 
 
 def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
@@ -203,7 +231,7 @@ class UkfEstimator:
             else:
                 self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         k = min(j, last)
-        self.kf.update(np.asarray(meas.y, float) - ref.theta_m[k])
+        self._correct(np.asarray(meas.y, float) - ref.theta_m[k])
         P = self.kf.P
         self.kf.P = 0.5 * (P + P.T)  # symmetric by construction, kept so against round-off
         self.j = j
@@ -219,17 +247,32 @@ class UkfEstimator:
         u = np.asarray(u_prev, float)
         ys = np.asarray(meas.samples_y, float)
         kf = self.kf
+        interval = self.opts.measurement == "interval"
         if hasattr(kf, "encoder_steps"):  # compiled: the whole sample in one call
-            kf.encoder_steps(self.Q_fine, self.p, fine.x_star[prev], fine.theta_m[ticks], u, fine.dt, ys)
+            kf.encoder_steps(
+                self.Q_fine, self.p, fine.x_star[prev], fine.theta_m[ticks], u, fine.dt, ys, self.opts.resolution_rad,
+                interval,
+            )  # fmt: skip
         else:
             for m in range(len(ticks)):
                 kf.Q = self.Q_fine
                 kf.predict(p=self.p, xs0=fine.x_star[prev[m]], xs1=fine.x_star[prev[m + 1]], u=u, h=fine.dt, n_sub=1)
-                kf.update(ys[m] - fine.theta_m[ticks[m]])
+                self._correct(ys[m] - fine.theta_m[ticks[m]])
                 kf.P = 0.5 * (kf.P + kf.P.T)
         self.j = j
         self._xhat = fine.x_star[ticks[-1]] + kf.x[:8]
         return self._xhat
+
+    def _correct(self, z: np.ndarray) -> None:
+        """The measurement update: filterpy's point update, or both codes as intervals."""
+        kf = self.kf
+        if self.opts.measurement == "interval":
+            if hasattr(kf, "interval"):
+                kf.interval(z, self.opts.resolution_rad)
+            else:  # the filterpy path: the same equations in numpy on filterpy's x and P
+                interval_update_numpy(kf.x, kf.P, z, self.opts.resolution_rad)
+        else:
+            kf.update(z)
 
     @property
     def disturbance(self) -> np.ndarray:

@@ -11,6 +11,8 @@ once; a step allocates nothing in Python.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -98,7 +100,64 @@ def _update(x, P, R, Wm, Wc, sig_f, z):
 
 
 @njit(cache=True)
-def _encoder_steps(x, P, Q, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f):
+def interval_update(x, P, i, lo, hi):
+    """The motor angle ``x[i]`` is known to lie in ``[lo, hi]`` (its encoder code): moment matching.
+
+    The measurement selects a state component, so the UKF's predicted measurement moments are
+    ``x[i]`` and ``P[i, i]`` exactly. The prior's marginal truncated to the code has mean ``m`` and
+    variance ``v``; the state follows linearly: ``x += P[:, i] (m - x[i]) / s2``,
+    ``P -= P[:, i] P[i, :] (s2 - v) / s2^2``. The posterior ``x[i]`` is ``m``, inside the code.
+    """
+    n = x.shape[0]
+    s2 = P[i, i]
+    s = math.sqrt(s2)
+    mu = x[i]
+    a = (lo - mu) / s
+    b = (hi - mu) / s
+    Z = 0.5 * (math.erf(b / math.sqrt(2.0)) - math.erf(a / math.sqrt(2.0)))
+    if Z < 1e-12 or not (s2 > 0.0):
+        # the prior puts (almost) nothing in the code: a point update at its centre, variance q^2/12
+        r = (hi - lo) ** 2 / 12.0
+        g = 1.0 / (s2 + r)
+        dm = 0.5 * (lo + hi) - mu
+        col = P[:, i].copy()
+        for k in range(n):
+            x[k] += col[k] * g * dm
+        for k in range(n):
+            for l in range(n):
+                P[k, l] -= col[k] * col[l] * g
+        return
+    pa = math.exp(-0.5 * a * a) / math.sqrt(2.0 * math.pi)
+    pb = math.exp(-0.5 * b * b) / math.sqrt(2.0 * math.pi)
+    ratio = (pa - pb) / Z
+    m = mu + s * ratio
+    va = a * pa if math.isfinite(a) else 0.0
+    vb = b * pb if math.isfinite(b) else 0.0
+    v = s2 * (1.0 + (va - vb) / Z - ratio * ratio)
+    if v < 0.0:
+        v = 0.0
+    col = P[:, i].copy()
+    for k in range(n):
+        x[k] += col[k] * (m - mu) / s2
+    x[i] = min(max(x[i], lo), hi)  # round-off only: the truncated mean is inside the code
+    c = (s2 - v) / (s2 * s2)
+    for k in range(n):
+        for l in range(n):
+            P[k, l] -= col[k] * col[l] * c
+
+
+@njit(cache=True)
+def interval_pair(x, P, z, q):
+    """Both motors' codes, one after the other; then each measured angle is kept inside its code
+    (the second update moves the first angle through their correlation, and the encoder is right)."""
+    interval_update(x, P, 2, z[0] - 0.5 * q, z[0] + 0.5 * q)
+    interval_update(x, P, 3, z[1] - 0.5 * q, z[1] + 0.5 * q)
+    for m in range(2):
+        x[2 + m] = min(max(x[2 + m], z[m] - 0.5 * q), z[m] + 0.5 * q)
+
+
+@njit(cache=True)
+def _encoder_steps(x, P, Q, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f, q, interval):
     """Predict one step and update, for each latched sample, as the filterpy loop does."""
     n = x.shape[0]
     z = np.empty(2)
@@ -106,7 +165,10 @@ def _encoder_steps(x, P, Q, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f):
         _predict(x, P, Q, Wm, Wc, scale, p, xs[m], xs[m + 1], u, h, 1, sig, sig_f)
         z[0] = ys[m, 0] - thm[m, 0]
         z[1] = ys[m, 1] - thm[m, 1]
-        _update(x, P, R, Wm, Wc, sig_f, z)
+        if interval:
+            interval_pair(x, P, z, q)
+        else:
+            _update(x, P, R, Wm, Wc, sig_f, z)
         for i in range(n):  # 0.5 (P + P'), as the estimator does after every update
             for k in range(i + 1, n):
                 s = 0.5 * (P[i, k] + P[k, i])
@@ -142,12 +204,18 @@ class CompiledUKF:
     def update(self, z) -> None:
         _update(self.x, self.P, self.R, self.Wm, self.Wc, self.sigmas_f, np.asarray(z, dtype=np.float64))
 
-    def encoder_steps(self, Q, p, xs, thm, u, h, ys) -> None:
+    def interval(self, z, q) -> None:
+        """Both motors' codes as intervals (:func:`interval_update`) instead of point measurements."""
+        self.x = np.ascontiguousarray(self.x, dtype=np.float64)
+        self.P = np.ascontiguousarray(self.P, dtype=np.float64)
+        interval_pair(self.x, self.P, np.asarray(z, dtype=np.float64), q)
+
+    def encoder_steps(self, Q, p, xs, thm, u, h, ys, q=0.0, interval=False) -> None:
         """One predict and update per latched sample (``xs``: the reference before and at each sample)."""
         self.x = np.ascontiguousarray(self.x, dtype=np.float64)
         self.P = np.ascontiguousarray(self.P, dtype=np.float64)
         c = np.ascontiguousarray
         _encoder_steps(
             self.x, self.P, c(Q), self.R, self.Wm, self.Wc, self.scale, p, c(xs), c(thm), u, h, c(ys), self.sig,
-            self.sigmas_f,
+            self.sigmas_f, q, interval,
         )  # fmt: skip

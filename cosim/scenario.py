@@ -139,6 +139,7 @@ class UkfCfg(_Strict):
     r_scale: PosFloat = 1.0  # measurement variance in units of q^2 / 12
     arm_process_std: PosFloat | None = None  # on the arms (inertia mismatch); default process_std / n
     update_rate: Literal["controller", "encoder"] = "controller"  # encoder: predict + update per latched sample
+    measurement: Literal["point", "interval"] = "point"  # interval: a code says the angle is inside it
 
 
 class EstimatorCfg(_Strict):

@@ -167,3 +167,40 @@ def test_encoder_rate_updates_use_the_samples_between_ticks(recorded_fine):
         UkfEstimator(ref, params, UkfOptions(update_rate="encoder"))
     with pytest.raises(ValueError, match="update_rate"):
         UkfOptions(update_rate="sometimes")
+
+
+def test_the_interval_update_keeps_the_estimate_inside_the_measured_code():
+    """Whatever the prior, the measured angle's posterior mean is inside the code; with the prior
+    inside the code the estimate stays there and the variance does not grow."""
+    from controller.ukf import interval_update_numpy
+    from controller.ukf_fast import interval_pair
+
+    rng = np.random.default_rng(11)
+    q = Q12
+    for _ in range(300):
+        A = rng.normal(size=(10, 10))
+        P = A @ A.T * (q * rng.uniform(0.01, 3.0)) ** 2 / 10 + 1e-12 * np.eye(10)
+        x = rng.normal(size=10) * q
+        z = q * np.round(rng.normal(size=2) * 2)  # code centres
+        x1, P1 = x.copy(), P.copy()
+        interval_pair(x1, P1, z, q)
+        x2, P2 = x.copy(), P.copy()
+        interval_update_numpy(x2, P2, z, q)
+        assert np.max(np.abs(x1 - x2)) < 1e-12 and np.max(np.abs(P1 - P2)) < 1e-15
+        assert np.all(np.abs(x1[2:4] - z) <= q / 2 + 1e-15)  # inside the measured codes
+        inside = np.abs(x[2:4] - z) <= q / 2
+        assert np.all(np.diag(P1)[2:4] <= np.diag(P)[2:4] + 1e-18)
+        if inside[0] and np.sqrt(P[2, 2]) < 0.01 * q:  # a sharp prior well inside: (almost) no change
+            assert abs(x1[2] - x[2]) < 1e-3 * q
+
+
+@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
+def test_interval_measurement_paths_agree(recorded_fine, impl):
+    ts, ref_fine, params = recorded_fine
+    ref = ref_fine.every(5)
+    base = {"update_rate": "encoder", "measurement": "interval"}
+    plain, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, UkfOptions(impl="filterpy", **base), False)
+    other, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, UkfOptions(impl=impl, **base))
+    assert np.max(np.abs(other - plain)) < 1e-9
+    with pytest.raises(ValueError, match="measurement"):
+        UkfOptions(measurement="fuzzy")
