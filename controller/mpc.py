@@ -75,11 +75,31 @@ class MpcController:
         self.estimator = estimator or FullStateEstimator()
         self.n_samples = n_samples
         N = opts.N
+        self.quiet = self._quiet_samples(ref, opts, n_samples)
         if opts.sharing:
             self.sets = {last: switching_set(N, opts.Ns, last) for last in (0, 1)}
         else:
             self.sets = {0: np.ones((1, N), np.int8), 1: np.ones((1, N), np.int8)}
         self.reset()
+
+    @staticmethod
+    def _quiet_samples(ref: ReferenceTable, opts: MpcOptions, n_samples: int) -> np.ndarray:
+        """Samples at which the controller goes quiet (``quiet_after_s``): the reference has been still
+        for that long and stays still over the whole horizon, so nothing is to be gained by moving."""
+        quiet = np.zeros(n_samples, bool)
+        if opts.quiet_after_s is None:
+            return quiet
+        still = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)
+        need = int(round(opts.quiet_after_s / ref.dt))
+        run = 0
+        since = np.zeros(len(still), np.int64)
+        for i, s in enumerate(still):
+            run = run + 1 if s else 0
+            since[i] = run
+        for k in range(n_samples):
+            end = min(k + opts.N + 1, len(still))
+            quiet[k] = since[k] > need and bool(still[k:end].all())
+        return quiet
 
     def _warm_up(self) -> None:
         """Load the compiled kernels now (precompute phase), not in the first timed step."""
@@ -112,6 +132,8 @@ class MpcController:
             v = np.concatenate([xt - self.xt_prev, self.xt_prev, self.ut_prev, e_k])
         else:
             v = xt
+        if self.quiet[k]:
+            return self._quiet_step(k, xt, t0)
         c, f, const = d.linear_term(k, v, self.ut_prev, e_k)
         seqs = self.sets[self.last_sigma]
         try:
@@ -143,6 +165,32 @@ class MpcController:
             "n_qp": sol.n_qp,
             "fallback": sol.status != SolverStatus.OPTIMAL,
             "seq": sol.seq_index,
+        }
+        info.update(self.estimator.info())
+        return Command(u=u, sigma=sigma, info=info)
+
+    def _quiet_step(self, k: int, xt: np.ndarray, t0: float) -> Command:
+        """Standstill: the feed-forward alone (``u*``, 0 V at rest), so a loop at rest inside an encoder
+        code does not hunt; the estimator keeps running on the commands applied."""
+        d = self.data
+        u = np.clip(d.u_star[k].copy(), d.params.u_m, d.params.u_M)
+        sigma = None
+        if self.opts.sharing:
+            sigma = 1 - self.last_sigma  # keep alternating: the unserved input is exactly 0 V
+            u[sigma] = 0.0
+            self.last_sigma = sigma
+        self.plan, self.plan_seq = None, None
+        self.xt_prev = xt
+        self.ut_prev = u - d.u_star[k]
+        self.u_prev = u
+        info = {
+            "solve_time_s": time.perf_counter() - t0,
+            "cost": np.nan,
+            "status": int(SolverStatus.OPTIMAL),
+            "solver_status": int(SolverStatus.OPTIMAL),
+            "n_qp": 0,
+            "fallback": False,
+            "seq": -1,
         }
         info.update(self.estimator.info())
         return Command(u=u, sigma=sigma, info=info)

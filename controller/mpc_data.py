@@ -44,6 +44,7 @@ class MpcOptions:
     P: tuple[float, float] = (100.0, 80.0)
     R: tuple[float, float] = (7.0e-5, 8.0e-5)
     sharing: bool = True
+    quiet_after_s: float | None = None  # standstill handling: see MpcController
 
     def __post_init__(self):
         if not (isinstance(self.N, int) and 1 <= self.N <= 30):
@@ -54,6 +55,8 @@ class MpcOptions:
             raise ValueError(f"form: expected velocity or standard, got {self.form!r}")
         if self.backend not in BACKENDS:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {self.backend!r}")
+        if self.quiet_after_s is not None and not self.quiet_after_s > 0:
+            raise ValueError(f"quiet_after_s: expected a positive time or none, got {self.quiet_after_s!r}")
         for name in ("Q", "P", "R"):
             v = getattr(self, name)
             if len(v) != 2 or not all(x > 0 for x in v):

@@ -121,6 +121,7 @@ class MpcCfg(_Strict):
     Q: tuple[PosFloat, PosFloat] = (100.0, 80.0)
     P: tuple[PosFloat, PosFloat] = (100.0, 80.0)
     R: tuple[PosFloat, PosFloat] = (7.0e-5, 8.0e-5)
+    quiet_after_s: PosFloat | None = None  # standstill: u = u* once the reference has been still this long
 
     @model_validator(mode="after")
     def _ns_le_n(self):

@@ -189,3 +189,25 @@ def test_branch_and_bound_equals_enumeration_of_all_1024():
                 assert st == st_bb == 0 and 1023 - code == idx
                 assert abs(cost_bb - cost) <= max(1e-9 * abs(cost), 1e-12)
                 assert np.allclose(z1, z2, atol=1e-12)
+
+
+def test_quiet_at_standstill_commands_the_feed_forward_only():
+    """quiet_after_s: once the reference has been still that long (and stays so over the horizon),
+    the command is u* with the unserved input at 0 V; during a move the MPC runs as before."""
+    params = ScaraParams()
+    traj = Trajectory.extend_retract(math.radians(70), 0.0)  # still until the first move starts
+    ref = build_reference(traj, params, TS, 3100)
+    opts = MpcOptions(N=10, Ns=3, quiet_after_s=0.02)
+    ctrl = MpcController(ref, params, opts, 3000)
+    still = np.all(ref.dtheta == 0, axis=1) & np.all(ref.ddtheta == 0, axis=1)
+    assert ctrl.quiet.any() and not ctrl.quiet[still[:3000] == 0].any()  # never while the reference moves
+    first = int(np.argmax(ctrl.quiet))
+    assert first >= 20 and still[first - 20 : first + 11].all()  # still for 20 ms and over the horizon
+    x = ref.x_star[first].copy()
+    cmd = ctrl.step(first, Measurement(first * TS, x[2:4], x_true=x))
+    assert cmd.info["n_qp"] == 0 and cmd.u[cmd.sigma] == 0.0
+    assert np.allclose(cmd.u[1 - cmd.sigma], ref.u_star[first][1 - cmd.sigma], rtol=0, atol=1e-15)
+    plain = MpcController(ref, params, MpcOptions(N=10, Ns=3), 3000)
+    assert not plain.quiet.any()
+    with pytest.raises(ValueError, match="quiet_after_s"):
+        MpcOptions(quiet_after_s=-1.0)
