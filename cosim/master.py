@@ -121,6 +121,8 @@ def simulate(
     y = np.full(2, np.nan)
     X, Y, U, S = rec.x, rec.y, rec.u, rec.sigma
     perf = time.perf_counter
+    tick_t = np.arange(rows) * dt  # the latched samples' times, sliced per controller tick
+    tick_t.flags.writeable = False  # handed out as views: a controller cannot change them
     # no cyclic garbage collection inside the loop: a collection of the objects a run holds (pandas,
     # matplotlib, the recorded info dicts) costs up to milliseconds and lands in a random step. The
     # loop makes no reference cycles, so reference counting frees everything it drops meanwhile.
@@ -140,7 +142,7 @@ def simulate(
                 first = max(i - ratio + 1, 0)
                 # the encoder samples latched since the previous call, quantised by the same formula
                 samples_y = encoder(X[first : i + 1, 2:4])
-                samples_t = np.arange(first, i + 1) * dt
+                samples_t = tick_t[first : i + 1]
                 meas = Measurement(t, y, x.copy() if full_state else None, samples_t, samples_y)
                 trace[0] = CALL_CONTROLLER
                 t0 = perf()
