@@ -48,11 +48,12 @@ __all__ = ["MiqpFormulation", "solver_options", "MIQP_SOLVERS"]
 MIQP_SOLVERS = ("SCIP", "GUROBI", "CPLEX")
 
 
-def solver_options(name: str, gap: float = TIE_REL) -> dict:
+def solver_options(name: str) -> dict:
     """Per-solver settings; the problem is O(1) by construction, so these mean the same at every sample.
 
-    ``gap``: the relative optimality gap, the tie band by default.
+    The relative optimality gap is the tie band, ``TIE_REL``.
     """
+    gap = TIE_REL
     if name == "SCIP":
         # the relative gap at the tie band; feasibility at SCIP's default (1e-6): on the scaled
         # problem the big-M is at most 2, and a tighter feastol (1e-9) makes SCIP stall for minutes

@@ -138,10 +138,9 @@ def simulate(
             X[i] = x
             if i % ratio == 0:
                 j = i // ratio
-                y = encoder(x[2:4])
                 first = max(i - ratio + 1, 0)
-                # the encoder samples latched since the previous call, quantised by the same formula
-                samples_y = encoder(X[first : i + 1, 2:4])
+                samples_y = encoder(X[first : i + 1, 2:4])  # latched since the previous call
+                y = samples_y[-1]
                 samples_t = tick_t[first : i + 1]
                 meas = Measurement(t, y, x.copy() if full_state else None, samples_t, samples_y)
                 trace[0] = CALL_CONTROLLER

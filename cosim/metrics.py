@@ -10,7 +10,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["load_errors", "SpecResult", "evaluate_specs", "count_switches"]
+__all__ = [
+    "load_errors",
+    "SpecResult",
+    "evaluate_specs",
+    "count_switches",
+    "motor_moving_fraction",
+    "at_bound_fraction",
+]
 
 
 def load_errors(theta1, theta2, theta1_ref, theta2_ref, L: float, E: float) -> dict[str, np.ndarray]:
@@ -46,6 +53,10 @@ class SpecResult:
         return asdict(self)
 
 
+def _in_window(t: np.ndarray, a: float, b: float) -> np.ndarray:
+    return (t >= a - 1e-12) & (t <= b + 1e-12)
+
+
 def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: float) -> list[SpecResult]:
     """Evaluate each spec over its window of the recorded run.
 
@@ -64,7 +75,7 @@ def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: 
         else:
             a, b = spec.window
             window = [float(a), float(b)]
-            mask = (t >= a - 1e-12) & (t <= b + 1e-12)
+            mask = _in_window(t, a, b)
             if b > t_end + 1e-12:
                 mask[:] = False
         if not mask.any():
@@ -86,3 +97,32 @@ def count_switches(sigma: np.ndarray) -> int:
     s = np.asarray(sigma, dtype=float)
     s = s[np.isfinite(s)]
     return int(np.count_nonzero(np.diff(s) != 0)) if s.size > 1 else 0
+
+
+def motor_moving_fraction(ts, specs, resolution: float) -> dict[str, list[float]]:
+    """Per windowed spec, per motor: the fraction of the window's plant samples at which the TRUE motor
+    angle changed by more than 1 % of an encoder code since the previous sample (a hunting loop moves,
+    a settled one does not). A window the run did not reach is left out."""
+    out = {}
+    t = ts["t"].to_numpy()
+    th = ts[["theta_m1", "theta_m2"]].to_numpy()
+    for s in specs:
+        if s.window is None:
+            continue
+        idx = np.flatnonzero(_in_window(t, *s.window))
+        idx = idx[idx > 0]
+        if not idx.size:
+            continue
+        moved = np.abs(th[idx] - th[idx - 1]) > 0.01 * resolution
+        out[s.name] = [float(v) for v in moved.mean(axis=0)]
+    return out
+
+
+def at_bound_fraction(ts, ratio: int, params) -> float | None:
+    """Fraction of controller samples with an input at the controller's voltage limit (u_m or u_M)."""
+    if not len(ts) or params is None:
+        return None
+    u = ts[["u1", "u2"]].to_numpy()[::ratio]
+    tol = 1e-9 * max(abs(params.u_m), abs(params.u_M))
+    hit = (u >= params.u_M - tol) | (u <= params.u_m + tol)
+    return float(hit.any(axis=1).mean())

@@ -101,17 +101,13 @@ def _prune(root: Path) -> None:
         total -= size
 
 
-def _params_key(params) -> dict:
-    return dataclasses.asdict(params)
-
-
 def reference(traj, params, dt: float, n_samples: int):
     """:func:`controller.reference.build_reference`, cached."""
     from controller.reference import ReferenceTable, build_reference
 
     parts = {
         "poses": [[p.t, p.theta1, p.theta2] for p in traj.poses],
-        "params": _params_key(params),
+        "params": dataclasses.asdict(params),
         "dt": dt,
         "n": n_samples,
     }
@@ -133,7 +129,7 @@ def mpc_data(ref, params, opts, n_samples: int):
     parts = {
         "ref": h.hexdigest(),
         "dt": ref.dt,
-        "params": _params_key(params),
+        "params": dataclasses.asdict(params),
         "N": opts.N,
         "form": opts.form,
         "Q": list(opts.Q),

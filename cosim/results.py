@@ -13,7 +13,7 @@ import yaml
 from controller.model import STATE_NAMES
 
 from .master import Recording
-from .metrics import count_switches, evaluate_specs, load_errors
+from .metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
 from .runner import RunContext
 from .scenario import scenario_hash
 
@@ -68,37 +68,6 @@ def _versions() -> dict[str, str]:
     return versions()
 
 
-def motor_moving_fraction(ts: pd.DataFrame, specs, resolution: float) -> dict[str, list[float]]:
-    """Per windowed spec, per motor: the fraction of the window's plant samples at which the TRUE motor
-    angle changed by more than 1 % of an encoder code since the previous sample (a hunting loop moves,
-    a settled one does not). A window the run did not reach is left out."""
-    out = {}
-    t = ts["t"].to_numpy()
-    th = ts[["theta_m1", "theta_m2"]].to_numpy()
-    for s in specs:
-        if s.window is None:
-            continue
-        a, b = s.window
-        m = (t >= a - 1e-12) & (t <= b + 1e-12)
-        idx = np.flatnonzero(m)
-        idx = idx[idx > 0]
-        if not idx.size:
-            continue
-        moved = np.abs(th[idx] - th[idx - 1]) > 0.01 * resolution
-        out[s.name] = [float(v) for v in moved.mean(axis=0)]
-    return out
-
-
-def _at_bound(ts: pd.DataFrame, ratio: int, params) -> float | None:
-    """Fraction of controller samples with an input at the controller's voltage limit (u_m or u_M)."""
-    if not len(ts) or params is None:
-        return None
-    u = ts[["u1", "u2"]].to_numpy()[::ratio]
-    tol = 1e-9 * max(abs(params.u_m), abs(params.u_M))
-    hit = (u >= params.u_M - tol) | (u <= params.u_m + tol)
-    return float(hit.any(axis=1).mean())
-
-
 def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
     scn = ctx.scn
     completed = rec.error is None and rec.rows == scn.n_ticks + 1
@@ -130,7 +99,7 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
             "switches": count_switches(ts["sigma"].to_numpy()[:: scn.ratio]),
             "solver_fallbacks": int(fallbacks),
             "u_abs_max_v": float(np.nanmax(np.abs(ts[["u1", "u2"]].to_numpy()))) if len(ts) else None,
-            "u_at_bound_fraction": _at_bound(ts, scn.ratio, ctx.params),
+            "u_at_bound_fraction": at_bound_fraction(ts, scn.ratio, ctx.params),
             "motor_moving_fraction": motor_moving_fraction(ts, scn.specs, scn.sensors.resolution),
         },
         "timing": {

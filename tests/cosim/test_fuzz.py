@@ -149,24 +149,25 @@ def test_fuzz_scenario_files(tmp_path_factory, capsys, m):
     check(code, capsys.readouterr().err, tmp / "out")
 
 
+def _fuzz_command(tmp_path_factory, capsys, kind: str, doc, *args: str) -> None:
+    """A mutated sweep or tune file (beside a valid scenario) through ``cosim KIND``: never a traceback."""
+    tmp = tmp_path_factory.mktemp(kind)
+    _write(tmp, "scenario.yaml", SCENARIO)
+    f = _write(tmp, f"{kind}.yaml", doc)
+    code = main([kind, str(f), "--quiet", *args, "--workers", "1", "--out", str(tmp / "out")])
+    check(code, capsys.readouterr().err, tmp / "out")
+
+
 @FUZZ
 @given(m=mutation(SWEEP))
 def test_fuzz_sweep_files(tmp_path_factory, capsys, m):
-    tmp = tmp_path_factory.mktemp("sweep")
-    _write(tmp, "scenario.yaml", SCENARIO)
-    f = _write(tmp, "sweep.yaml", m[0])
-    code = main(["sweep", str(f), "--quiet", "--workers", "1", "--out", str(tmp / "out")])
-    check(code, capsys.readouterr().err, tmp / "out")
+    _fuzz_command(tmp_path_factory, capsys, "sweep", m[0])
 
 
 @FUZZ
 @given(m=mutation(TUNE))
 def test_fuzz_tune_files(tmp_path_factory, capsys, m):
-    tmp = tmp_path_factory.mktemp("tune")
-    _write(tmp, "scenario.yaml", SCENARIO)
-    f = _write(tmp, "tune.yaml", m[0])
-    code = main(["tune", str(f), "--quiet", "--trials", "1", "--workers", "1", "--out", str(tmp / "out")])
-    check(code, capsys.readouterr().err, tmp / "out")
+    _fuzz_command(tmp_path_factory, capsys, "tune", m[0], "--trials", "1")
 
 
 KEYS = [

@@ -47,7 +47,7 @@ def test_motor_moving_fraction_counts_steps_above_one_percent_of_a_code():
 
     import pandas as pd
 
-    from cosim.results import motor_moving_fraction
+    from cosim.metrics import motor_moving_fraction
 
     q = 2 * np.pi / 4096
     t = np.arange(0, 2.0, 2e-4)

@@ -34,25 +34,16 @@ seed: 0
 """
 
 
+def run_lti(out: Path, *args: str) -> int:
+    """``cosim run`` of the switched LTI for 1.5 s into ``out``, with extra arguments."""
+    return main(["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--quiet", "--out", str(out), *args,
+                 "--set", "duration=1.5"])  # fmt: skip
+
+
 def test_tunes_a_detuned_lti_back_to_passing(tmp_path):
     f = tune_file(tmp_path, DETUNED)
     # the starting point is really broken: the integrator at 20 Hz fails the specs
-    assert (
-        main(
-            [
-                "run",
-                str(SCENARIOS / "lti_switched_12bit.yaml"),
-                "--quiet",
-                "--out",
-                str(tmp_path / "base"),
-                "--set",
-                "duration=1.5",
-                "--set",
-                "controller.lti.integrator_hz=20",
-            ]
-        )
-        == 1
-    )
+    assert run_lti(tmp_path / "base", "--set", "controller.lti.integrator_hz=20") == 1
     code, out = run_tune(f, trials=8, workers=2, out=tmp_path / "out", progress=False)
     assert code == 0
     table = pd.read_parquet(out / "trials.parquet")
@@ -63,22 +54,7 @@ def test_tunes_a_detuned_lti_back_to_passing(tmp_path):
     assert table["objective"].min() < 1.0 and table.loc[table["objective"].idxmin(), "passed"]
     # the best point, applied with --overlay, passes the same scenario
     run_dir = tmp_path / "check"
-    assert (
-        main(
-            [
-                "run",
-                str(SCENARIOS / "lti_switched_12bit.yaml"),
-                "--quiet",
-                "--out",
-                str(run_dir),
-                "--overlay",
-                str(out / "best.yaml"),
-                "--set",
-                "duration=1.5",
-            ]
-        )
-        == 0
-    )
+    assert run_lti(run_dir, "--overlay", str(out / "best.yaml")) == 0
     resolved = yaml.safe_load((run_dir / "scenario.resolved.yaml").read_text())
     assert resolved["controller"]["lti"]["integrator_hz"] == pytest.approx(hz)
     for name in ("report.md", "report.html", "trials.csv", "figures/history.png", "figures/importances.png"):
