@@ -25,7 +25,7 @@ import numpy as np
 from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
-from .ukf_model import NZ, pack_params, propagate, propagate_batch
+from .ukf_model import FRICTION_MODES, NZ, pack_params, propagate, propagate_batch
 
 __all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
 
@@ -46,6 +46,7 @@ class UkfOptions:
     n_sub: int = 5  # RK4 sub-steps per controller sample
     update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
     measurement: str = "point"  # or "interval": a code says the angle is inside it (truncated Gaussian)
+    friction: str = "sigmoid"  # or "karnopp": the plant's stick-slip friction in the process model
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1.5:
@@ -54,6 +55,8 @@ class UkfOptions:
             raise ValueError(f"impl: expected compiled or filterpy, got {self.impl!r}")
         if self.measurement not in ("point", "interval"):
             raise ValueError(f"measurement: expected point or interval, got {self.measurement!r}")
+        if self.friction not in FRICTION_MODES:
+            raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {self.friction!r}")
         if self.update_rate not in ("controller", "encoder"):
             raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
         if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
@@ -170,7 +173,7 @@ class UkfEstimator:
     ) -> None:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
-        self.p = pack_params(params)
+        self.p = pack_params(params, opts.friction)
         self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
         self.batched = batched
         self.fine = ref_fine

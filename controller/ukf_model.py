@@ -3,8 +3,17 @@
 States are deviations from the reference, ``z = [x - x*, d]``, so that the
 filter's numbers stay small (motor angles are hundreds of radians in
 absolute terms). Propagation from sample ``k`` to ``k + 1``: RK4 on the
-absolute state ``x*_k + z`` with sigmoid friction and the input held, then
-subtract ``x*_{k+1}``. One call propagates every sigma point.
+absolute state ``x*_k + z`` with the input held, then subtract
+``x*_{k+1}``. One call propagates every sigma point.
+
+Friction: the paper's sigmoid ``F_c tanh(v / v_s)`` (``friction = 0``), or
+the plant's Karnopp stick-slip (``friction = 1``, MODEL.md section 3), with
+the mode decided once per RK4 sub-step as the plant does. The filter has no
+stuck flag in its state, so a motor counts as stuck when friction alone
+could stop it within the sub-step (``|v| <= F_c h / Jm``) and stiction holds
+the net torque (disturbance included); a sliding motor that reverses within
+a sub-step sticks if stiction then holds it. The UKF needs no derivatives,
+so the non-smooth model is allowed.
 """
 
 from __future__ import annotations
@@ -19,7 +28,13 @@ __all__ = ["pack_params", "propagate", "propagate_batch", "NZ"]
 NZ = 10
 
 
-def pack_params(p: ScaraParams) -> np.ndarray:
+FRICTION_MODES = {"sigmoid": 0.0, "karnopp": 1.0}
+
+
+def pack_params(p: ScaraParams, friction: str = "sigmoid") -> np.ndarray:
+    """The model's numbers in one vector, with the friction mode (``FRICTION_MODES``) last."""
+    if friction not in FRICTION_MODES:
+        raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {friction!r}")
     a1, a2, b, s, j = p.inertia
     return np.array(
         [
@@ -43,15 +58,24 @@ def pack_params(p: ScaraParams) -> np.ndarray:
             p.K1,
             p.K2,
             p.v_s,
+            p.stiction_ratio,
+            FRICTION_MODES[friction],
         ]
     )
 
 
 @njit(cache=True, fastmath=False)
 def _deriv(p, x, u, d, out):
+    """The sigmoid model."""
+    _deriv_f(p, x, u, d, p[15] * np.tanh(x[6] / p[19]), p[16] * np.tanh(x[7] / p[19]), out)
+
+
+@njit(cache=True, fastmath=False)
+def _deriv_f(p, x, u, d, f1, f2, out):
+    """The dynamics with the motor friction torques ``f1, f2`` given."""
     a1, a2, b, s, j = p[0], p[1], p[2], p[3], p[4]
     n1, n2, k1, k2, d1, d2 = p[5], p[6], p[7], p[8], p[9], p[10]
-    Jm1, Jm2, bm1, bm2, Fc1, Fc2, K1, K2, vs = p[11], p[12], p[13], p[14], p[15], p[16], p[17], p[18], p[19]
+    Jm1, Jm2, bm1, bm2, K1, K2 = p[11], p[12], p[13], p[14], p[17], p[18]
     D = x[0] - x[1]
     cH = np.cos(0.5 * D)
     sH = np.sin(0.5 * D)
@@ -77,8 +101,62 @@ def _deriv(p, x, u, d, out):
     out[3] = x[7]
     out[4] = (M22 * r1 - M12 * r2) / det
     out[5] = (M11 * r2 - M12 * r1) / det
-    out[6] = (K1 * u[0] - t1 / n1 - bm1 * x[6] - Fc1 * np.tanh(x[6] / vs) + d[0]) / Jm1
-    out[7] = (K2 * u[1] - t2 / n2 - bm2 * x[7] - Fc2 * np.tanh(x[7] / vs) + d[1]) / Jm2
+    out[6] = (K1 * u[0] - t1 / n1 - bm1 * x[6] - f1 + d[0]) / Jm1
+    out[7] = (K2 * u[1] - t2 / n2 - bm2 * x[7] - f2 + d[1]) / Jm2
+
+
+@njit(cache=True, fastmath=False)
+def _deriv_karnopp(p, x, u, d, F, stuck, out):
+    """``_deriv`` with the friction torques ``F`` given and stuck motors frozen."""
+    _deriv_f(p, x, u, d, F[0], F[1], out)
+    for i in range(2):
+        if stuck[i]:
+            out[2 + i] = 0.0
+            out[6 + i] = 0.0
+
+
+@njit(cache=True)
+def _net_motor_torque(p, x, u, d, i):
+    """Motor torque without Coulomb friction: what stiction has to hold."""
+    n, k, dd = p[5 + i], p[7 + i], p[9 + i]
+    tau = k * (x[2 + i] / n - x[i]) + dd * (x[6 + i] / n - x[4 + i])
+    return p[17 + i] * u[i] - tau / n - p[13 + i] * x[6 + i] + d[i]
+
+
+@njit(cache=True)
+def _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4):
+    """One sub-step with the stick-slip mode decided at its start (as the plant does)."""
+    F = np.zeros(2)
+    stuck = np.zeros(2, np.bool_)
+    dirn = np.zeros(2)
+    for i in range(2):
+        Fc, Jm = p[15 + i], p[11 + i]
+        Fs = p[20] * Fc
+        Tn = _net_motor_torque(p, x, u, d, i)
+        if abs(x[6 + i]) <= Fc * h / Jm and abs(Tn) <= Fs:
+            stuck[i] = True
+            x[6 + i] = 0.0
+        else:
+            dirn[i] = np.sign(x[6 + i]) if x[6 + i] != 0.0 else np.sign(Tn)
+            F[i] = Fc * dirn[i]
+    _deriv_karnopp(p, x, u, d, F, stuck, k1)
+    for i in range(8):
+        xt[i] = x[i] + 0.5 * h * k1[i]
+    _deriv_karnopp(p, xt, u, d, F, stuck, k2)
+    for i in range(8):
+        xt[i] = x[i] + 0.5 * h * k2[i]
+    _deriv_karnopp(p, xt, u, d, F, stuck, k3)
+    for i in range(8):
+        xt[i] = x[i] + h * k3[i]
+    _deriv_karnopp(p, xt, u, d, F, stuck, k4)
+    for i in range(8):
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    for i in range(2):
+        if not stuck[i] and dirn[i] != 0.0 and x[6 + i] * dirn[i] <= 0.0:
+            v = x[6 + i]
+            x[6 + i] = 0.0
+            if abs(_net_motor_torque(p, x, u, d, i)) > p[20] * p[15 + i]:
+                x[6 + i] = v
 
 
 @njit(cache=True)
@@ -93,6 +171,14 @@ def propagate(p, z, xs0, xs1, u, h, n_sub, out):
     d = z[8:10]
     for i in range(8):
         x[i] = xs0[i] + z[i]
+    if p[21] == 1.0:
+        for _ in range(n_sub):
+            _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4)
+        for i in range(8):
+            out[i] = x[i] - xs1[i]
+        out[8] = z[8]
+        out[9] = z[9]
+        return
     for _ in range(n_sub):
         _deriv(p, x, u, d, k1)
         for i in range(8):

@@ -141,6 +141,7 @@ class UkfCfg(_Strict):
     arm_process_std: PosFloat | None = None  # on the arms (inertia mismatch); default process_std / n
     update_rate: Literal["controller", "encoder"] = "controller"  # encoder: predict + update per latched sample
     measurement: Literal["point", "interval"] = "point"  # interval: a code says the angle is inside it
+    friction: Literal["sigmoid", "karnopp"] = "sigmoid"  # karnopp: the plant's stick-slip in the process model
 
 
 class EstimatorCfg(_Strict):
