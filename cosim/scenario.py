@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -319,12 +320,23 @@ def parse_scenario(data: Any, file: str = "<scenario>") -> Scenario:
         raise InputError(msg, file=file, key=key or None) from None
 
 
+class _Loader(yaml.SafeLoader):
+    """YAML 1.1 reads ``2.2e4`` (no dot, no exponent sign) as a string; read it as the number it means."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
 def read_yaml(path: str | Path) -> Any:
     path = Path(path)
     if not path.is_file():
         raise InputError("file not found", file=str(path))
     try:
-        return yaml.safe_load(path.read_text())
+        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark else ""
@@ -396,7 +408,7 @@ def _split(item: str, file: str) -> tuple[str, Any]:
     if not key or any(not p for p in key.split(".")):
         raise InputError(f"expected a dotted key such as controller.mpc.Ns, got {key!r}", file=file)
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ""
+        value = yaml.load(raw, Loader=_Loader) if raw.strip() else ""  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError:
         value = raw
     return key, _number(value)

@@ -204,3 +204,103 @@ def test_interval_measurement_paths_agree(recorded_fine, impl):
     assert np.max(np.abs(other - plain)) < 1e-9
     with pytest.raises(ValueError, match="measurement"):
         UkfOptions(measurement="fuzzy")
+
+
+def _karnopp_numpy(params, x, u, d, h, n_sub):
+    """The Karnopp process model written again from MODEL.md section 3 on the numpy model (the reference)."""
+    m = ScaraModel(params, "none")
+    Fc, Jm, Fs = (
+        m.Fc + np.array([params.F_c1, params.F_c2]),
+        m.Jm,
+        params.stiction_ratio * np.array([params.F_c1, params.F_c2]),
+    )
+    x = np.array(x, float)
+
+    def net(x):
+        return m.K * u - m.transmission_torque(x) / m.n - m.bm * x[6:8] + d
+
+    def f(x, F, stuck):
+        dx = m.deriv(x, u, d - F)
+        dx[2:4][stuck] = 0.0
+        dx[6:8][stuck] = 0.0
+        return dx
+
+    for _ in range(n_sub):
+        Tn = net(x)
+        stuck = (np.abs(x[6:8]) <= Fc * h / Jm) & (np.abs(Tn) <= Fs)
+        x[6:8][stuck] = 0.0
+        dirn = np.where(stuck, 0.0, np.where(x[6:8] != 0.0, np.sign(x[6:8]), np.sign(Tn)))
+        F = Fc * dirn
+        k1 = f(x, F, stuck)
+        k2 = f(x + 0.5 * h * k1, F, stuck)
+        k3 = f(x + 0.5 * h * k2, F, stuck)
+        k4 = f(x + h * k3, F, stuck)
+        x = x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        for i in range(2):
+            if not stuck[i] and dirn[i] != 0.0 and x[6 + i] * dirn[i] <= 0.0:
+                xz = x.copy()
+                xz[6 + i] = 0.0
+                if abs(net(xz)[i]) <= Fs[i]:
+                    x = xz
+    return x
+
+
+def test_karnopp_process_model_equals_a_numpy_rewrite_and_sticks():
+    """The compiled stick-slip model against an independent numpy one, over states that stick, slip,
+    break loose and reverse; a motor at rest held by stiction does not move, and one pushed past it does."""
+    from controller.ukf_model import pack_params, propagate
+
+    params = ScaraParams()
+    p = pack_params(params, "karnopp")
+    rng = np.random.default_rng(5)
+    x0 = np.array([math.pi + 1.2, math.pi - 1.2, 0, 0, 0, 0, 0, 0])
+    x0[2:4] = x0[:2] * params.n
+    kinds = {"stick": 0, "slip": 0}
+    for _ in range(200):
+        x = x0.copy()
+        x[6:8] = rng.choice([0.0, 1.0], 2) * rng.normal(size=2) * rng.choice([1e-3, 0.05, 1.0])
+        x[2:4] += rng.normal(size=2) * 1e-4  # deflection: some torque on the motors
+        u = rng.normal(size=2) * rng.choice([0.005, 0.05])
+        d = rng.normal(size=2) * 1e-3
+        z = np.concatenate([x, d])
+        out = np.empty(10)
+        propagate(p, z, np.zeros(8), np.zeros(8), u, 2e-4, 5, out)
+        ref = _karnopp_numpy(params, x, u, d, 2e-4, 5)
+        assert np.max(np.abs(out[:8] - ref)) < 1e-12
+        kinds["stick" if np.any(out[6:8] == 0.0) else "slip"] += 1
+    assert min(kinds.values()) > 20  # both regimes covered
+    # held: a motor at rest with a net torque below stiction stays exactly where it is
+    z = np.concatenate([x0, [0.0, 0.0]])
+    out = np.empty(10)
+    hold = 0.9 * params.stiction_ratio * params.F_c1 / params.K1
+    propagate(p, z, np.zeros(8), np.zeros(8), np.array([hold, 0.0]), 2e-4, 5, out)
+    assert out[2] == x0[2] and out[6] == 0.0
+    propagate(p, z, np.zeros(8), np.zeros(8), np.array([1.2 * hold / 0.9 * 1.1, 0.0]), 2e-4, 5, out)
+    assert out[6] > 0.0 and out[2] > x0[2]
+    with pytest.raises(ValueError, match="friction"):
+        UkfOptions(friction="viscous")
+
+
+@pytest.fixture(scope="module")
+def recorded_stop(tmp_path_factory):
+    """Through the end of the extension move (0.9 s), where the motors stick."""
+    out = tmp_path_factory.mktemp("ukf_stop") / "run"
+    main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(out), "--quiet", "--set", "duration=1.0"])
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    params = ScaraParams()
+    traj = Trajectory.extend_retract(math.radians(70), 0.0)
+    return ts, build_reference(traj, params, 2e-4, len(ts) + 100), params
+
+
+@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
+def test_karnopp_filter_paths_agree_away_from_and_across_sticking(recorded_stop, impl):
+    """filterpy's equations and the compiled ones with the stick-slip model, to 1e-9 during the move (no
+    sigma point near a stick/slip switch) and through the stop, where the motors stick and round-off could
+    put a sigma point on the other side of a switch (measured: 3.2e-10 moving, 2.0e-10 after the stop)."""
+    ts, ref_fine, params = recorded_stop
+    ref = ref_fine.every(5)
+    base = {"update_rate": "encoder", "measurement": "interval", "friction": "karnopp"}
+    plain, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl="filterpy", **base), False)
+    other, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl=impl, **base))
+    assert np.mean(ts["dtheta_m1"].to_numpy()[4500:] == 0.0) > 0.5  # the recording does stick
+    assert np.max(np.abs(other - plain)) < 1e-9

@@ -1,5 +1,7 @@
 """Scenario validation: every bad input is one line naming file, key and value."""
 
+import json
+
 import pytest
 
 from cosim.errors import InputError
@@ -124,3 +126,17 @@ def test_overlay_then_set(tmp_path):
     ov.write_text("[1, 2]\n")
     with pytest.raises(InputError, match="best.yaml: expected a mapping"):
         load_scenario(scn, overlay=ov)
+
+
+def test_exponent_without_a_dot_is_a_number(tmp_path):
+    """YAML 1.1 reads ``2.2e4`` as a string; a scenario file means the number."""
+    f = tmp_path / "s.yaml"
+    f.write_text(f"{json.dumps(BASE)}\n")  # JSON is YAML
+    scn, _ = load_scenario(f, ["plant.parameters.k1=2.2e4"])
+    assert scn.plant.parameters["k1"] == 22000.0
+    f.write_text(
+        "plant: {parameters: {k1: 2.2e4, k2: 1e4}}\n"
+        + "\n".join(f"{k}: {json.dumps(v)}" for k, v in BASE.items() if k != "plant")
+    )
+    scn, _ = load_scenario(f)
+    assert scn.plant.parameters == {"k1": 22000.0, "k2": 10000.0}
