@@ -21,7 +21,7 @@ import numpy as np
 from .backends import Solution, make_backend
 from .base import Command, Measurement
 from .model import ScaraParams
-from .mpc_data import C_MOTOR, MpcData, MpcOptions
+from .mpc_data import MpcData, MpcOptions
 from .reference import ReferenceTable
 from .status import SolverStatus
 from .switching import switching_set
@@ -127,7 +127,7 @@ class MpcController:
         xt = x - d.x_star[k]
         if self.xt_prev is None:
             self.xt_prev = xt  # k = 0: x~_{-1} = x~_0, u~_{-1} = 0
-        e_k = C_MOTOR @ xt
+        e_k = d.C @ xt
         if self.opts.form == "velocity":
             v = np.concatenate([xt - self.xt_prev, self.xt_prev, self.ut_prev, e_k])
         else:

@@ -28,6 +28,17 @@ __all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
 C_MOTOR = np.zeros((2, 8))
 C_MOTOR[0, 2] = C_MOTOR[1, 3] = 1.0  # the cost is on the MOTOR position error (MODEL.md section 10)
 
+
+def output_matrix(params: ScaraParams, arm: bool) -> np.ndarray:
+    """The cost's outputs: the motor angles, and with ``arm`` also ``n_i theta_i`` (the arm angles in motor
+    units, so that their weights compare with ``Q``)."""
+    if not arm:
+        return C_MOTOR
+    C = np.zeros((4, 8))
+    C[:2] = C_MOTOR
+    C[2, 0], C[3, 1] = params.n1, params.n2
+    return C
+
 BACKENDS = ("fast", "cvxpy", "cvxpy_enum")
 
 
@@ -43,6 +54,7 @@ class MpcOptions:
     Q: tuple[float, float] = (100.0, 80.0)
     P: tuple[float, float] = (100.0, 80.0)
     R: tuple[float, float] = (7.0e-5, 8.0e-5)
+    Q_arm: tuple[float, float] = (0.0, 0.0)  # on n_i (theta_i - theta_i*), stage and terminal: damps the arms
     sharing: bool = True
     quiet_after_s: float | None = None  # standstill handling: see MpcController
 
@@ -61,6 +73,8 @@ class MpcOptions:
             v = getattr(self, name)
             if len(v) != 2 or not all(x > 0 for x in v):
                 raise ValueError(f"{name}: expected two positive weights, got {v!r}")
+        if len(self.Q_arm) != 2 or not all(x >= 0 for x in self.Q_arm):
+            raise ValueError(f"Q_arm: expected two weights >= 0, got {self.Q_arm!r}")
 
 
 class MpcData:
@@ -90,19 +104,22 @@ class MpcData:
         self.D = np.eye(n2) - np.eye(n2, k=-2)
         self.E = np.zeros((n2, 2))
         self.E[:2] = np.eye(2)
-        self.Qbar = block_diag(*([np.diag(opts.Q)] * (N - 1) + [np.diag(opts.P)]))
+        arm = any(w > 0 for w in opts.Q_arm)
+        C = self.C = output_matrix(params, arm)
+        Qs, Ps = (list(opts.Q) + list(opts.Q_arm), list(opts.P) + list(opts.Q_arm)) if arm else (opts.Q, opts.P)
+        self.Qbar = block_diag(*([np.diag(Qs)] * (N - 1) + [np.diag(Ps)]))
         self.Rbar = block_diag(*([np.diag(opts.R)] * N))
-        self.Q0 = np.diag(opts.Q)
+        self.Q0 = np.diag(Qs)
         self.R0 = np.diag(opts.R)
         if opts.form == "velocity":
             # A_{-1} := A_0 at k = 0 (with x~_{-1} = x~_0, u~_{-1} = 0): prepend one copy
             A_ext = np.concatenate([Ad[:1], Ad])
             B_ext = np.concatenate([Bd[:1], Bd])
-            Tb, Sb, Mb, Lb, Nb = velocity_form(A_ext, B_ext, C_MOTOR, ks + 1, N)
+            Tb, Sb, Mb, Lb, Nb = velocity_form(A_ext, B_ext, C, ks + 1, N)
             self.Sz = Sb @ self.D
             self.G = np.concatenate([Tb, Mb, Lb - Sb @ self.E, Nb], axis=2)
         else:
-            Phi, Gam = standard_form(Ad, Bd, C_MOTOR, ks, N)
+            Phi, Gam = standard_form(Ad, Bd, C, ks, N)
             self.Sz, self.G = Gam, Phi
         self.SzQ = np.ascontiguousarray(np.swapaxes(self.Sz, 1, 2) @ self.Qbar)
         self.H = self.SzQ @ self.Sz + self.D.T @ self.Rbar @ self.D

@@ -30,7 +30,7 @@ def make_controller(
 
     try:
         m = c.mpc.model_dump()
-        opts = MpcOptions(**{**m, "Q": tuple(m["Q"]), "P": tuple(m["P"]), "R": tuple(m["R"])}, sharing=c.sharing)
+        opts = MpcOptions(**{**m, "Q": tuple(m["Q"]), "P": tuple(m["P"]), "R": tuple(m["R"]), "Q_arm": tuple(m["Q_arm"])}, sharing=c.sharing)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1

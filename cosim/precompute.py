@@ -135,6 +135,7 @@ def mpc_data(ref, params, opts, n_samples: int):
         "Q": list(opts.Q),
         "P": list(opts.P),
         "R": list(opts.R),
+        "Q_arm": list(opts.Q_arm),
         "n": n_samples,
     }
     arrays = cached_arrays("mpc", parts, lambda: MpcData(ref, params, opts, n_samples).arrays())

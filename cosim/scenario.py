@@ -23,6 +23,7 @@ __all__ = ["Scenario", "load_scenario", "load_overlay", "parse_scenario", "apply
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 
 
 class KeyedError(ValueError):
@@ -122,6 +123,7 @@ class MpcCfg(_Strict):
     Q: tuple[PosFloat, PosFloat] = (100.0, 80.0)
     P: tuple[PosFloat, PosFloat] = (100.0, 80.0)
     R: tuple[PosFloat, PosFloat] = (7.0e-5, 8.0e-5)
+    Q_arm: tuple[NonNegFloat, NonNegFloat] = (0.0, 0.0)  # on n_i (theta_i - theta_i*): lets the MPC damp the arms
     quiet_after_s: PosFloat | None = None  # standstill: u = u* once the reference has been still this long
 
     @model_validator(mode="after")

@@ -211,3 +211,35 @@ def test_quiet_at_standstill_commands_the_feed_forward_only():
     assert not plain.quiet.any()
     with pytest.raises(ValueError, match="quiet_after_s"):
         MpcOptions(quiet_after_s=-1.0)
+
+
+@pytest.mark.parametrize("Q_arm", [(0.0, 0.0), (20.0, 50.0)])
+def test_qp_cost_equals_a_direct_simulation_with_arm_weights(Q_arm):
+    """``z'Hz + 2f'z + const`` is the cost of (28) on a direct simulation of the LTV deviation system with
+    the constant disturbance the two last samples imply, the arm outputs ``n theta`` weighted by ``Q_arm``."""
+    params = ScaraParams()
+    opts = MpcOptions(N=8, Ns=3, Q_arm=Q_arm)
+    data = MpcData(reference(params), params, opts, 600)
+    assert data.C.shape == ((4, 8) if Q_arm[0] else (2, 8))
+    rng = np.random.default_rng(3)
+    Ad, Bd = data.Ad, data.Bd
+    scale = np.array([1e-5, 1e-5, 1e-3, 1e-3, 1e-3, 1e-3, 1e-1, 1e-1])
+    for k in (1, 250, 520):
+        xt_prev, xt = rng.normal(size=8) * scale, rng.normal(size=8) * scale
+        u_prev = rng.normal(size=2) * 0.05
+        w = xt - Ad[k - 1] @ xt_prev - Bd[k - 1] @ u_prev  # the disturbance implied by the last step
+        e = data.C @ xt
+        c, f, const = data.linear_term(k, np.concatenate([xt - xt_prev, xt_prev, u_prev, e]), u_prev, e)
+        z = rng.normal(size=2 * opts.N) * 0.05
+        Qd = np.diag(list(opts.Q) + list(Q_arm)) if Q_arm[0] else np.diag(opts.Q)
+        Pd = np.diag(list(opts.P) + list(Q_arm)) if Q_arm[0] else np.diag(opts.P)
+        J, x, up = e @ Qd @ e, xt.copy(), u_prev
+        for i in range(opts.N):
+            u = z[2 * i : 2 * i + 2]
+            x = Ad[k + i] @ x + Bd[k + i] @ u + w
+            y = data.C @ x
+            J += y @ (Pd if i == opts.N - 1 else Qd) @ y + (u - up) @ np.diag(opts.R) @ (u - up)
+            up = u
+        assert z @ data.H[k] @ z + 2 * f @ z + const == pytest.approx(J, rel=1e-9)
+    with pytest.raises(ValueError, match="Q_arm"):
+        MpcOptions(Q_arm=(-1.0, 0.0))
