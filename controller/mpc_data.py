@@ -39,6 +39,7 @@ def output_matrix(params: ScaraParams, arm: bool) -> np.ndarray:
     C[2, 0], C[3, 1] = params.n1, params.n2
     return C
 
+
 BACKENDS = ("fast", "cvxpy", "cvxpy_enum")
 
 

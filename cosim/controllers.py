@@ -30,7 +30,8 @@ def make_controller(
 
     try:
         m = c.mpc.model_dump()
-        opts = MpcOptions(**{**m, "Q": tuple(m["Q"]), "P": tuple(m["P"]), "R": tuple(m["R"]), "Q_arm": tuple(m["Q_arm"])}, sharing=c.sharing)
+        weights = {name: tuple(m[name]) for name in ("Q", "P", "R", "Q_arm")}
+        opts = MpcOptions(**{**m, **weights}, sharing=c.sharing)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1
