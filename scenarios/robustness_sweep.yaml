@@ -1,8 +1,13 @@
 # Robustness: MPC + UKF (shared amplifier, 12 bit) vs the periodically switched LTI over a
-# Monte-Carlo of plant parameters the controllers are not told about (model-plant mismatch).
+# Monte-Carlo of plant parameters the controllers are not told about (model-plant mismatch), with the
+# full-state MPC as the ceiling and the MPC + UKF as it was before issue 11 (mpc_ukf_before).
 #   cosim sweep scenarios/robustness_sweep.yaml --out results/robustness
 variants:
   mpc_ukf: {base: mpc_ukf_switched_12bit.yaml}
+  mpc_ukf_before:
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {mpc: {Q_arm: [0, 0]}, estimator: {ukf: {update_rate: controller, measurement: point, friction: sigmoid}}}
+  mpc_full: {base: mpc_fullstate_switched.yaml}
   lti: {base: lti_switched_12bit.yaml}
 montecarlo:
   draws: 20

@@ -8,6 +8,8 @@ set:
   duration: 3.0
   controller.estimator.ukf.update_rate: encoder
   controller.estimator.ukf.measurement: interval
+  controller.estimator.ukf.friction: sigmoid  # as measured before issue 11's fix
+  controller.mpc.Q_arm: [0, 0]
 evaluate:
   grid:
     sensors.zero_offset_rad: [0.0, 1.9175e-4, 3.835e-4, 5.7524e-4, 7.6699e-4, 9.5874e-4, 1.15049e-3, 1.34223e-3]
