@@ -249,10 +249,11 @@ def run_bench(
     out["cvxpy_reference"]["agrees_with_fast"] = bool(agree)
     out["ratio_fast_over_reference"] = out["mpc_ns3"]["p50_us"] / out["cvxpy_reference"]["p50_us"]
 
-    every = max(len(calls) // miqp_instances, 1)
-    miqp_calls, miqp_expected = calls[::every][:miqp_instances], res3[::every][:miqp_instances]
-    progress(f"CVXPY MIQP (backend: cvxpy) per installed solver on {len(miqp_calls)} instances ...")
-    out["miqp"] = bench_miqp(data3, miqp_calls, miqp_expected)
+    if miqp_instances > 0:  # 0: skip the MIQP (tens of seconds per solver)
+        every = max(len(calls) // miqp_instances, 1)
+        miqp_calls, miqp_expected = calls[::every][:miqp_instances], res3[::every][:miqp_instances]
+        progress(f"CVXPY MIQP (backend: cvxpy) per installed solver on {len(miqp_calls)} instances ...")
+        out["miqp"] = bench_miqp(data3, miqp_calls, miqp_expected)
 
     progress("UKF step (compiled) on recorded measurements ...")
     ctx_u, _, rec_u = _record_instances(scen / "mpc_ukf_switched_12bit.yaml", seconds)

@@ -145,6 +145,10 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
     from .bench import format_bench, run_bench
 
+    if args.repeat < 1:
+        raise InputError(f"expected a positive number of passes, got {args.repeat}", key="--repeat")
+    if args.miqp_instances < 0:
+        raise InputError(f"expected a number of instances >= 0, got {args.miqp_instances}", key="--miqp-instances")
     b = run_bench(
         repeat=args.repeat,
         miqp_instances=args.miqp_instances,
@@ -243,7 +247,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     b.add_argument("--json", metavar="FILE", help="also write every figure as one JSON object")
     b.add_argument("--repeat", type=int, default=3, help="passes over the recorded instances (median taken)")
     b.add_argument(
-        "--miqp-instances", type=int, default=30, metavar="N", help="instances for the MIQP per-solver timing"
+        "--miqp-instances",
+        type=int,
+        default=30,
+        metavar="N",
+        help="instances for the MIQP per-solver timing (0: skip it)",
     )
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)

@@ -22,3 +22,12 @@ def test_no_command_and_bad_argument_exit_2(capsys):
 def test_build_fmu_bad_variant_exits_2(capsys):
     assert main(["build-fmu", "--variant", "nope"]) == 2
     assert "unknown FMU variant 'nope'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, key", [(["--miqp-instances", "-1"], "--miqp-instances"), (["--repeat", "0"], "--repeat")]
+)
+def test_bench_bad_counts_exit_2(capsys, args, key):
+    assert main(["bench", *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert key in err and "\n" not in err
