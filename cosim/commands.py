@@ -251,7 +251,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=int,
         default=30,
         metavar="N",
-        help="instances for the MIQP per-solver timing (0: skip it)",
+        help="MIQP timing instances (0: skip)",
     )
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
