@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
+
 __all__ = ["box_qp", "solve_sequences", "reduce_sequence", "TIE_ABS"]
 
 TIE_REL = 1e-9  # exact costs within this relative distance of the minimum are ties

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .model import ScaraModel, ScaraParams
 
 __all__ = ["Pose", "Segment", "Trajectory", "ReferenceTable", "build_reference", "s9", "polar_to_joint"]

@@ -16,6 +16,7 @@ import math
 import numpy as np
 from numba import njit
 
+from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .ukf_model import propagate_batch
 
 __all__ = ["CompiledUKF", "MerwePoints"]

@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .model import ScaraParams
 
 __all__ = ["pack_params", "propagate", "propagate_batch", "NZ"]
@@ -106,13 +107,15 @@ def _deriv_f(p, x, u, d, f1, f2, out):
 
 
 @njit(cache=True, fastmath=False)
-def _deriv_karnopp(p, x, u, d, F, stuck, out):
-    """``_deriv`` with the friction torques ``F`` given and stuck motors frozen."""
-    _deriv_f(p, x, u, d, F[0], F[1], out)
-    for i in range(2):
-        if stuck[i]:
-            out[2 + i] = 0.0
-            out[6 + i] = 0.0
+def _deriv_karnopp(p, x, u, d, F1, F2, stuck1, stuck2, out):
+    """``_deriv`` with the friction torques given and stuck motors frozen."""
+    _deriv_f(p, x, u, d, F1, F2, out)
+    if stuck1:
+        out[2] = 0.0
+        out[6] = 0.0
+    if stuck2:
+        out[3] = 0.0
+        out[7] = 0.0
 
 
 @njit(cache=True)
@@ -124,74 +127,81 @@ def _net_motor_torque(p, x, u, d, i):
 
 
 @njit(cache=True)
+def _mode(p, x, u, d, h, i):
+    """``(stuck, direction)`` of motor ``i`` for the coming sub-step; a stuck motor's velocity is zeroed."""
+    Fc = p[15 + i]
+    Tn = _net_motor_torque(p, x, u, d, i)
+    if abs(x[6 + i]) <= Fc * h / p[11 + i] and abs(Tn) <= p[20] * Fc:
+        x[6 + i] = 0.0
+        return True, 0.0
+    v = x[6 + i]
+    return False, (np.sign(v) if v != 0.0 else np.sign(Tn))
+
+
+@njit(cache=True)
+def _stick_on_reversal(p, x, u, d, i, dirn):
+    """A sliding motor whose velocity reached or crossed zero sticks if stiction can hold it."""
+    if dirn != 0.0 and x[6 + i] * dirn <= 0.0:
+        v = x[6 + i]
+        x[6 + i] = 0.0
+        if abs(_net_motor_torque(p, x, u, d, i)) > p[20] * p[15 + i]:
+            x[6 + i] = v
+
+
+@njit(cache=True)
 def _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4):
     """One sub-step with the stick-slip mode decided at its start (as the plant does)."""
-    F = np.zeros(2)
-    stuck = np.zeros(2, np.bool_)
-    dirn = np.zeros(2)
-    for i in range(2):
-        Fc, Jm = p[15 + i], p[11 + i]
-        Fs = p[20] * Fc
-        Tn = _net_motor_torque(p, x, u, d, i)
-        if abs(x[6 + i]) <= Fc * h / Jm and abs(Tn) <= Fs:
-            stuck[i] = True
-            x[6 + i] = 0.0
-        else:
-            dirn[i] = np.sign(x[6 + i]) if x[6 + i] != 0.0 else np.sign(Tn)
-            F[i] = Fc * dirn[i]
-    _deriv_karnopp(p, x, u, d, F, stuck, k1)
+    s1, dir1 = _mode(p, x, u, d, h, 0)
+    s2, dir2 = _mode(p, x, u, d, h, 1)
+    F1, F2 = p[15] * dir1, p[16] * dir2
+    _deriv_karnopp(p, x, u, d, F1, F2, s1, s2, k1)
     for i in range(8):
         xt[i] = x[i] + 0.5 * h * k1[i]
-    _deriv_karnopp(p, xt, u, d, F, stuck, k2)
+    _deriv_karnopp(p, xt, u, d, F1, F2, s1, s2, k2)
     for i in range(8):
         xt[i] = x[i] + 0.5 * h * k2[i]
-    _deriv_karnopp(p, xt, u, d, F, stuck, k3)
+    _deriv_karnopp(p, xt, u, d, F1, F2, s1, s2, k3)
     for i in range(8):
         xt[i] = x[i] + h * k3[i]
-    _deriv_karnopp(p, xt, u, d, F, stuck, k4)
+    _deriv_karnopp(p, xt, u, d, F1, F2, s1, s2, k4)
     for i in range(8):
         x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    for i in range(2):
-        if not stuck[i] and dirn[i] != 0.0 and x[6 + i] * dirn[i] <= 0.0:
-            v = x[6 + i]
-            x[6 + i] = 0.0
-            if abs(_net_motor_torque(p, x, u, d, i)) > p[20] * p[15 + i]:
-                x[6 + i] = v
+    if not s1:
+        _stick_on_reversal(p, x, u, d, 0, dir1)
+    if not s2:
+        _stick_on_reversal(p, x, u, d, 1, dir2)
 
 
 @njit(cache=True)
 def propagate(p, z, xs0, xs1, u, h, n_sub, out):
     """One point: ``out = [RK4(x*_k + z[:8]) - x*_{k+1}, z[8:]]``."""
-    x = np.empty(8)
-    xt = np.empty(8)
-    k1 = np.empty(8)
-    k2 = np.empty(8)
-    k3 = np.empty(8)
-    k4 = np.empty(8)
+    _propagate(p, z, xs0, xs1, u, h, n_sub, out, np.empty((6, 8)))
+
+
+@njit(cache=True)
+def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws):
+    """:func:`propagate` with its work arrays ``ws`` (6 x 8) given, so a batch allocates them once."""
+    x, xt, k1, k2, k3, k4 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     d = z[8:10]
     for i in range(8):
         x[i] = xs0[i] + z[i]
     if p[21] == 1.0:
         for _ in range(n_sub):
             _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4)
-        for i in range(8):
-            out[i] = x[i] - xs1[i]
-        out[8] = z[8]
-        out[9] = z[9]
-        return
-    for _ in range(n_sub):
-        _deriv(p, x, u, d, k1)
-        for i in range(8):
-            xt[i] = x[i] + 0.5 * h * k1[i]
-        _deriv(p, xt, u, d, k2)
-        for i in range(8):
-            xt[i] = x[i] + 0.5 * h * k2[i]
-        _deriv(p, xt, u, d, k3)
-        for i in range(8):
-            xt[i] = x[i] + h * k3[i]
-        _deriv(p, xt, u, d, k4)
-        for i in range(8):
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    else:
+        for _ in range(n_sub):
+            _deriv(p, x, u, d, k1)
+            for i in range(8):
+                xt[i] = x[i] + 0.5 * h * k1[i]
+            _deriv(p, xt, u, d, k2)
+            for i in range(8):
+                xt[i] = x[i] + 0.5 * h * k2[i]
+            _deriv(p, xt, u, d, k3)
+            for i in range(8):
+                xt[i] = x[i] + h * k3[i]
+            _deriv(p, xt, u, d, k4)
+            for i in range(8):
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     for i in range(8):
         out[i] = x[i] - xs1[i]
     out[8] = z[8]
@@ -201,5 +211,6 @@ def propagate(p, z, xs0, xs1, u, h, n_sub, out):
 @njit(cache=True)
 def propagate_batch(p, Z, xs0, xs1, u, h, n_sub, out):
     """Every row of ``Z`` (the sigma points) at once."""
+    ws = np.empty((6, 8))
     for r in range(Z.shape[0]):
-        propagate(p, Z[r], xs0, xs1, u, h, n_sub, out[r])
+        _propagate(p, Z[r], xs0, xs1, u, h, n_sub, out[r], ws)
