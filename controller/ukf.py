@@ -25,7 +25,7 @@ import numpy as np
 from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
-from .ukf_model import FRICTION_MODES, NZ, pack_params, propagate, propagate_batch
+from .ukf_model import FRICTION_MODES, NZ, NZ_FRICTION, pack_params, propagate, propagate_batch
 
 __all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
 
@@ -47,6 +47,9 @@ class UkfOptions:
     update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
     measurement: str = "point"  # or "interval": a code says the angle is inside it (truncated Gaussian)
     friction: str = "sigmoid"  # or "karnopp": the plant's stick-slip friction in the process model
+    estimate_friction: bool = False  # two more states: each motor's Coulomb level F_c, as a random walk
+    friction_walk_std: float = 1.0e-3  # N m / sqrt(s): how fast the friction levels may drift
+    friction_init_std: float = 1.0e-2  # N m: the prior's spread around the model's F_c
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1.5:
@@ -61,6 +64,13 @@ class UkfOptions:
             raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
         if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
             raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
+        if not (self.friction_walk_std > 0 and self.friction_init_std > 0):
+            raise ValueError("friction_walk_std and friction_init_std must be > 0")
+
+    @property
+    def nz(self) -> int:
+        """The filter's state dimension."""
+        return NZ_FRICTION if self.estimate_friction else NZ
 
 
 def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
@@ -70,11 +80,13 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
     motor and ``process_std / n`` on each arm, with the exact discrete
     position-rate covariance ``s^2 [[T^3/3, T^2/2], [T^2/2, T]]`` (the
     correlation keeps ``P`` well conditioned along the stiff transmissions),
-    and a random walk of density ``disturbance_std`` on each disturbance torque.
+    and a random walk of density ``disturbance_std`` on each disturbance torque (and of
+    ``friction_walk_std`` on each friction level, when estimated).
     """
     q = opts.resolution_rad
     n = params.n
-    Q = np.zeros((NZ, NZ))
+    nz = opts.nz
+    Q = np.zeros((nz, nz))
     T = Ts
     block = np.array([[T**3 / 3, T**2 / 2], [T**2 / 2, T]])
     for i in range(2):
@@ -82,6 +94,8 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
         for pos, vel, dens in ((i, 4 + i, arm), (2 + i, 6 + i, opts.process_std)):
             Q[np.ix_([pos, vel], [pos, vel])] = dens**2 * block
     Q[8, 8] = Q[9, 9] = opts.disturbance_std**2 * T
+    if nz > NZ:
+        Q[10, 10] = Q[11, 11] = opts.friction_walk_std**2 * T
     R = np.eye(2) * opts.r_scale * q**2 / 12.0
     P0 = np.diag(
         [
@@ -96,6 +110,7 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
             (0.5 * params.F_c1) ** 2,
             (0.5 * params.F_c2) ** 2,
         ]
+        + [opts.friction_init_std**2] * (nz - NZ)
     )
     return Q, R, P0
 
@@ -147,7 +162,7 @@ def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q: float)
 
 def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
     """A per-point process model, as plain filterpy expects (the reference for tests)."""
-    out = np.empty(NZ)
+    out = np.empty(len(z))
     propagate(p, z, xs0, xs1, u, h, n_sub, out)
     return out
 
@@ -200,15 +215,15 @@ class UkfEstimator:
         if o.impl == "compiled":
             from .ukf_fast import CompiledUKF, MerwePoints
 
-            self.kf = CompiledUKF(MerwePoints(NZ, o.alpha, o.beta, o.kappa), self.Q, self.R)
+            self.kf = CompiledUKF(MerwePoints(o.nz, o.alpha, o.beta, o.kappa), self.Q, self.R)
         else:
             from filterpy.kalman import MerweScaledSigmaPoints
 
-            pts = MerweScaledSigmaPoints(NZ, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
+            pts = MerweScaledSigmaPoints(o.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
             cls = _filterpy_ukf(self.batched)
-            self.kf = cls(dim_x=NZ, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
+            self.kf = cls(dim_x=o.nz, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
             self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
-        self.kf.x = np.zeros(NZ)
+        self.kf.x = np.zeros(o.nz)
         self.kf.P = self.P0.copy()
         self.j = -1
         self._xhat = self.ref.x_star[0].copy()
@@ -282,4 +297,7 @@ class UkfEstimator:
         return self.kf.x[8:10].copy()
 
     def info(self) -> dict:
-        return {"xhat": self._xhat.copy(), "dist": self.kf.x[8:10].copy()}
+        info = {"xhat": self._xhat.copy(), "dist": self.kf.x[8:10].copy()}
+        if self.opts.estimate_friction:  # the estimated Coulomb levels themselves [N m]
+            info["friction"] = np.maximum(self.p[15:17] + self.kf.x[10:12], 0.0)
+        return info

@@ -24,9 +24,10 @@ from numba import njit
 from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .model import ScaraParams
 
-__all__ = ["pack_params", "propagate", "propagate_batch", "NZ"]
+__all__ = ["pack_params", "propagate", "propagate_batch", "NZ", "NZ_FRICTION"]
 
-NZ = 10
+NZ = 10  # 8 plant states and 2 disturbance torques
+NZ_FRICTION = 12  # and the 2 Coulomb friction levels, when estimated
 
 
 FRICTION_MODES = {"sigmoid": 0.0, "karnopp": 1.0}
@@ -175,42 +176,50 @@ def _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4):
 @njit(cache=True)
 def propagate(p, z, xs0, xs1, u, h, n_sub, out):
     """One point: ``out = [RK4(x*_k + z[:8]) - x*_{k+1}, z[8:]]``."""
-    _propagate(p, z, xs0, xs1, u, h, n_sub, out, np.empty((6, 8)))
+    _propagate(p, z, xs0, xs1, u, h, n_sub, out, np.empty((6, 8)), p.copy())
 
 
 @njit(cache=True)
-def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws):
-    """:func:`propagate` with its work arrays ``ws`` (6 x 8) given, so a batch allocates them once."""
+def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws, pz):
+    """:func:`propagate` with its work arrays given (``ws`` 6 x 8, ``pz`` like ``p``), so a batch allocates
+    them once. With friction-level states (``z[10:12]``, the deviation of each ``F_c`` from the model's)
+    the point's own levels, kept >= 0, replace the model's."""
+    if z.shape[0] > NZ:
+        pz[15] = max(p[15] + z[10], 0.0)
+        pz[16] = max(p[16] + z[11], 0.0)
+    else:
+        pz = p
     x, xt, k1, k2, k3, k4 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]
     d = z[8:10]
     for i in range(8):
         x[i] = xs0[i] + z[i]
-    if p[21] == 1.0:
+    if pz[21] == 1.0:
         for _ in range(n_sub):
-            _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4)
+            _rk4_karnopp(pz, x, u, d, h, xt, k1, k2, k3, k4)
     else:
         for _ in range(n_sub):
-            _deriv(p, x, u, d, k1)
+            _deriv(pz, x, u, d, k1)
             for i in range(8):
                 xt[i] = x[i] + 0.5 * h * k1[i]
-            _deriv(p, xt, u, d, k2)
+            _deriv(pz, xt, u, d, k2)
             for i in range(8):
                 xt[i] = x[i] + 0.5 * h * k2[i]
-            _deriv(p, xt, u, d, k3)
+            _deriv(pz, xt, u, d, k3)
             for i in range(8):
                 xt[i] = x[i] + h * k3[i]
-            _deriv(p, xt, u, d, k4)
+            _deriv(pz, xt, u, d, k4)
             for i in range(8):
                 x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     for i in range(8):
         out[i] = x[i] - xs1[i]
-    out[8] = z[8]
-    out[9] = z[9]
+    for i in range(8, z.shape[0]):
+        out[i] = z[i]
 
 
 @njit(cache=True)
 def propagate_batch(p, Z, xs0, xs1, u, h, n_sub, out):
     """Every row of ``Z`` (the sigma points) at once."""
     ws = np.empty((6, 8))
+    pz = p.copy()
     for r in range(Z.shape[0]):
-        _propagate(p, Z[r], xs0, xs1, u, h, n_sub, out[r], ws)
+        _propagate(p, Z[r], xs0, xs1, u, h, n_sub, out[r], ws, pz)

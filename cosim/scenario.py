@@ -145,6 +145,9 @@ class UkfCfg(_Strict):
     update_rate: Literal["controller", "encoder"] = "controller"  # encoder: predict + update per latched sample
     measurement: Literal["point", "interval"] = "point"  # interval: a code says the angle is inside it
     friction: Literal["sigmoid", "karnopp"] = "sigmoid"  # karnopp: the plant's stick-slip in the process model
+    estimate_friction: bool = False  # each motor's Coulomb level as two more filter states
+    friction_walk_std: PosFloat = 1.0e-3  # N m per sqrt(s): random walk of the friction levels
+    friction_init_std: PosFloat = 1.0e-2  # N m: prior spread around the model's F_c
 
 
 class EstimatorCfg(_Strict):

@@ -304,3 +304,59 @@ def test_karnopp_filter_paths_agree_away_from_and_across_sticking(recorded_stop,
     other, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl=impl, **base))
     assert np.mean(ts["dtheta_m1"].to_numpy()[4500:] == 0.0) > 0.5  # the recording does stick
     assert np.max(np.abs(other - plain)) < 1e-9
+
+
+def test_friction_level_states_replace_the_models_coulomb_level():
+    """A sigma point's friction-level state acts exactly as the model's ``F_c`` moved by that much."""
+    import dataclasses
+
+    from controller.ukf_model import pack_params, propagate
+
+    params = ScaraParams()
+    rng = np.random.default_rng(2)
+    for friction in ("sigmoid", "karnopp"):
+        for _ in range(20):
+            x = np.array([math.pi + 1.2, math.pi - 1.2, 0, 0, 0, 0, 0, 0]) + rng.normal(size=8) * 1e-4
+            x[2:4] = x[:2] * params.n + rng.normal(size=2) * 1e-3
+            x[6:8] = rng.normal(size=2) * 0.05
+            u, d, dF = rng.normal(size=2) * 0.05, rng.normal(size=2) * 1e-3, rng.uniform(0.0, 0.03, 2)
+            out12, out10 = np.empty(12), np.empty(10)
+            propagate(
+                pack_params(params, friction), np.concatenate([x, d, dF]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out12
+            )
+            moved = dataclasses.replace(params, F_c1=params.F_c1 + dF[0], F_c2=params.F_c2 + dF[1])
+            propagate(pack_params(moved, friction), np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out10)
+            assert np.array_equal(out12[:10], out10) and np.array_equal(out12[10:], dF)
+
+
+@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
+def test_friction_estimating_filter_paths_agree(recorded_stop, impl):
+    ts, ref_fine, params = recorded_stop
+    ref = ref_fine.every(5)
+    base = {"update_rate": "encoder", "measurement": "interval", "friction": "karnopp", "estimate_friction": True}
+    plain, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl="filterpy", **base), False)
+    other, est = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl=impl, **base))
+    assert est.kf.x.shape == (12,) and np.max(np.abs(other - plain)) < 1e-9
+
+
+def test_friction_levels_converge_to_the_plants(tmp_path):
+    """With the plant's Coulomb friction at 0.02 N m (the model says 0.003), the estimated levels end near 0.02."""
+    out = tmp_path / "run"
+    sets = [
+        "plant.parameters.F_c1=0.02",
+        "plant.parameters.F_c2=0.02",
+        "controller.estimator.ukf.estimate_friction=true",
+    ]
+    main(
+        [
+            "run",
+            str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"),
+            "--out",
+            str(out),
+            "--quiet",
+            *sum((["--set", s] for s in sets), []),
+        ]
+    )
+    c = pd.read_parquet(out / "controller.parquet")
+    end = c[["friction_0", "friction_1"]].to_numpy()[-500:]
+    assert np.all(np.abs(end - 0.02) < 0.25 * 0.02), end.mean(axis=0)
