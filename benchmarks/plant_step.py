@@ -5,7 +5,7 @@ python benchmarks/plant_step.py
 
 import json
 
-from cosim.bench import bench_plant_step
+from cosim.bench.suite import bench_plant_step
 
 if __name__ == "__main__":
     print(json.dumps(bench_plant_step(), indent=2))

@@ -43,7 +43,7 @@ def _classify(k, t, z, lb, ub):
 def record(out: Path, seconds: float = 3.0) -> None:
     from controller.backends import CvxpyEnumBackend
     from controller.qp import solve_sequences
-    from cosim.bench import _record_instances
+    from cosim.bench.suite import _record_instances
 
     rng = np.random.default_rng(20261215)
     rows: dict[str, list] = {

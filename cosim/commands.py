@@ -29,7 +29,7 @@ def run_file(
     out_dir = Path(out) if out else Path("results") / scn.name
     ctx = prepare(scn, base, str(path))
     rec = execute(ctx, progress=progress)
-    from .results import write_results  # pandas and pyarrow: imported while the loop ran (cosim.isolation)
+    from .results.files import write_results  # pandas and pyarrow: imported while the loop ran (cosim.fmu.isolation)
 
     summary = write_results(ctx, rec, out_dir, wall, Path(junit) if junit else None)
     if summary["status"] != "completed":
@@ -74,14 +74,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_report(args: argparse.Namespace) -> int:
-    from .report import compare_runs
+    from .results.report import compare_runs
 
     dirs = [Path(d) for d in args.dirs]
     for d in dirs:
         if not d.is_dir():
             raise InputError("results directory not found", file=str(d))
     if len(dirs) == 1:
-        from .report import ensure_figures
+        from .results.report import ensure_figures
 
         if ensure_figures(dirs[0]):  # a sweep's or a study's run: its figures were left for now
             print(f"rendered {dirs[0] / 'figures'}", file=sys.stderr)
@@ -97,7 +97,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import run_sweep
+    from .studies.sweep import run_sweep
 
     out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.sweep).stem
     code, table, out_dir = run_sweep(
@@ -119,7 +119,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 def _cmd_tune(args: argparse.Namespace) -> int:
     import time
 
-    from .tune import run_tune
+    from .studies.tune import run_tune
 
     t0 = time.perf_counter()
     code, out = run_tune(
@@ -143,7 +143,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from .bench import format_bench, run_bench
+    from .bench.suite import format_bench, run_bench
 
     if args.repeat < 1:
         raise InputError(f"expected a positive number of passes, got {args.repeat}", key="--repeat")
@@ -161,7 +161,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare_dirs, format_comparison
+    from .results.compare import compare_dirs, format_comparison
 
     regressed, rows = compare_dirs(Path(args.new), Path(args.baseline), args.rtol, args.atol)
     sys.stdout.write(format_comparison(rows))
@@ -170,7 +170,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_check_fmu(args: argparse.Namespace) -> int:
-    from .preflight import format_checks, preflight
+    from .fmu.preflight import format_checks, preflight
     from .scenario import load_scenario
 
     scn = None

@@ -19,7 +19,7 @@ import numpy as np
 from controller.base import Controller, Measurement
 
 from .errors import CosimError, RunAborted
-from .plant import CALL_CONTROLLER, FmuPlant
+from .fmu.plant import CALL_CONTROLLER, FmuPlant
 from .sensors import Encoder
 
 __all__ = ["Recording", "simulate", "new_recording"]

@@ -15,8 +15,8 @@ from controller.reference import Pose, ReferenceTable, Trajectory, polar_to_join
 
 from . import precompute
 from .errors import InputError
+from .fmu.plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
 from .master import Recording, simulate
-from .plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
 from .scenario import Scenario
 from .sensors import Encoder
 
@@ -205,7 +205,7 @@ _CHECKED: dict[tuple, list] = {}
 
 def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
     """The structural pre-flight checks (no validation, no smoke run); the first failure refuses the run."""
-    from .preflight import preflight
+    from .fmu.preflight import preflight
 
     key = (
         str(fmu_path),
@@ -275,10 +275,10 @@ def execute(ctx: RunContext, progress: bool = False) -> Recording:
     """Instantiate the plant and run the loop; the plant is freed afterwards whatever happens.
 
     With ``options.isolate`` (the default) both happen in a supervised child process
-    (:mod:`cosim.isolation`): a crash or a hang of the FMU costs only the run.
+    (:mod:`cosim.fmu.isolation`): a crash or a hang of the FMU costs only the run.
     """
     if ctx.scn.options.isolate:
-        from .isolation import execute_isolated
+        from .fmu.isolation import execute_isolated
 
         return execute_isolated(ctx, progress=progress)
     try:

@@ -93,7 +93,7 @@ def test_initial_state_at_rest():
 
 def test_open_loop_feedforward_tracks_on_the_fmu(fmu_path):
     """u* fed open-loop to the friction-free C plant follows x*: plant and reference agree."""
-    from cosim.plant import FmuPlant
+    from cosim.fmu.plant import FmuPlant
 
     ref = build_reference(Trajectory.extend_retract(math.radians(70), 0.0), ScaraParams(), DT, 1501)
     p = FmuPlant(fmu_path)

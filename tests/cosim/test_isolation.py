@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from cosim.cli import main
-from cosim.sweep import run_sweep
+from cosim.studies.sweep import run_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 LTI = str(SCENARIOS / "lti_switched_12bit.yaml")

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from controller.base import Command
+from cosim.fmu.plant import FmuPlant
 from cosim.master import simulate
-from cosim.plant import FmuPlant
 from cosim.sensors import Encoder
 
 

@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.metrics import count_switches, evaluate_specs, load_errors
+from cosim.results.metrics import count_switches, evaluate_specs, load_errors
 from cosim.scenario import SpecCfg
 
 L, E = 0.3, 0.25
@@ -47,7 +47,7 @@ def test_motor_moving_fraction_counts_steps_above_one_percent_of_a_code():
 
     import pandas as pd
 
-    from cosim.metrics import motor_moving_fraction
+    from cosim.results.metrics import motor_moving_fraction
 
     q = 2 * np.pi / 4096
     t = np.arange(0, 2.0, 2e-4)

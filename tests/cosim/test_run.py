@@ -206,8 +206,8 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
 
     import pandas as pd
 
-    from cosim import report
     from cosim.commands import run_file
+    from cosim.results import report
 
     _, _, out = run_file(SCENARIOS / "lti_switched_12bit.yaml", ["duration=0.3"], out=tmp_path / "r")
     summary, ts = json.loads((out / "summary.json").read_text()), pd.read_parquet(out / "timeseries.parquet")

@@ -7,7 +7,7 @@ import pytest
 
 from cosim.cli import main
 from cosim.errors import InputError
-from cosim.sweep import expand_sweep, run_sweep
+from cosim.studies.sweep import expand_sweep, run_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -135,7 +135,7 @@ def test_compare_catches_a_degraded_run_and_passes_an_identical_one(tmp_path, ca
 
 
 def test_pass_rate_counts_only_evaluated_runs(tmp_path):
-    from cosim.sweep import pass_rates
+    from cosim.studies.sweep import pass_rates
 
     table = pd.DataFrame(
         {

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from cosim.cli import main
-from cosim.tune import load_tune, run_tune
+from cosim.studies.tune import load_tune, run_tune
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 

@@ -9,7 +9,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from controller.model import ScaraModel, ScaraParams
-from cosim.plant import FmuPlant, PlantError
+from cosim.fmu.plant import FmuPlant, PlantError
 
 DT = 2e-4
 

@@ -1,6 +1,6 @@
 """Runs on a Dask cluster (``--scheduler ADDRESS``).
 
-Each run is one task executing :func:`cosim.sweep.run_one` on a worker; the
+Each run is one task executing :func:`cosim.studies.sweep.run_one` on a worker; the
 workers need this package installed and must see the output directory (a
 shared file system), as local processes do. ``--scheduler local:N`` starts a
 ``LocalCluster`` of N single-threaded workers (for trying it out, and for the
@@ -9,7 +9,7 @@ tests).
 
 from __future__ import annotations
 
-from .errors import InputError
+from ..errors import InputError
 
 __all__ = ["open_client", "close_client", "execute_dask"]
 
@@ -55,8 +55,8 @@ def execute_dask(client, jobs):
 
     from dask.distributed import as_completed
 
-    from .executor import _death_message, _failed
-    from .sweep import run_one
+    from ..studies.executor import _death_message, _failed
+    from ..studies.sweep import run_one
 
     futures = {}
     for job in jobs:

@@ -48,7 +48,7 @@ def write_outputs(spec, study, out: Path) -> None:
     figs = _figures(spec, study, out / "figures")
     md = _markdown(spec, study, table, best, {k: f"figures/{k}.png" for k in figs})
     _atomic(out / "report.md", md)
-    from .report import markdown_to_html
+    from ..results.report import markdown_to_html
 
     _atomic(out / "report.html", markdown_to_html(md, {k: v for k, v in figs.items()}, f"tune {spec.name}"))
 
@@ -78,7 +78,7 @@ def _figures(spec, study, fig_dir: Path) -> dict[str, bytes]:
     import optuna
     from optuna.trial import TrialState
 
-    from .report import _plt, _png
+    from ..results.report import _plt, _png
 
     _plt()
     out: dict[str, bytes] = {}

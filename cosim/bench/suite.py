@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .bench_solvers import bench_daqp, bench_miqp, tail_breakdown
-from .bench_timing import stats, time_calls
+from ..bench.solvers import bench_daqp, bench_miqp, tail_breakdown
+from ..bench.timing import stats, time_calls
 
 __all__ = ["stats", "bench_plant_step", "run_bench", "format_bench"]
 
@@ -41,9 +41,9 @@ def bench_plant_step(fmu_path=None, blocks: int = 40, block: int = 500) -> dict:
 
     from fmu_plant.build import builtin_fmu
 
-    from .master import simulate
-    from .plant import FmuPlant
-    from .sensors import Encoder
+    from ..fmu.plant import FmuPlant
+    from ..master import simulate
+    from ..sensors import Encoder
 
     fmu_path = fmu_path or builtin_fmu()
     dt = 2e-4
@@ -110,7 +110,7 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
     """
     import tempfile
 
-    from .commands import run_file
+    from ..commands import run_file
 
     cases = {
         "per_step": (scen / "lti_switched_12bit.yaml", "loop_s"),
@@ -138,8 +138,8 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
 
 def _record_instances(scenario, seconds: float, overrides=()):
     """Run a scenario in-process and record every MPC backend call and the run's time series."""
-    from .runner import execute, prepare
-    from .scenario import load_scenario
+    from ..runner import execute, prepare
+    from ..scenario import load_scenario
 
     # in-process: the recorder patched in below must see the calls (an isolated loop runs in a child)
     scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false", *overrides])
@@ -169,10 +169,10 @@ def run_bench(
     from controller.switching import switching_set
     from controller.ukf import UkfEstimator, UkfOptions
 
-    from .bench_daqp import daqp_installed
-    from .cli import versions
+    from ..bench.daqp import daqp_installed
+    from ..cli import versions
 
-    scen = Path(__file__).resolve().parents[1] / "scenarios"
+    scen = Path(__file__).resolve().parents[2] / "scenarios"
     out: dict = {
         "machine": {
             "platform": platform.platform(),
@@ -271,7 +271,7 @@ def run_bench(
     out["ukf"], _ = time_calls(ukf_pass, ukf_calls, repeat)
 
     # the estimator as the bundled scenario configures it: everything it does in one 1 ms sample
-    from .controllers import _ukf
+    from ..controllers import _ukf
 
     est = _ukf(ctx_u.scn, ctx_u.ref_ctrl, ctx_u.params, "mpc_ukf_switched_12bit.yaml", ctx_u.ref_plant)
     enc, dt = ctx_u.encoder, ctx_u.scn.plant.step
@@ -291,7 +291,7 @@ def run_bench(
     progress("closed loop: mpc_ukf_switched_12bit, 3 s ...")
     import tempfile
 
-    from .commands import run_file
+    from ..commands import run_file
 
     with tempfile.TemporaryDirectory() as tmp:
         _, summary, _ = run_file(scen / "mpc_ukf_switched_12bit.yaml", out=tmp)

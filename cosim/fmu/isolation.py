@@ -34,9 +34,9 @@ import time
 
 import numpy as np
 
-from .master import Recording, new_recording, simulate
-from .plant import CALL_NONE
-from .runner import RunContext, instantiate, loop_options
+from ..fmu.plant import CALL_NONE
+from ..master import Recording, new_recording, simulate
+from ..runner import RunContext, instantiate, loop_options
 
 __all__ = ["execute_isolated", "CtrlTable"]
 
@@ -206,7 +206,7 @@ def _child(ctx: RunContext, sh: _Shared, emit) -> None:
         try:
             instantiate(ctx)
         except Exception as exc:
-            from .errors import InputError
+            from ..errors import InputError
 
             emit(("input_error" if isinstance(exc, InputError) else "error", str(exc)))
             return
@@ -263,7 +263,7 @@ def _preload_while_waiting() -> None:
         import matplotlib.pyplot  # noqa: F401
         import pyarrow.parquet  # noqa: F401
 
-        from . import report, results  # noqa: F401
+        from ..results import files, report  # noqa: F401
     except Exception:  # noqa: S110
         pass
 
@@ -308,7 +308,7 @@ def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tupl
 
 
 def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str | None) -> Recording:
-    from .errors import InputError
+    from ..errors import InputError
 
     scn = ctx.scn
     a = sh.arrays

@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
-from .scenario import apply_overrides, parse_scenario, read_yaml, scenario_hash
+from ..errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from ..scenario import apply_overrides, parse_scenario, read_yaml, scenario_hash
 
 __all__ = ["SweepRun", "expand_sweep", "run_sweep"]
 
@@ -263,8 +263,8 @@ def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> d
 
     ``figures``: render the PNG figures now; otherwise ``cosim report RUN_DIR`` renders them later.
     """
-    from .results import write_results
-    from .runner import execute, prepare
+    from ..results.files import write_results
+    from ..runner import execute, prepare
 
     wall = time.perf_counter()
     scn = parse_scenario(data, file=run_dir)
@@ -361,7 +361,7 @@ def run_sweep(
     table.to_csv(out / "sweep.csv", index=False)
     (out / "sweep.md").write_text(_markdown(table))
     if opts.get("pivot"):
-        from .sweep_report import write_pivot
+        from ..studies.sweep_report import write_pivot
 
         write_pivot(table, opts["pivot"], out, str(path))
     statuses = set(table["status"])
@@ -376,7 +376,7 @@ def run_sweep(
 
 def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):
     """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
-    from .executor import Job, RunExecutor
+    from ..studies.executor import Job, RunExecutor
 
     if not todo:
         return

@@ -20,7 +20,7 @@ import numpy as np
 
 from controller.model import STATE_NAMES
 
-from .errors import InputError, RunAborted
+from ..errors import InputError, RunAborted
 
 __all__ = ["FmuPlant", "PlantError", "INPUT_NAMES", "OUTPUT_NAMES", "REQUIRED_OUTPUTS"]
 
@@ -134,7 +134,7 @@ class FmuPlant:
             self.outputs[:] = np.nan
 
     def _unit(self, contract: str, declared: float | None) -> tuple[float, str]:
-        from .units import KIND_OF, UnitProblem, si_factor
+        from ..fmu.units import KIND_OF, UnitProblem, si_factor
 
         if declared is not None:
             return float(declared), f"plant.scale {declared:g}"

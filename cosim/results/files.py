@@ -12,10 +12,10 @@ import yaml
 
 from controller.model import STATE_NAMES
 
-from .master import Recording
-from .metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
-from .runner import RunContext
-from .scenario import scenario_hash
+from ..master import Recording
+from ..results.metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
+from ..runner import RunContext
+from ..scenario import scenario_hash
 
 __all__ = ["timeseries_frame", "controller_frame", "summarise", "write_results", "load_run"]
 
@@ -63,7 +63,7 @@ def controller_frame(rec: Recording) -> pd.DataFrame:
 
 
 def _versions() -> dict[str, str]:
-    from .cli import versions
+    from ..cli import versions
 
     return versions()
 
@@ -134,7 +134,7 @@ def write_results(
 
     ``figures=False`` (sweeps, studies) leaves ``figures/`` out; ``cosim report DIR`` renders it on demand.
     """
-    from .report import write_figures, write_junit, write_report
+    from ..results.report import write_figures, write_junit, write_report
 
     out_dir.mkdir(parents=True, exist_ok=True)
     ts = timeseries_frame(ctx, rec)
@@ -156,7 +156,7 @@ def write_results(
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
     """Read back a results directory: its summary and time series."""
     run_dir = Path(run_dir)
-    from .errors import InputError
+    from ..errors import InputError
 
     if not (run_dir / "summary.json").is_file():
         raise InputError("not a results directory (no summary.json)", file=str(run_dir))

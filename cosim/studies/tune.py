@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
-from .scenario import apply_overrides, parse_scenario, read_yaml
+from ..errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from ..scenario import apply_overrides, parse_scenario, read_yaml
 
 __all__ = ["TuneSpec", "Dimension", "load_tune", "run_tune", "trial_objective"]
 
@@ -108,7 +108,7 @@ def _objective(spec: Any, file: str) -> dict:
 
 def load_tune(path: str | Path) -> TuneSpec:
     """Read and validate a tune file whole, before anything runs."""
-    from .sweep import expand_spec
+    from ..studies.sweep import expand_spec
 
     path = Path(path)
     file = str(path)
@@ -160,7 +160,7 @@ def _check_space(spec: TuneSpec, resolved: dict, file: str) -> None:
 
     A cross-key failure (``Ns > N`` at one end) is left to the trials, which then FAIL with the message.
     """
-    from .runner import nominal_params
+    from ..runner import nominal_params
 
     for d in spec.space:
         for value in d.probe_values():
@@ -270,8 +270,8 @@ def run_tune(
 
     from optuna.trial import TrialState
 
-    from .executor import RunExecutor
-    from .tune_report import write_outputs
+    from ..studies.executor import RunExecutor
+    from ..studies.tune_report import write_outputs
 
     if trials < 1:
         raise InputError(f"expected at least 1, got {trials}", key="--trials")
@@ -325,8 +325,8 @@ def run_tune(
 
 def _plan(spec: TuneSpec, asked: list, out: Path):
     """The runs of a batch of trials: new jobs, runs already on disk, invalid trials."""
-    from .executor import Job
-    from .sweep import _done, expand_spec
+    from ..studies.executor import Job
+    from ..studies.sweep import _done, expand_spec
 
     jobs: dict[str, Job] = {}
     reused: dict[str, dict] = {}
@@ -357,7 +357,7 @@ def _plan(spec: TuneSpec, asked: list, out: Path):
 
 def _settle(spec, study, waiting: dict, results: dict, in_flight: dict, needs: dict, bar, out: Path) -> int:
     """Tell the study every trial whose runs are all in, rewriting the outputs; returns how many."""
-    from .tune_report import write_outputs
+    from ..studies.tune_report import write_outputs
 
     ready = [n for n, keys in waiting.items() if keys <= results.keys()]
     for n in ready:

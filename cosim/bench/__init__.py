@@ -1,0 +1,1 @@
+"""Benchmarks: `cosim bench` and its parts (timing, solvers, the DAQP peer)."""

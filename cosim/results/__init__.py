@@ -1,0 +1,1 @@
+"""The results side: result files, metrics, reports, comparisons."""

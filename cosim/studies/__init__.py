@@ -1,0 +1,1 @@
+"""Many runs: sweeps (local or Dask), their executor and reports, tuning studies."""
