@@ -48,3 +48,19 @@ def test_bundled_mpc_ukf_holds_where_the_old_filter_failed(tmp_path, case, sets,
     assert specs["line_error"] < 1e-4
     code, old = run(tmp_path, case + "_before", sets + BEFORE)
     assert code == 1 and max(old.values()) > before_fails_by
+
+
+@pytest.mark.parametrize(
+    "override, key",
+    [
+        ("controller.estimator.ukf.friction=viscous", "controller.estimator.ukf.friction"),
+        ("controller.estimator.ukf.friction_walk_std=-1e-3", "controller.estimator.ukf.friction_walk_std"),
+        ("controller.estimator.ukf.friction_init_std=0", "controller.estimator.ukf.friction_init_std"),
+        ("controller.estimator.ukf.estimate_frictoin=true", "controller.estimator.ukf.estimate_frictoin: unknown key"),
+        ("controller.mpc.Q_arm=[-1, 0]", "controller.mpc.Q_arm"),
+    ],
+)
+def test_new_options_are_validated(tmp_path, capsys, override, key):
+    code = main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(tmp_path), "--set", override])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and key in err and "\n" not in err and "mpc_ukf_switched_12bit.yaml" in err
