@@ -133,14 +133,20 @@ def replay_encoder_rate(ts_fine, ref, ref_fine, params, opts, batched=True, q=Q1
     return np.array(xs), est
 
 
-@pytest.fixture(scope="module")
-def recorded_fine(tmp_path_factory):
+def record_fine(tmp_path_factory, duration):
+    """A closed-loop run's plant-rate recording, the plant-rate reference and the parameters."""
     out = tmp_path_factory.mktemp("ukf_fine") / "run"
-    main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(out), "--quiet", "--set", "duration=0.8"])
+    scn = str(SCENARIOS / "mpc_ukf_switched_12bit.yaml")
+    main(["run", scn, "--out", str(out), "--quiet", "--set", f"duration={duration}"])
     ts = pd.read_parquet(out / "timeseries.parquet")
     params = ScaraParams()
     traj = Trajectory.extend_retract(math.radians(70), 0.0)
     return ts, build_reference(traj, params, 2e-4, len(ts) + 100), params
+
+
+@pytest.fixture(scope="module")
+def recorded_fine(tmp_path_factory):
+    return record_fine(tmp_path_factory, 0.8)
 
 
 @pytest.mark.parametrize("impl", ["filterpy", "compiled"])
@@ -284,12 +290,7 @@ def test_karnopp_process_model_equals_a_numpy_rewrite_and_sticks():
 @pytest.fixture(scope="module")
 def recorded_stop(tmp_path_factory):
     """Through the end of the extension move (0.9 s), where the motors stick."""
-    out = tmp_path_factory.mktemp("ukf_stop") / "run"
-    main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--out", str(out), "--quiet", "--set", "duration=1.0"])
-    ts = pd.read_parquet(out / "timeseries.parquet")
-    params = ScaraParams()
-    traj = Trajectory.extend_retract(math.radians(70), 0.0)
-    return ts, build_reference(traj, params, 2e-4, len(ts) + 100), params
+    return record_fine(tmp_path_factory, 1.0)
 
 
 @pytest.mark.parametrize("impl", ["filterpy", "compiled"])
