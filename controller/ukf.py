@@ -25,7 +25,7 @@ import numpy as np
 from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
-from .ukf_model import FRICTION_MODES, NZ, NZ_FRICTION, pack_params, propagate, propagate_batch
+from .ukf_model import FRICTION_MODES, NZ, pack_params, propagate, propagate_batch
 
 __all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
 
@@ -50,6 +50,9 @@ class UkfOptions:
     estimate_friction: bool = False  # two more states: each motor's Coulomb level F_c, as a random walk
     friction_walk_std: float = 1.0e-3  # N m / sqrt(s): how fast the friction levels may drift
     friction_init_std: float = 1.0e-2  # N m: the prior's spread around the model's F_c
+    estimate_payload: bool = False  # one more state: the payload mass M_L (the inertias follow), a random walk
+    payload_walk_std: float = 0.05  # kg / sqrt(s)
+    payload_init_std: float = 0.1  # kg: the prior's spread around the model's M_L
 
     def __post_init__(self):
         if not 0 < self.alpha <= 1.5:
@@ -66,11 +69,23 @@ class UkfOptions:
             raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
         if not (self.friction_walk_std > 0 and self.friction_init_std > 0):
             raise ValueError("friction_walk_std and friction_init_std must be > 0")
+        if not (self.payload_walk_std > 0 and self.payload_init_std > 0):
+            raise ValueError("payload_walk_std and payload_init_std must be > 0")
+
+    @property
+    def friction_index(self) -> int:
+        """Where the two friction levels are in the state (-1: not estimated)."""
+        return NZ if self.estimate_friction else -1
+
+    @property
+    def payload_index(self) -> int:
+        """Where the payload is in the state (-1: not estimated)."""
+        return NZ + 2 * self.estimate_friction if self.estimate_payload else -1
 
     @property
     def nz(self) -> int:
         """The filter's state dimension."""
-        return NZ_FRICTION if self.estimate_friction else NZ
+        return NZ + 2 * self.estimate_friction + self.estimate_payload
 
 
 def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
@@ -94,8 +109,15 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
         for pos, vel, dens in ((i, 4 + i, arm), (2 + i, 6 + i, opts.process_std)):
             Q[np.ix_([pos, vel], [pos, vel])] = dens**2 * block
     Q[8, 8] = Q[9, 9] = opts.disturbance_std**2 * T
-    if nz > NZ:
-        Q[10, 10] = Q[11, 11] = opts.friction_walk_std**2 * T
+    extra = []
+    if opts.estimate_friction:
+        i = opts.friction_index
+        Q[i, i] = Q[i + 1, i + 1] = opts.friction_walk_std**2 * T
+        extra += [opts.friction_init_std**2] * 2
+    if opts.estimate_payload:
+        i = opts.payload_index
+        Q[i, i] = opts.payload_walk_std**2 * T
+        extra += [opts.payload_init_std**2]
     R = np.eye(2) * opts.r_scale * q**2 / 12.0
     P0 = np.diag(
         [
@@ -110,7 +132,7 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
             (0.5 * params.F_c1) ** 2,
             (0.5 * params.F_c2) ** 2,
         ]
-        + [opts.friction_init_std**2] * (nz - NZ)
+        + extra
     )
     return Q, R, P0
 
@@ -188,7 +210,7 @@ class UkfEstimator:
     ) -> None:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
-        self.p = pack_params(params, opts.friction)
+        self.p = pack_params(params, opts.friction, opts.friction_index, opts.payload_index)
         self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
         self.batched = batched
         self.fine = ref_fine
@@ -298,6 +320,10 @@ class UkfEstimator:
 
     def info(self) -> dict:
         info = {"xhat": self._xhat.copy(), "dist": self.kf.x[8:10].copy()}
-        if self.opts.estimate_friction:  # the estimated Coulomb levels themselves [N m]
-            info["friction"] = np.maximum(self.p[15:17] + self.kf.x[10:12], 0.0)
+        o = self.opts
+        if o.estimate_friction:  # the estimated Coulomb levels themselves [N m]
+            i = o.friction_index
+            info["friction"] = np.maximum(self.p[15:17] + self.kf.x[i : i + 2], 0.0)
+        if o.estimate_payload:  # [kg]
+            info["payload"] = max(self.params.M_L + self.kf.x[o.payload_index], 0.0)
         return info

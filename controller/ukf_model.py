@@ -24,17 +24,17 @@ from numba import njit
 from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .model import ScaraParams
 
-__all__ = ["pack_params", "propagate", "propagate_batch", "NZ", "NZ_FRICTION"]
+__all__ = ["pack_params", "propagate", "propagate_batch", "NZ"]
 
-NZ = 10  # 8 plant states and 2 disturbance torques
-NZ_FRICTION = 12  # and the 2 Coulomb friction levels, when estimated
+NZ = 10  # 8 plant states and 2 disturbance torques; then, when estimated, the 2 friction levels and the payload
 
 
 FRICTION_MODES = {"sigmoid": 0.0, "karnopp": 1.0}
 
 
-def pack_params(p: ScaraParams, friction: str = "sigmoid") -> np.ndarray:
-    """The model's numbers in one vector, with the friction mode (``FRICTION_MODES``) last."""
+def pack_params(p: ScaraParams, friction: str = "sigmoid", friction_index: int = -1, payload_index: int = -1):
+    """The model's numbers in one vector: the friction mode (``FRICTION_MODES``), then where the state holds
+    the friction levels' and the payload's deviations from the model (-1: not estimated)."""
     if friction not in FRICTION_MODES:
         raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {friction!r}")
     a1, a2, b, s, j = p.inertia
@@ -62,6 +62,11 @@ def pack_params(p: ScaraParams, friction: str = "sigmoid") -> np.ndarray:
             p.v_s,
             p.stiction_ratio,
             FRICTION_MODES[friction],
+            p.L,
+            p.E,
+            friction_index,
+            payload_index,
+            p.M_L,
         ]
     )
 
@@ -182,11 +187,24 @@ def propagate(p, z, xs0, xs1, u, h, n_sub, out):
 @njit(cache=True)
 def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws, pz):
     """:func:`propagate` with its work arrays given (``ws`` 6 x 8, ``pz`` like ``p``), so a batch allocates
-    them once. With friction-level states (``z[10:12]``, the deviation of each ``F_c`` from the model's)
-    the point's own levels, kept >= 0, replace the model's."""
-    if z.shape[0] > NZ:
-        pz[15] = max(p[15] + z[10], 0.0)
-        pz[16] = max(p[16] + z[11], 0.0)
+    them once. With friction-level states (each ``F_c``'s deviation from the model's, at ``p[24]``) or a
+    payload state (``M_L``'s, at ``p[25]``) the point's own values, kept >= 0, replace the model's."""
+    if p[24] >= 0.0 or p[25] >= 0.0:
+        for i in range(p.shape[0]):
+            pz[i] = p[i]
+        if p[24] >= 0.0:
+            i = int(p[24])
+            pz[15] = max(p[15] + z[i], 0.0)
+            pz[16] = max(p[16] + z[i + 1], 0.0)
+        if p[25] >= 0.0:
+            # every lumped inertia is linear in M_L (MODEL.md section 2; J_L is not estimated)
+            dm = max(z[int(p[25])], -p[26])
+            L, E = p[22], p[23]
+            pz[0] = p[0] + dm * L * L
+            pz[1] = p[1] + dm * L * L
+            pz[2] = p[2] + dm * L * L
+            pz[3] = p[3] + dm * E * L
+            pz[4] = p[4] + dm * E * E / 4.0
     else:
         pz = p
     x, xt, k1, k2, k3, k4 = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5]

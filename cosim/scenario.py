@@ -148,6 +148,9 @@ class UkfCfg(_Strict):
     estimate_friction: bool = False  # each motor's Coulomb level as two more filter states
     friction_walk_std: PosFloat = 1.0e-3  # N m per sqrt(s): random walk of the friction levels
     friction_init_std: PosFloat = 1.0e-2  # N m: prior spread around the model's F_c
+    estimate_payload: bool = False  # the payload mass M_L as one more filter state (the inertias follow)
+    payload_walk_std: PosFloat = 0.05  # kg per sqrt(s): random walk of the payload
+    payload_init_std: PosFloat = 0.1  # kg: prior spread around the model's M_L
 
 
 class EstimatorCfg(_Strict):

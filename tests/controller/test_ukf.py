@@ -322,9 +322,8 @@ def test_friction_level_states_replace_the_models_coulomb_level():
             x[6:8] = rng.normal(size=2) * 0.05
             u, d, dF = rng.normal(size=2) * 0.05, rng.normal(size=2) * 1e-3, rng.uniform(0.0, 0.03, 2)
             out12, out10 = np.empty(12), np.empty(10)
-            propagate(
-                pack_params(params, friction), np.concatenate([x, d, dF]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out12
-            )
+            p12 = pack_params(params, friction, friction_index=10)
+            propagate(p12, np.concatenate([x, d, dF]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out12)
             moved = dataclasses.replace(params, F_c1=params.F_c1 + dF[0], F_c2=params.F_c2 + dF[1])
             propagate(pack_params(moved, friction), np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out10)
             assert np.array_equal(out12[:10], out10) and np.array_equal(out12[10:], dF)
@@ -361,3 +360,29 @@ def test_friction_levels_converge_to_the_plants(tmp_path):
     c = pd.read_parquet(out / "controller.parquet")
     end = c[["friction_0", "friction_1"]].to_numpy()[-500:]
     assert np.all(np.abs(end - 0.02) < 0.25 * 0.02), end.mean(axis=0)
+
+
+def test_payload_state_acts_as_the_models_payload_moved():
+    """The payload state changes every lumped inertia as ``M_L`` does (MODEL.md section 2), alone and with the
+    friction levels before it in the state."""
+    import dataclasses
+
+    from controller.ukf_model import pack_params, propagate
+
+    params = ScaraParams()
+    rng = np.random.default_rng(4)
+    for friction_index, payload_index in ((-1, 10), (10, 12)):
+        p = pack_params(params, "karnopp", friction_index, payload_index)
+        for dm in (-0.15, -0.05, 0.1):
+            x = np.array([math.pi + 1.2, math.pi - 1.2, 0, 0, 0.3, -0.2, 0, 0])
+            x[2:4] = x[:2] * params.n + rng.normal(size=2) * 1e-3
+            x[6:8] = x[4:6] * params.n
+            u, d = rng.normal(size=2) * 0.5, np.zeros(2)
+            extra = [0.0, 0.0, dm] if friction_index >= 0 else [dm]
+            z = np.concatenate([x, d, extra])
+            out, ref = np.empty(len(z)), np.empty(10)
+            propagate(p, z, np.zeros(8), np.zeros(8), u, 2e-4, 5, out)
+            moved = pack_params(dataclasses.replace(params, M_L=params.M_L + dm), "karnopp")
+            propagate(moved, np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, ref)
+            assert np.allclose(out[:10], ref, rtol=1e-12, atol=1e-13) and out[-1] == dm
+            assert np.max(np.abs(out[4:6] - x[4:6])) > 1e-6  # the arms did accelerate: the test sees inertia
