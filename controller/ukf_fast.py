@@ -36,7 +36,7 @@ class MerwePoints:
         self.Wm[0] = lambda_ / (n + lambda_)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sigma_points(x, P, scale, out):
     n = x.shape[0]
     L = np.linalg.cholesky(scale * P)  # lower; scipy's upper factor U = L.T, so U[k] = L[:, k]
@@ -48,7 +48,7 @@ def _sigma_points(x, P, scale, out):
             out[n + k + 1, i] = x[i] - L[i, k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _transform(sig, Wm, Wc, noise, mean, cov):
     m, n = sig.shape
     for i in range(n):
@@ -64,7 +64,7 @@ def _transform(sig, Wm, Wc, noise, mean, cov):
             cov[i, j] = s + noise[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _predict(x, P, Q, Wm, Wc, scale, p, xs0, xs1, u, h, n_sub, sig, sig_f):
     _sigma_points(x, P, scale, sig)
     propagate_batch(p, sig, xs0, xs1, u, h, n_sub, sig_f)
@@ -72,7 +72,7 @@ def _predict(x, P, Q, Wm, Wc, scale, p, xs0, xs1, u, h, n_sub, sig, sig_f):
     _sigma_points(x, P, scale, sig_f)  # filterpy redraws the sigma points from the prior
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _update(x, P, R, Wm, Wc, sig_f, z):
     m, n = sig_f.shape
     sig_h = np.empty((m, 2))
@@ -100,7 +100,7 @@ def _update(x, P, R, Wm, Wc, sig_f, z):
             P[i, j] -= KSK[i, j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interval_update(x, P, i, lo, hi):
     """The motor angle ``x[i]`` is known to lie in ``[lo, hi]`` (its encoder code): moment matching.
 
@@ -147,7 +147,7 @@ def interval_update(x, P, i, lo, hi):
             P[k, l] -= col[k] * col[l] * c
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interval_pair(x, P, z, q):
     """Both motors' codes, one after the other; then each measured angle is kept inside its code
     (the second update moves the first angle through their correlation, and the encoder is right)."""

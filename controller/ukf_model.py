@@ -71,13 +71,13 @@ def pack_params(p: ScaraParams, friction: str = "sigmoid", friction_index: int =
     )
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def _deriv(p, x, u, d, out):
     """The sigmoid model."""
     _deriv_f(p, x, u, d, p[15] * np.tanh(x[6] / p[19]), p[16] * np.tanh(x[7] / p[19]), out)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def _deriv_f(p, x, u, d, f1, f2, out):
     """The dynamics with the motor friction torques ``f1, f2`` given."""
     a1, a2, b, s, j = p[0], p[1], p[2], p[3], p[4]
@@ -112,7 +112,7 @@ def _deriv_f(p, x, u, d, f1, f2, out):
     out[7] = (K2 * u[1] - t2 / n2 - bm2 * x[7] - f2 + d[1]) / Jm2
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
 def _deriv_karnopp(p, x, u, d, F1, F2, stuck1, stuck2, out):
     """``_deriv`` with the friction torques given and stuck motors frozen."""
     _deriv_f(p, x, u, d, F1, F2, out)
@@ -124,7 +124,7 @@ def _deriv_karnopp(p, x, u, d, F1, F2, stuck1, stuck2, out):
         out[7] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _net_motor_torque(p, x, u, d, i):
     """Motor torque without Coulomb friction: what stiction has to hold."""
     n, k, dd = p[5 + i], p[7 + i], p[9 + i]
@@ -132,7 +132,7 @@ def _net_motor_torque(p, x, u, d, i):
     return p[17 + i] * u[i] - tau / n - p[13 + i] * x[6 + i] + d[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _mode(p, x, u, d, h, i):
     """``(stuck, direction)`` of motor ``i`` for the coming sub-step; a stuck motor's velocity is zeroed."""
     Fc = p[15 + i]
@@ -144,7 +144,7 @@ def _mode(p, x, u, d, h, i):
     return False, (np.sign(v) if v != 0.0 else np.sign(Tn))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _stick_on_reversal(p, x, u, d, i, dirn):
     """A sliding motor whose velocity reached or crossed zero sticks if stiction can hold it."""
     if dirn != 0.0 and x[6 + i] * dirn <= 0.0:
@@ -154,7 +154,7 @@ def _stick_on_reversal(p, x, u, d, i, dirn):
             x[6 + i] = v
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _rk4_karnopp(p, x, u, d, h, xt, k1, k2, k3, k4):
     """One sub-step with the stick-slip mode decided at its start (as the plant does)."""
     s1, dir1 = _mode(p, x, u, d, h, 0)
