@@ -1,11 +1,13 @@
 """Unscented Kalman filter on filterpy with disturbance states (paper 4.2, MODEL.md section 11).
 
 State ``z = [x - x*_k, d]`` (8 plant-state deviations from the reference and
-two random-walk disturbance torques on the motors). Process model: the
-nominal dynamics with sigmoid friction, RK4 with 0.2 ms sub-steps between
-the 1 kHz updates, the applied input held. Measurement: the two quantised
-motor angles (relative to the reference), variance ``q^2 / 12``;
-quantisation itself is not modelled.
+two random-walk disturbance torques on the motors), optionally followed by
+the two friction levels' and the payload's deviations from the model.
+Process model: the nominal dynamics with sigmoid or Karnopp friction, RK4
+with 0.2 ms sub-steps between the 1 kHz updates (or one per latched encoder
+sample), the applied input held. Measurement: the two quantised motor
+angles (relative to the reference), as points of variance ``r_scale q^2 /
+12`` or as the intervals of their codes.
 
 filterpy calls its process model once per sigma point in a Python loop
 (16-28 ms per step with this model in numpy). Here the sigma points are
@@ -96,7 +98,8 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
     position-rate covariance ``s^2 [[T^3/3, T^2/2], [T^2/2, T]]`` (the
     correlation keeps ``P`` well conditioned along the stiff transmissions),
     and a random walk of density ``disturbance_std`` on each disturbance torque (and of
-    ``friction_walk_std`` on each friction level, when estimated).
+    ``friction_walk_std`` on each friction level and ``payload_walk_std`` on the payload, when
+    estimated, with priors of ``friction_init_std`` and ``payload_init_std``).
     """
     q = opts.resolution_rad
     n = params.n
