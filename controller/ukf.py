@@ -63,6 +63,9 @@ class UkfOptions:
             raise ValueError(f"impl: expected compiled or filterpy, got {self.impl!r}")
         if self.measurement not in ("point", "interval"):
             raise ValueError(f"measurement: expected point or interval, got {self.measurement!r}")
+        if self.measurement == "interval" and self.r_scale != 1.0:
+            # the interval update reads the code's width, not a measurement variance: say so, not ignore it
+            raise ValueError(f"r_scale: applies to measurement: point only (interval ignores it), got {self.r_scale}")
         if self.friction not in FRICTION_MODES:
             raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {self.friction!r}")
         if self.update_rate not in ("controller", "encoder"):

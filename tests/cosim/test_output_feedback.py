@@ -58,6 +58,7 @@ def test_bundled_mpc_ukf_holds_where_the_old_filter_failed(tmp_path, case, sets,
         ("controller.estimator.ukf.friction_init_std=0", "controller.estimator.ukf.friction_init_std"),
         ("controller.estimator.ukf.estimate_frictoin=true", "controller.estimator.ukf.estimate_frictoin: unknown key"),
         ("controller.mpc.Q_arm=[-1, 0]", "controller.mpc.Q_arm"),
+        ("controller.estimator.ukf.r_scale=3", "r_scale: applies to measurement: point only"),
     ],
 )
 def test_new_options_are_validated(tmp_path, capsys, override, key):
