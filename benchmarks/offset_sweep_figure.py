@@ -8,29 +8,18 @@ variant over the encoder zero offset (in codes), with the 10 um spec.
 
 from __future__ import annotations
 
-import argparse
 import math
-from pathlib import Path
 
-import pandas as pd
+from sweep_figure import pyplot, read_sweep, save
 
-ROOT = Path(__file__).resolve().parents[1]
 Q12 = 2 * math.pi / 4096
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("sweep_dir", type=Path)
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures" / "offset_sweep_12bit.png")
-    a = ap.parse_args()
-    t = pd.read_parquet(a.sweep_dir / "sweep.parquet")
+    a, t = read_sweep(__doc__, "offset_sweep_12bit.png")
     t["offset_code"] = t["sensors.zero_offset_rad"] / Q12
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True, constrained_layout=True)
     for ax, (spec, title) in zip(axes, (("abs_error_extended", "extended (0.9-1.4 s)"),
                                          ("abs_error_retracted", "retracted (2.3-2.8 s)")), strict=True):  # fmt: skip
@@ -43,10 +32,7 @@ def main() -> int:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("max |e_abs| in the window [um]")
     axes[1].legend(fontsize=8)
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=110)
-    print(f"wrote {a.out}")
-    return 0
+    return save(fig, a.out)
 
 
 if __name__ == "__main__":

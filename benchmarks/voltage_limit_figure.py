@@ -8,20 +8,11 @@ controller samples with an input at the limit) and writes the figure.
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
-
-import pandas as pd
-
-ROOT = Path(__file__).resolve().parents[1]
+from sweep_figure import pyplot, read_sweep, save
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("sweep_dir", type=Path)
-    ap.add_argument("--out", type=Path, default=ROOT / "docs" / "figures" / "voltage_limit.png")
-    a = ap.parse_args()
-    t = pd.read_parquet(a.sweep_dir / "sweep.parquet")
+    a, t = read_sweep(__doc__, "voltage_limit.png")
     t["limit_v"] = t["variant"].str.lstrip("u").astype(float)
     ns = "controller.mpc.Ns"
     err = t.pivot_table(index="limit_v", columns=ns, values="abs_error_mean_m") * 1e7
@@ -33,11 +24,7 @@ def main() -> int:
         cells = [f"{err.loc[lim, c]:.3g} ({100 * bound.loc[lim, c]:.0f} %)" for c in cols]
         print(f"| +-{lim:g} | " + " | ".join(cells) + " |")
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for c in cols:
         ax.plot(err.index, err[c], marker="o", label=f"Ns = {c}")
@@ -50,10 +37,7 @@ def main() -> int:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    a.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(a.out, dpi=110)
-    print(f"wrote {a.out}")
-    return 0
+    return save(fig, a.out)
 
 
 if __name__ == "__main__":
