@@ -186,12 +186,10 @@ def propagate(p, z, xs0, xs1, u, h, n_sub, out):
 
 @njit(cache=True)
 def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws, pz):
-    """:func:`propagate` with its work arrays given (``ws`` 6 x 8, ``pz`` like ``p``), so a batch allocates
-    them once. With friction-level states (each ``F_c``'s deviation from the model's, at ``p[24]``) or a
+    """:func:`propagate` with its work arrays given (``ws`` 6 x 8, ``pz`` a copy of ``p``), so a batch
+    allocates them once. With friction-level states (each ``F_c``'s deviation from the model's, at ``p[24]``) or a
     payload state (``M_L``'s, at ``p[25]``) the point's own values, kept >= 0, replace the model's."""
-    if p[24] >= 0.0 or p[25] >= 0.0:
-        for i in range(p.shape[0]):
-            pz[i] = p[i]
+    if p[24] >= 0.0 or p[25] >= 0.0:  # pz starts as a copy of p; only these entries differ per point
         if p[24] >= 0.0:
             i = int(p[24])
             pz[15] = max(p[15] + z[i], 0.0)
@@ -214,7 +212,7 @@ def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws, pz):
     if pz[21] == 1.0:
         for _ in range(n_sub):
             _rk4_karnopp(pz, x, u, d, h, xt, k1, k2, k3, k4)
-    else:
+    else:  # the sigmoid's RK4 written out: one shared body with a mode test per stage ran 1.8x slower (measured)
         for _ in range(n_sub):
             _deriv(pz, x, u, d, k1)
             for i in range(8):
