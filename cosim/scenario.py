@@ -419,17 +419,7 @@ def _split(item: str, file: str) -> tuple[str, Any]:
         value = yaml.load(raw, Loader=_Loader) if raw.strip() else ""  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError:
         value = raw
-    return key, _number(value)
-
-
-def _number(value: Any) -> Any:
-    """YAML 1.1 reads ``1e-4`` (no dot) as a string; on the command line it means a number."""
-    if isinstance(value, str):
-        try:
-            return float(value) if value.strip().lower() not in ("nan", "inf", "-inf", "+inf") else value
-        except ValueError:
-            return value
-    return value
+    return key, value
 
 
 def load_scenario(
