@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..bench.timing import stats, time_calls
+from .timing import stats, time_calls
 
 __all__ = ["tail_breakdown", "bench_daqp", "bench_miqp"]
 
@@ -30,7 +30,7 @@ def tail_breakdown(times, results) -> dict:
 
 def bench_daqp(data, calls, expected, Ns: int, repeat: int):
     """DAQP's MIQP (:mod:`cosim.bench.daqp`) on recorded calls: its solve times and agreement with fast."""
-    from ..bench.daqp import DaqpMiqp
+    from .daqp import DaqpMiqp
 
     m = DaqpMiqp(data.N, Ns)
     probs = []

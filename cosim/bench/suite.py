@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bench.solvers import bench_daqp, bench_miqp, tail_breakdown
-from ..bench.timing import stats, time_calls
+from .solvers import bench_daqp, bench_miqp, tail_breakdown
+from .timing import stats, time_calls
 
 __all__ = ["stats", "bench_plant_step", "run_bench", "format_bench"]
 
@@ -169,8 +169,8 @@ def run_bench(
     from controller.switching import switching_set
     from controller.ukf import UkfEstimator, UkfOptions
 
-    from ..bench.daqp import daqp_installed
     from ..cli import versions
+    from .daqp import daqp_installed
 
     scen = Path(__file__).resolve().parents[2] / "scenarios"
     out: dict = {

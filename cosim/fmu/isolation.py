@@ -34,9 +34,9 @@ import time
 
 import numpy as np
 
-from ..fmu.plant import CALL_NONE
 from ..master import Recording, new_recording, simulate
 from ..runner import RunContext, instantiate, loop_options
+from .plant import CALL_NONE
 
 __all__ = ["execute_isolated", "CtrlTable"]
 

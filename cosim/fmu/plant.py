@@ -134,7 +134,7 @@ class FmuPlant:
             self.outputs[:] = np.nan
 
     def _unit(self, contract: str, declared: float | None) -> tuple[float, str]:
-        from ..fmu.units import KIND_OF, UnitProblem, si_factor
+        from .units import KIND_OF, UnitProblem, si_factor
 
         if declared is not None:
             return float(declared), f"plant.scale {declared:g}"

@@ -54,8 +54,8 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
     """Run the checks; ``scn`` (a :class:`~cosim.scenario.Scenario`) supplies mapping, step and parameters."""
     from fmpy import platform, platform_tuple, read_model_description
 
-    from ..fmu.plant import INPUT_NAMES, OUTPUT_NAMES, REQUIRED_OUTPUTS
-    from ..fmu.units import KIND_OF, UnitProblem, si_factor
+    from .plant import INPUT_NAMES, OUTPUT_NAMES, REQUIRED_OUTPUTS
+    from .units import KIND_OF, UnitProblem, si_factor
 
     out: list[Check] = []
     path = Path(fmu_path)
@@ -230,8 +230,8 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
 
     A crash or a hang of the FMU's binary is then a FAIL line, not the end of ``cosim check-fmu``.
     """
-    from ..fmu.isolation import call_isolated
-    from ..fmu.plant import FmuPlant
+    from .isolation import call_isolated
+    from .plant import FmuPlant
 
     step = scn.plant.step if scn is not None else 2e-4
     params = dict(scn.plant.parameters) if scn is not None else {}

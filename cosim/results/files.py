@@ -13,9 +13,9 @@ import yaml
 from controller.model import STATE_NAMES
 
 from ..master import Recording
-from ..results.metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
 from ..runner import RunContext
 from ..scenario import scenario_hash
+from .metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
 
 __all__ = ["timeseries_frame", "controller_frame", "summarise", "write_results", "load_run"]
 
@@ -134,7 +134,7 @@ def write_results(
 
     ``figures=False`` (sweeps, studies) leaves ``figures/`` out; ``cosim report DIR`` renders it on demand.
     """
-    from ..results.report import write_figures, write_junit, write_report
+    from .report import write_figures, write_junit, write_report
 
     out_dir.mkdir(parents=True, exist_ok=True)
     ts = timeseries_frame(ctx, rec)

@@ -339,7 +339,7 @@ def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame) -> dict[str, b
 
 def ensure_figures(run_dir: Path) -> bool:
     """Render a run's figures if they are missing (and its reports with them). True if it rendered."""
-    from ..results.files import load_run
+    from .files import load_run
 
     run_dir = Path(run_dir)
     if any((run_dir / "figures").glob("*.png")):
@@ -365,7 +365,7 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None
 
     With ``figures_dir`` the (overlaid) figures are also written there as PNG files.
     """
-    from ..results.files import load_run
+    from .files import load_run
 
     runs = []
     for d in run_dirs:

@@ -57,18 +57,18 @@ class RunExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
         if self._dask is not None:
-            from ..studies.sweep_dask import close_client
+            from .sweep_dask import close_client
 
             close_client(*self._dask)
             self._dask = None
 
     def run(self, jobs: list[Job]) -> Iterator[tuple[Job, dict]]:
-        from ..studies.sweep import run_one
+        from .sweep import run_one
 
         if not jobs:
             return
         if self.scheduler:
-            from ..studies.sweep_dask import execute_dask, open_client
+            from .sweep_dask import execute_dask, open_client
 
             if self._dask is None:
                 self._dask = open_client(self.scheduler)
@@ -89,7 +89,7 @@ class RunExecutor:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        from ..studies.sweep import run_one
+        from .sweep import run_one
 
         if self._pool is None:
             self._pool = self._new_pool(self.workers)

@@ -361,7 +361,7 @@ def run_sweep(
     table.to_csv(out / "sweep.csv", index=False)
     (out / "sweep.md").write_text(_markdown(table))
     if opts.get("pivot"):
-        from ..studies.sweep_report import write_pivot
+        from .sweep_report import write_pivot
 
         write_pivot(table, opts["pivot"], out, str(path))
     statuses = set(table["status"])
@@ -376,7 +376,7 @@ def run_sweep(
 
 def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):
     """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
-    from ..studies.executor import Job, RunExecutor
+    from .executor import Job, RunExecutor
 
     if not todo:
         return

@@ -55,8 +55,8 @@ def execute_dask(client, jobs):
 
     from dask.distributed import as_completed
 
-    from ..studies.executor import _death_message, _failed
-    from ..studies.sweep import run_one
+    from .executor import _death_message, _failed
+    from .sweep import run_one
 
     futures = {}
     for job in jobs:

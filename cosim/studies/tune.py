@@ -108,7 +108,7 @@ def _objective(spec: Any, file: str) -> dict:
 
 def load_tune(path: str | Path) -> TuneSpec:
     """Read and validate a tune file whole, before anything runs."""
-    from ..studies.sweep import expand_spec
+    from .sweep import expand_spec
 
     path = Path(path)
     file = str(path)
@@ -270,8 +270,8 @@ def run_tune(
 
     from optuna.trial import TrialState
 
-    from ..studies.executor import RunExecutor
-    from ..studies.tune_report import write_outputs
+    from .executor import RunExecutor
+    from .tune_report import write_outputs
 
     if trials < 1:
         raise InputError(f"expected at least 1, got {trials}", key="--trials")
@@ -325,8 +325,8 @@ def run_tune(
 
 def _plan(spec: TuneSpec, asked: list, out: Path):
     """The runs of a batch of trials: new jobs, runs already on disk, invalid trials."""
-    from ..studies.executor import Job
-    from ..studies.sweep import _done, expand_spec
+    from .executor import Job
+    from .sweep import _done, expand_spec
 
     jobs: dict[str, Job] = {}
     reused: dict[str, dict] = {}
@@ -357,7 +357,7 @@ def _plan(spec: TuneSpec, asked: list, out: Path):
 
 def _settle(spec, study, waiting: dict, results: dict, in_flight: dict, needs: dict, bar, out: Path) -> int:
     """Tell the study every trial whose runs are all in, rewriting the outputs; returns how many."""
-    from ..studies.tune_report import write_outputs
+    from .tune_report import write_outputs
 
     ready = [n for n, keys in waiting.items() if keys <= results.keys()]
     for n in ready:
