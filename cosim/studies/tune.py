@@ -134,6 +134,9 @@ def load_tune(path: str | Path) -> TuneSpec:
     if not isinstance(space, dict) or not space:
         raise InputError("expected at least one KEY: {distribution} entry", file=file, key="space")
     dims = [_dimension(str(k), v, file) for k, v in space.items()]
+    sweep = {"base": data["base"], "set": data.get("set") or {}, **evaluate}
+    # the evaluation set first, whole: the check below reads its grid and its draws as mappings
+    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.")
     swept = set(evaluate.get("grid") or {}) | set((evaluate.get("montecarlo") or {}).get("vary") or {})
     for d in dims:
         if d.key in swept:
@@ -146,8 +149,6 @@ def load_tune(path: str | Path) -> TuneSpec:
     seed = data.get("seed", 0)
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise InputError(f"expected an integer >= 0, got {seed!r}", file=file, key="seed")
-    sweep = {"base": data["base"], "set": data.get("set") or {}, **evaluate}
-    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.")  # the evaluation set itself is valid
     spec = TuneSpec(path, path.stem, sweep, dims, _objective(data.get("objective"), file), sampler, seed)
     spec.n_runs = len(runs)
     spec.labels = [r.labels for r in runs]

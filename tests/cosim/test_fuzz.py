@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from cosim.cli import main  # noqa: E402
@@ -164,8 +164,19 @@ def test_fuzz_sweep_files(tmp_path_factory, capsys, m):
     _fuzz_command(tmp_path_factory, capsys, "sweep", m[0])
 
 
+def _mutant(doc, path, value):
+    """One mutant written out by hand: an example a fuzz run once found, kept whatever hypothesis draws."""
+    doc = copy.deepcopy(doc)
+    node = doc
+    for part in path[:-1]:
+        node = node[part]
+    node[path[-1]] = value
+    return doc, path, "replace", value
+
+
 @FUZZ
 @given(m=mutation(TUNE))
+@example(m=_mutant(TUNE, ("evaluate", "grid"), -1))  # once a TypeError deep in the tune loader
 def test_fuzz_tune_files(tmp_path_factory, capsys, m):
     _fuzz_command(tmp_path_factory, capsys, "tune", m[0], "--trials", "1")
 
