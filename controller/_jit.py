@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numba
 
-__all__ = ["cache_dir"]
+__all__ = ["cache_dir", "kernels_cached"]
 
 
 def _kernel_sources(here: Path) -> list[Path]:
@@ -44,6 +44,16 @@ def cache_dir(here: Path | None = None) -> Path | None:
         if old != path:
             shutil.rmtree(old, ignore_errors=True)
     return path
+
+
+def kernels_cached(modules: tuple[str, ...] = ("qp", "ukf_fast", "ukf_model")) -> bool:
+    """True when compiled kernels of every module in ``modules`` are in the cache folder (a first run after
+    an install or an edit compiles them, which takes tens of seconds)."""
+    folder = Path(numba.config.CACHE_DIR) if numba.config.CACHE_DIR else None
+    if folder is None or not folder.is_dir():
+        return True  # numba's own cache location: not ours to judge
+    found = {p.name.split(".", 1)[0] for p in folder.rglob("*.nbi")}
+    return all(m in found for m in modules)
 
 
 _dir = cache_dir()

@@ -1,3 +1,68 @@
-"""The co-simulation: master, scenarios, metrics, reports and the ``cosim`` CLI."""
+"""The co-simulation: master, scenarios, metrics, reports, studies, the Python API and the ``cosim`` CLI.
+
+The Python API is re-exported here, loaded on first use (``import cosim.scenario`` stays light):
+
+>>> import cosim
+>>> run = cosim.run("scenarios/lti_switched_12bit.yaml", set={"duration": 0.5})  # doctest: +SKIP
+>>> run.passed  # doctest: +SKIP
+
+Layers. Imports run one way, from the top down; no module imports one above it, lazily or not
+(a test holds this):
+
+1. ``cli``, ``commands``: the command line: arguments in, exit codes out.
+2. ``api``: the Python API; every sub-command is a thin layer over it.
+3. ``studies`` (sweeps, tuning, their executors and reports) and ``bench``.
+4. ``runner`` (a scenario made into a run), ``controllers``, ``precompute``.
+5. ``results``: tables, summary, reports, figures, comparison, the results lock. They read
+   recordings, so they sit above the master.
+6. ``fmu.isolation``: the master's supervised twin (the loop in a forked, watched process). It is
+   handed what it needs (how to instantiate the plant, the loop's options) by the runner.
+7. ``master``: the co-simulation loop.
+8. ``fmu`` (plant, preflight, units, supervise) and ``sensors``.
+9. ``scenario``, ``versions``, ``errors``.
+
+Below ``cosim`` lie ``controller`` (the real-time controller, no FMI in it) and ``fmu_plant``.
+"""
+
+from __future__ import annotations
 
 __version__ = "0.1.0"
+
+_API = (
+    "Run",
+    "Scenario",
+    "SweepResult",
+    "TuneResult",
+    "load_scenario",
+    "run",
+    "load_run",
+    "default_out",
+    "sweep",
+    "tune",
+    "check_fmu",
+    "validate",
+    "schema",
+    "controller_from_scenario",
+    "report",
+    "bench",
+    "build_fmu",
+)
+_ERRORS = ("CosimError", "InputError", "RunAborted")
+
+__all__ = [*_API, *_ERRORS]
+
+
+def __getattr__(name: str):
+    if name in _API:
+        from . import api
+
+        return getattr(api, name)
+    if name in _ERRORS:
+        from . import errors
+
+        return getattr(errors, name)
+    raise AttributeError(f"module 'cosim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *__all__])

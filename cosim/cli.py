@@ -1,4 +1,4 @@
-"""The ``cosim`` command line."""
+"""The ``cosim`` command line: the top layer, over :mod:`cosim.api` (no other module imports it)."""
 
 from __future__ import annotations
 
@@ -7,25 +7,7 @@ import sys
 
 from .errors import EXIT_BAD_INPUT, CosimError
 
-__all__ = ["main"]
-
-
-def versions() -> dict[str, str]:
-    """Versions of this package and of the libraries that shape its numbers."""
-    import importlib.metadata as md
-    import platform
-
-    out = {"python": platform.python_version()}
-    for dist in ("scara-cosim", "fmpy", "numpy", "scipy", "cvxpy", "osqp", "filterpy", "pandas"):
-        try:
-            out[dist] = md.version(dist)
-        except md.PackageNotFoundError:
-            out[dist] = "not installed"
-    return out
-
-
-def _version_line() -> str:
-    return ", ".join(f"{k} {v}" for k, v in versions().items())
+__all__ = ["main", "build_parser"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -33,35 +15,18 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_BAD_INPUT, f"cosim: error: {message}\n")
 
 
-def _cmd_build_fmu(args: argparse.Namespace) -> int:
-    from fmu_plant.build import BuildError, build_fmu
-
-    try:
-        path = build_fmu(out=args.out, fmi=args.fmi, variant=args.variant, force=args.force, quiet=not args.verbose)
-    except (BuildError, ValueError) as exc:
-        print(f"cosim build-fmu: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    print(path)
-    return 0
-
-
 def build_parser() -> argparse.ArgumentParser:
+    from .versions import version_line
+
     p = _Parser(
         prog="cosim",
         description="FMI co-simulation of offset-free MPC for a SCARA robot with one shared amplifier.",
-        epilog=f"versions: {_version_line()}",
+        epilog="exit codes: 0 passed, 1 a spec failed, 2 bad input (nothing run), 3 aborted midway "
+        f"(what was recorded is written)\nversions: {version_line()}",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--version", action="version", version=_version_line())
+    p.add_argument("--version", action="version", version=version_line())
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-
-    b = sub.add_parser("build-fmu", help="build the built-in SCARA plant FMU (cached by source hash)")
-    b.add_argument("--out", metavar="PATH", help="copy the FMU here (default: print the cached path)")
-    b.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
-    b.add_argument("--variant", default="builtin", help="builtin | vendor-demo (other names, degrees)")
-    b.add_argument("--force", action="store_true", help="rebuild even if cached")
-    b.add_argument("--verbose", action="store_true", help="show cmake's output")
-    b.set_defaults(func=_cmd_build_fmu)
 
     from . import commands
 

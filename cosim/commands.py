@@ -1,186 +1,270 @@
-"""Sub-commands beyond build-fmu: run, report (sweep, compare, check-fmu, bench live in their modules)."""
+"""The sub-commands: each parses its arguments, calls :mod:`cosim.api` and prints.
+
+Only here do the API's exceptions and verdicts become exit codes.
+"""
 
 from __future__ import annotations
 
 import argparse
 import sys
-import time
 from pathlib import Path
 
-from .errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from .errors import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_OK, EXIT_SPEC_FAILED
 
-__all__ = ["register", "run_file"]
+__all__ = ["register"]
 
-
-def run_file(
-    path: str | Path,
-    overrides: list[str] | None = None,
-    out: str | Path | None = None,
-    junit: str | Path | None = None,
-    progress: bool = False,
-    overlay: str | Path | None = None,
-) -> tuple[int, dict, Path]:
-    """Validate, run and write one scenario. Returns ``(exit_code, summary, out_dir)``."""
-    from .runner import execute, prepare
-    from .scenario import load_scenario
-
-    wall = time.perf_counter()
-    scn, base = load_scenario(path, overrides, overlay)
-    out_dir = Path(out) if out else Path("results") / scn.name
-    ctx = prepare(scn, base, str(path))
-    rec = execute(ctx, progress=progress)
-    from .results.files import write_results  # pandas and pyarrow: imported while the loop ran (cosim.fmu.isolation)
-
-    summary = write_results(ctx, rec, out_dir, wall, Path(junit) if junit else None)
-    if summary["status"] != "completed":
-        code = EXIT_ABORTED
-    else:
-        code = EXIT_OK if summary["passed"] else EXIT_SPEC_FAILED
-    return code, summary, out_dir
+_CODES = {
+    "run": "0  every spec holds\n  1  the run completed, a spec failed\n  2  bad input (nothing was run)\n"
+    "  3  the run started and was aborted (what it recorded is written, with the reason)",
+    "sweep": "0  every run completed and passed\n  1  a spec failed somewhere\n  2  bad input (nothing was run)\n"
+    "  3  a run aborted or failed to start",
+    "tune": "0  the best trial passes every evaluated spec on every run\n  1  no trial passes\n"
+    "  2  bad input (nothing was run)\n  3  no trial finished",
+    "report": "0  report written\n  2  bad input (no such directory, not a results directory)",
+    "compare": "0  no regression\n  1  a figure regressed beyond tolerance, or a spec that passed now fails\n"
+    "  2  bad input",
+    "check-fmu": "0  no check failed (warnings allowed)\n  2  a check failed, or bad input",
+    "bench": "0  measured\n  2  bad input",
+    "build-fmu": "0  built (or found in the cache)\n  2  bad input, or the build failed",
+    "validate": "0  the file is valid (the resolved form is printed)\n  2  bad input",
+    "schema": "0  printed\n  2  bad input",
+}
 
 
+def _epilog(name: str, examples: list[str]) -> str:
+    ex = "\n".join(f"  {e}" for e in examples)
+    return f"examples:\n{ex}\n\nexit codes:\n  {_CODES[name]}"
+
+
+def _add(sub, name: str, help_: str, description: str, examples: list[str]) -> argparse.ArgumentParser:
+    return sub.add_parser(
+        name,
+        help=help_,
+        description=description,
+        epilog=_epilog(name, examples),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+def _note(command: str):
+    return lambda message: print(f"cosim {command}: {message}", file=sys.stderr)
+
+
+# -- run ---------------------------------------------------------------------
 def _num(v) -> str:
     return "-" if v is None else f"{v:.3e}"
 
 
 def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
+    overrides = (summary.get("source") or {}).get("overrides") or {}
+    label = summary["name"] + (f" (with overrides: {', '.join(overrides)})" if overrides else "")
     print(
-        f"{summary['name']}: {summary['status']}, {'PASSED' if summary['passed'] else 'FAILED'}"
+        f"{label}: {summary['status']}, {'PASSED' if summary['passed'] else 'FAILED'}"
         f"  ({summary['timing']['wall_s']:.1f} s wall for {summary['timing']['sim_s']:.2f} s simulated)",
         file=stream,
     )
     for s in summary["specs"]:
         verdict = "skipped" if s["skipped"] else ("pass" if s["passed"] else "FAIL")
-        value = "-" if s["value"] is None else f"{s['value']:.3e}"
-        print(f"  {s['name']:<24} {value:>10} <= {s['limit']:.1e}  {verdict}", file=stream)
+        print(f"  {s['name']:<24} {_num(s['value']):>10} <= {s['limit']:.1e} m  {verdict}", file=stream)
     m = summary["metrics"]
     print(
         f"  mean |e_abs| {_num(m.get('abs_error_mean_m'))} m, sharing violations {m['sharing_violations']}, "
         f"switches {m['switches']}, fallbacks {m['solver_fallbacks']}",
         file=stream,
     )
+    tm = summary["timing"]
+    steps = int(tm.get("controller_steps") or 0)
+    misses = tm.get("deadline_misses", 0)
+    if steps and misses > 0.001 * steps:
+        print(
+            f"  warning: {misses} of {steps} controller steps ({100 * misses / steps:.2g} %) overran the sample "
+            f"period (p99 {tm['controller_step']['p99_us']:.0f} us): this machine did not run the controller in "
+            "real time; the verdict holds for the simulated loop",
+            file=stream,
+        )
     if summary["error"]:
         print(f"  aborted: {summary['error']}", file=stream)
     print(f"  results: {out_dir}", file=stream)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    code, summary, out_dir = run_file(
-        args.scenario, args.set, args.out, args.junit, progress=not args.quiet, overlay=args.overlay
+    from . import api
+
+    scn = api.load_scenario(args.scenario, set=args.set, overlay=args.overlay)
+    out = Path(args.out) if args.out else api.default_out(scn)
+    run = api.run(
+        scn, out=out, junit=args.junit, progress=not args.quiet, overwrite=args.overwrite, notify=_note("run")
     )
+    if run.status != "completed":
+        code = EXIT_ABORTED
+    else:
+        code = EXIT_OK if run.passed else EXIT_SPEC_FAILED
     if not args.quiet or code == EXIT_ABORTED:
-        _print_verdict(summary, out_dir, sys.stdout if code != EXIT_ABORTED else sys.stderr)
+        _print_verdict(run.summary, out, sys.stdout if code != EXIT_ABORTED else sys.stderr)
     return code
 
 
+# -- studies -------------------------------------------------------------------
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from . import api
+
+    result = api.sweep(
+        args.sweep,
+        out=args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        figures=args.figures,
+        overlay=args.overlay,
+        progress=not args.quiet,
+    )
+    table = result.table
+    completed = int((table["status"] == "completed").sum())
+    passed = int(table["passed"].fillna(False).astype(bool).sum())
+    reused = int(table["reused"].sum())
+    print(
+        f"{len(table)} runs: {completed} completed ({reused} reused from an earlier sweep), {passed} passed; "
+        f"table: {result.path / 'sweep.md'}"
+    )
+    for _, row in table[table["status"] != "completed"].iterrows():
+        print(f"  run {row['run']}: {row['status']}: {row['error']}", file=sys.stderr)
+    if not result.completed:
+        return EXIT_ABORTED
+    return EXIT_OK if result.passed else EXIT_SPEC_FAILED
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    import time
+
+    from . import api
+
+    t0 = time.perf_counter()
+    result = api.tune(
+        args.tune,
+        trials=args.trials,
+        out=args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        storage=args.storage,
+        progress=not args.quiet,
+    )
+    if not result.complete:
+        code, verdict = EXIT_ABORTED, "every trial failed"
+    elif result.passed:
+        code, verdict = EXIT_OK, "best trial passes"
+    else:
+        code, verdict = EXIT_SPEC_FAILED, "no trial passes"
+    best = result.best_overlay
+    print(
+        f"tune {Path(args.tune).stem}: {verdict} ({time.perf_counter() - t0:.1f} s); "
+        f"report {result.path / 'report.md'}" + (f", best {best}" if best else "")
+    )
+    return code
+
+
+# -- results ---------------------------------------------------------------------
 def _cmd_report(args: argparse.Namespace) -> int:
-    from .results.report import compare_runs
+    from . import api
 
-    dirs = [Path(d) for d in args.dirs]
-    for d in dirs:
-        if not d.is_dir():
-            raise InputError("results directory not found", file=str(d))
-    if len(dirs) == 1:
-        from .results.report import ensure_figures
-
-        if ensure_figures(dirs[0]):  # a sweep's or a study's run: its figures were left for now
-            print(f"rendered {dirs[0] / 'figures'}", file=sys.stderr)
     fmt = args.format or ("html" if args.out and str(args.out).endswith(".html") else "md")
-    text = compare_runs(dirs, fmt, Path(args.figures) if args.figures else None)
+    if args.out and Path(args.out).is_dir():
+        from .errors import InputError
+
+        raise InputError("a directory: give the path of the report file to write", file=args.out, key="--out")
+    text = api.report(args.dirs, fmt, args.figures)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text)
         print(args.out)
     else:
         sys.stdout.write(text)
-    return 0
+    return EXIT_OK
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .studies.sweep import run_sweep
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .results.compare import compare_dirs, format_comparison, scenario_differences
 
-    out = Path(args.out) if args.out else Path("results") / "sweeps" / Path(args.sweep).stem
-    code, table, out_dir = run_sweep(
-        args.sweep, out, workers=args.workers, progress=not args.quiet, scheduler=args.scheduler, figures=args.figures
-    )
-    n = len(table)
-    completed = int((table["status"] == "completed").sum())
-    passed = int(table["passed"].fillna(False).astype(bool).sum())
-    reused = int(table["reused"].sum())
-    print(
-        f"{n} runs: {completed} completed ({reused} reused from an earlier sweep), {passed} passed; "
-        f"table: {out_dir / 'sweep.md'}"
-    )
-    for _, row in table[table["status"] != "completed"].iterrows():
-        print(f"  run {row['run']}: {row['status']}: {row['error']}", file=sys.stderr)
-    return code
+    regressed, rows = compare_dirs(Path(args.new), Path(args.baseline), args.rtol, args.atol)
+    diffs, beyond = scenario_differences(Path(args.new), Path(args.baseline))
+    sys.stdout.write(format_comparison(rows))
+    if diffs:
+        shown = ", ".join(f"{k} ({a!r} -> {b!r})" for k, a, b in diffs[:8])
+        more = f" and {len(diffs) - 8} more" if len(diffs) > 8 else ""
+        print(f"scenario keys that differ (baseline -> new): {shown}{more}")
+    if beyond:
+        print(
+            f"warning: the runs differ beyond their overrides ({', '.join(beyond[:5])}"
+            f"{', ...' if len(beyond) > 5 else ''}): they are not one scenario with other settings"
+        )
+    print("REGRESSION" if regressed else "no regression", f"(rtol {args.rtol:g}, atol {args.atol:g} in SI units)")
+    return EXIT_SPEC_FAILED if regressed else EXIT_OK
 
 
-def _cmd_tune(args: argparse.Namespace) -> int:
-    import time
+def _cmd_check_fmu(args: argparse.Namespace) -> int:
+    from . import api
+    from .fmu.preflight import format_checks
 
-    from .studies.tune import run_tune
-
-    t0 = time.perf_counter()
-    code, out = run_tune(
-        args.tune,
-        trials=args.trials,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        out=args.out,
-        storage=args.storage,
-        progress=not args.quiet,
-    )
-    verdict = {EXIT_OK: "best trial passes", EXIT_SPEC_FAILED: "no trial passes", EXIT_ABORTED: "every trial failed"}
-    best = out / "best.yaml"
-    print(
-        f"tune {Path(args.tune).stem}: {verdict.get(code, code)} ({time.perf_counter() - t0:.1f} s); "
-        f"report {out / 'report.md'}" + (f", best {best}" if best.is_file() else "")
-    )
-    return code
+    checks = api.check_fmu(args.fmu, scenario=args.scenario, smoke=not args.no_smoke)
+    print(format_checks(checks))
+    return EXIT_BAD_INPUT if any(c.status == "FAIL" for c in checks) else EXIT_OK
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     import json
 
-    from .bench.suite import format_bench, run_bench
+    from . import api
+    from .bench.suite import format_bench
 
-    if args.repeat < 1:
-        raise InputError(f"expected a positive number of passes, got {args.repeat}", key="--repeat")
-    if args.miqp_instances < 0:
-        raise InputError(f"expected a number of instances >= 0, got {args.miqp_instances}", key="--miqp-instances")
-    b = run_bench(
-        repeat=args.repeat,
-        miqp_instances=args.miqp_instances,
-        progress=(lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr)),
-    )
+    if args.json:
+        from .results.lock import check_out_dir
+
+        check_out_dir(Path(args.json).parent, key="--json")
+        if Path(args.json).is_dir():
+            from .errors import InputError
+
+            raise InputError("a directory: give the path of the JSON file to write", file=args.json, key="--json")
+    progress = None if args.quiet else _note("bench")
+    b = api.bench(repeat=args.repeat, miqp_instances=args.miqp_instances, progress=progress)
     print(format_bench(b))
     if args.json:
         Path(args.json).write_text(json.dumps(b, indent=2))
-    return 0
+    return EXIT_OK
 
 
-def _cmd_compare(args: argparse.Namespace) -> int:
-    from .results.compare import compare_dirs, format_comparison
+def _cmd_build_fmu(args: argparse.Namespace) -> int:
+    from . import api
 
-    regressed, rows = compare_dirs(Path(args.new), Path(args.baseline), args.rtol, args.atol)
-    sys.stdout.write(format_comparison(rows))
-    print("REGRESSION" if regressed else "no regression", f"(rtol {args.rtol:g}, atol {args.atol:g})")
-    return EXIT_SPEC_FAILED if regressed else EXIT_OK
+    print(api.build_fmu(out=args.out, fmi=args.fmi, variant=args.variant, force=args.force, quiet=not args.verbose))
+    return EXIT_OK
 
 
-def _cmd_check_fmu(args: argparse.Namespace) -> int:
-    from .fmu.preflight import format_checks, preflight
-    from .scenario import load_scenario
+def _cmd_validate(args: argparse.Namespace) -> int:
+    import yaml
 
-    scn = None
-    if args.scenario:
-        scn, _ = load_scenario(args.scenario)
-    if not Path(args.fmu).is_file():
-        raise InputError("FMU file not found", file=args.fmu)
-    checks = preflight(args.fmu, scn, smoke=not args.no_smoke)
-    print(format_checks(checks))
-    return 2 if any(c.status == "FAIL" for c in checks) else 0
+    from . import api
+
+    kind, resolved = api.validate(args.file)
+    if kind == "scenario":
+        print(f"# {args.file}: a valid scenario; resolved, every default filled in:")
+        sys.stdout.write(yaml.safe_dump(resolved, sort_keys=False))
+    elif kind == "sweep":
+        print(f"# {args.file}: a valid sweep of {len(resolved)} runs (cosim sweep); each run's swept values:")
+        for i, r in enumerate(resolved):
+            print(f"{i}: {r['labels']}")
+    else:
+        print(
+            f"# {args.file}: a valid tune file (cosim tune); {resolved['runs']} evaluation runs a trial, "
+            f"searching {', '.join(resolved['space'])}"
+        )
+    return EXIT_OK
+
+
+def _cmd_schema(args: argparse.Namespace) -> int:
+    import json
+
+    from . import api
+
+    print(json.dumps(api.schema(args.kind), indent=2))
+    return EXIT_OK
 
 
 def _parallel_arguments(p: argparse.ArgumentParser) -> None:
@@ -189,15 +273,22 @@ def _parallel_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the co-simulation sub-commands to the ``cosim`` parser."""
-    r = sub.add_parser(
+    """Add every sub-command to the ``cosim`` parser."""
+    r = _add(
+        sub,
         "run",
-        help="run one scenario; exit 0 if every spec holds, 1 if one fails",
-        description="Run a scenario file. Exit 0: every spec holds; 1: a spec failed; "
-        "2: bad input; 3: the run was aborted (after writing what it had).",
+        "run one scenario; exit 0 if every spec holds, 1 if one fails",
+        "Run a scenario file: validate it whole, co-simulate the plant FMU with the controller, evaluate the "
+        "specs and write the results directory (time series, summary, report, figures). Without --out the "
+        "results go to results/<name>/, or to results/<name>+<hash>/ when --set or --overlay change the "
+        "scenario, so a changed run never lands on the file's own results.",
+        [
+            "cosim run scenarios/mpc_ukf_switched_12bit.yaml",
+            "cosim run scenarios/lti_switched_12bit.yaml --set sensors.encoder_bits=16 --out results/lti16",
+        ],
     )
     r.add_argument("scenario", help="scenario YAML file")
-    r.add_argument("--out", metavar="DIR", help="results directory (default results/<name>/)")
+    r.add_argument("--out", metavar="DIR", help="results directory (default results/<name>[+<overrides hash>]/)")
     r.add_argument(
         "--set",
         action="append",
@@ -211,17 +302,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a YAML file of dotted-key overrides (e.g. a tuning's best.yaml), applied before every --set",
     )
     r.add_argument("--junit", metavar="FILE", help="also write a JUnit XML file (one test case per spec)")
+    r.add_argument(
+        "--overwrite", action="store_true", help="replace another run's results in --out (refused otherwise)"
+    )
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary on success")
     r.set_defaults(func=_cmd_run)
 
-    w = sub.add_parser(
+    w = _add(
+        sub,
         "sweep",
-        help="run a sweep file: variants x grid x Monte-Carlo draws, resumable",
-        description="Exit 0: every run completed and passed; 1: a spec failed somewhere; "
-        "2: bad input; 3: a run aborted.",
+        "run a sweep file: variants x grid x Monte-Carlo draws, resumable",
+        "Run a sweep file: every run of variants x grid points x draws, each into its own directory named by "
+        "its resolved scenario's hash, then the sweep table (sweep.md, .csv, .parquet) and any pivot. The whole "
+        "file is checked before the first run; a second call resumes, reusing completed runs.",
+        ["cosim sweep scenarios/table2_sweep.yaml --out results/table2", "cosim report results/table2"],
     )
     w.add_argument("sweep", help="sweep YAML file")
     w.add_argument("--out", metavar="DIR", help="default results/sweeps/<file name>/")
+    w.add_argument("--overlay", metavar="FILE", help="dotted-key overrides of the base scenario (e.g. best.yaml)")
     _parallel_arguments(w)
     w.add_argument(
         "--figures", action="store_true", help="render each run's figures now (default: later, by cosim report DIR)"
@@ -229,11 +327,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
 
-    t = sub.add_parser(
+    t = _add(
+        sub,
         "tune",
-        help="tune controller parameters against the specs over an evaluation set (Optuna), resumable",
-        description="Exit 0: the best trial passes every evaluated spec on every run; 1: no trial passes; "
-        "2: bad input; 3: every trial failed. Re-running the same command resumes the study.",
+        "tune controller parameters against the specs over an evaluation set (Optuna), resumable",
+        "Search the tune file's space with Optuna; each trial runs the evaluation set and scores it. The "
+        "study lives in a database, so re-running the same command resumes it. best.yaml holds the study's "
+        "set: and the best trial's values: cosim run BASE --overlay best.yaml runs what was scored.",
+        ["cosim tune scenarios/tune_ukf_12bit.yaml --trials 24"],
     )
     t.add_argument("tune", help="tune YAML file")
     t.add_argument("--trials", type=int, default=20, help="finished trials the study should have (default 20)")
@@ -243,35 +344,95 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_tune)
 
-    b = sub.add_parser("bench", help="per-step timings: MPC (Ns=3, full set), CVXPY reference, UKF, plant, loop")
+    b = _add(
+        sub,
+        "bench",
+        "per-step timings: MPC (Ns=3, full set), CVXPY reference, UKF, plant, loop",
+        "Time the real-time parts on recorded instances: medians, p99 and max per step, and ratios against "
+        "baselines measured in the same run. Takes a few minutes.",
+        ["cosim bench --json bench.json"],
+    )
     b.add_argument("--json", metavar="FILE", help="also write every figure as one JSON object")
     b.add_argument("--repeat", type=int, default=3, help="passes over the recorded instances (median taken)")
-    b.add_argument(
-        "--miqp-instances",
-        type=int,
-        default=30,
-        metavar="N",
-        help="MIQP timing instances (0: skip)",
-    )
+    b.add_argument("--miqp-instances", type=int, default=30, metavar="N", help="MIQP timing instances (0: skip)")
     b.add_argument("--quiet", action="store_true")
     b.set_defaults(func=_cmd_bench)
 
-    c = sub.add_parser("compare", help="regression gate: exit 1 if NEW is worse than BASELINE beyond tolerance")
+    c = _add(
+        sub,
+        "compare",
+        "regression gate: exit 1 if NEW is worse than BASELINE beyond tolerance",
+        "Compare two runs' spec values and error metrics (lower is better): a figure regresses when "
+        "new > baseline (1 + rtol) + atol, and a spec that passed and now fails always does. Also lists the "
+        "scenario keys in which the runs differ, with a warning when they differ beyond their overrides.",
+        ["cosim compare results/new results/baseline --rtol 0.1"],
+    )
     c.add_argument("new", metavar="NEW_DIR")
     c.add_argument("baseline", metavar="BASELINE_DIR")
     c.add_argument("--rtol", type=float, default=0.05, help="relative tolerance (default 0.05)")
     c.add_argument("--atol", type=float, default=1e-9, help="absolute tolerance, SI units (default 1e-9)")
     c.set_defaults(func=_cmd_compare)
 
-    k = sub.add_parser("check-fmu", help="pre-flight checks of an FMU against the plant contract; exit 0 or 2")
+    k = _add(
+        sub,
+        "check-fmu",
+        "pre-flight checks of an FMU against the plant contract; exit 0 or 2",
+        "Check an FMU archive against the plant contract: interface, binary and exports, variables with "
+        "their types and units, initial state, the scenario's parameters, fmpy's validation, and a short smoke "
+        "run in a process of its own. A check that cannot run says why on a SKIP line.",
+        ["cosim check-fmu vendor.fmu --scenario scenarios/vendor_demo_fmi3.yaml"],
+    )
     k.add_argument("fmu", metavar="FMU")
     k.add_argument("--scenario", metavar="FILE", help="check with this scenario's mapping, step and parameters")
     k.add_argument("--no-smoke", action="store_true", help="skip the short smoke run")
     k.set_defaults(func=_cmd_check_fmu)
 
-    p = sub.add_parser("report", help="report of one results directory, or a comparison of several")
+    p = _add(
+        sub,
+        "report",
+        "report of one results directory (run, sweep or study), or a comparison of several runs",
+        "Print (or write with --out) the report of a run's, a sweep's or a study's directory, rendering a "
+        "sweep run's figures if they are missing; several run directories give a comparison.",
+        ["cosim report results/mpc_ukf_switched_12bit --out report.html", "cosim report results/a results/b"],
+    )
     p.add_argument("dirs", nargs="+", metavar="DIR")
     p.add_argument("--format", choices=("md", "html"), help="default: md, or html when --out ends in .html")
     p.add_argument("--out", metavar="FILE", help="write here instead of stdout")
     p.add_argument("--figures", metavar="DIR", help="also write the (overlaid) figures here as PNG")
     p.set_defaults(func=_cmd_report)
+
+    v = _add(
+        sub,
+        "validate",
+        "check a scenario, sweep or tune file whole and print it resolved",
+        "Check any file as the command that takes it would, without running anything, and print the "
+        "result: a scenario with every default filled in, a sweep's runs, a tune file's evaluation set.",
+        ["cosim validate scenarios/mpc_ukf_switched_12bit.yaml", "cosim validate scenarios/table2_sweep.yaml"],
+    )
+    v.add_argument("file", metavar="FILE")
+    v.set_defaults(func=_cmd_validate)
+
+    s = _add(
+        sub,
+        "schema",
+        "print the JSON Schema of scenario, sweep or tune files",
+        "Print the JSON Schema of a file kind (for editors and for checking files in other tools).",
+        ["cosim schema scenario > scenario.schema.json"],
+    )
+    s.add_argument("kind", nargs="?", default="scenario", choices=("scenario", "sweep", "tune"))
+    s.set_defaults(func=_cmd_schema)
+
+    f = _add(
+        sub,
+        "build-fmu",
+        "build the built-in SCARA plant FMU (cached by source hash)",
+        "Build the built-in plant as an FMI 2.0 or 3.0 Co-Simulation FMU with fmpy's build tooling (a C "
+        "compiler and cmake); the build is cached by the sources' hash.",
+        ["cosim build-fmu --fmi 3 --out SCARA.fmu", "cosim build-fmu --variant vendor-demo --out vendor.fmu"],
+    )
+    f.add_argument("--out", metavar="PATH", help="copy the FMU here (default: print the cached path)")
+    f.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
+    f.add_argument("--variant", default="builtin", help="builtin | vendor-demo (other names, degrees)")
+    f.add_argument("--force", action="store_true", help="rebuild even if cached")
+    f.add_argument("--verbose", action="store_true", help="show cmake's output")
+    f.set_defaults(func=_cmd_build_fmu)

@@ -1,4 +1,4 @@
-"""Exceptions that map to the CLI's exit codes (DESIGN.md)."""
+"""The exceptions of the API, one hierarchy; the command line maps each to its exit code."""
 
 from __future__ import annotations
 
@@ -21,11 +21,13 @@ class InputError(CosimError):
 
     exit_code = EXIT_BAD_INPUT
 
-    def __init__(self, message: str, file: str | None = None, key: str | None = None) -> None:
+    def __init__(self, message: str, file: str | None = None, key: str | None = None, value=None) -> None:
         where = ": ".join(x for x in (file, key) if x)
         super().__init__(f"{where}: {message}" if where else message)
         self.file = file
         self.key = key
+        self.value = value
+        self.message = message
 
 
 class RunAborted(CosimError):

@@ -30,6 +30,8 @@ __all__ = [
     "nominal_params",
     "make_trajectory",
     "resolve_fmu",
+    "run_scenario",
+    "controller_for",
 ]
 
 
@@ -86,6 +88,19 @@ def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path
     return path
 
 
+_PAD_CTRL = 64  # controller samples past the end: prediction horizons read ahead
+
+
+def references(scn: Scenario, params: ScaraParams, file: str = "<scenario>") -> tuple[ReferenceTable, ReferenceTable]:
+    """The reference at the plant rate and at the controller rate, padded past the end of the run."""
+    try:
+        traj = make_trajectory(scn, params, file)
+    except ValueError as exc:  # e.g. waypoint times that collapse in floating point
+        raise InputError(str(exc), file=file, key="trajectory") from None
+    ref_plant = precompute.reference(traj, params, scn.plant.step, scn.n_ticks + 1 + _PAD_CTRL * scn.ratio)
+    return ref_plant, ref_plant.every(scn.ratio)
+
+
 @dataclass
 class RunContext:
     """Everything prepared before the loop (the ``precompute`` phase)."""
@@ -104,24 +119,17 @@ class RunContext:
     start: dict  # start values that put the plant at x*(0)
 
 
-def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunContext:
-    """Build the reference, instantiate the plant at ``x*(0)`` and make the controller."""
+def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None) -> RunContext:
+    """Check the FMU, build the reference, instantiate the plant at ``x*(0)`` and make the controller.
+
+    ``notify(message)``: told of slow one-off steps before they start (compiling kernels).
+    Every check against the FMU comes before the first costly step.
+    """
     from .controllers import make_controller
 
     t0 = time.perf_counter()
     check_memory(scn, file)
     fmu_path = resolve_fmu(scn, base_dir, file)
-    params = nominal_params(scn, file)
-    try:
-        traj = make_trajectory(scn, params, file)
-    except ValueError as exc:  # e.g. waypoint times that collapse in floating point
-        raise InputError(str(exc), file=file, key="trajectory") from None
-    pad_ctrl = 64  # controller samples past the end: prediction horizons read ahead
-    ratio = scn.ratio
-    n_plant = scn.n_ticks + 1 + pad_ctrl * ratio
-    ref_plant = precompute.reference(traj, params, scn.plant.step, n_plant)
-    ref_ctrl = ref_plant.every(ratio)
-    full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
     for contract in list(scn.plant.variables) + list(scn.plant.scale):
         if contract not in INPUT_NAMES + OUTPUT_NAMES:
             key = "plant.variables" if contract in scn.plant.variables else "plant.scale"
@@ -131,6 +139,11 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
                 key=f"{key}.{contract}",
             )
     _preflight(fmu_path, scn, file)
+    params = nominal_params(scn, file)
+    if notify is not None:
+        _announce_compilation(scn, notify)
+    ref_plant, ref_ctrl = references(scn, params, file)
+    full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
     plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
@@ -154,6 +167,22 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> RunConte
         sha,
         start,
     )
+
+
+def _announce_compilation(scn: Scenario, notify) -> None:
+    """Say so before the compiled kernels are built (a first run after an install or an edit of them)."""
+    from controller._jit import kernels_cached
+
+    if not kernels_cached(("reference",)):
+        notify("compiling the reference kernels (first run after an install or an edit only: a few seconds)")
+    c = scn.controller
+    needed: tuple[str, ...] = ()
+    if c.kind == "mpc":
+        needed += ("qp",) if c.mpc.backend == "fast" else ()
+        if c.estimator.kind == "ukf" and c.estimator.ukf.impl == "compiled":
+            needed += ("ukf_fast", "ukf_model")
+    if needed and not kernels_cached(needed):
+        notify("compiling the controller's kernels (first run after an install or an edit only: about 20 s)")
 
 
 def instantiate(ctx: RunContext) -> None:
@@ -221,7 +250,7 @@ def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
             raise InputError(
                 f"pre-flight check '{c.name}' failed: {c.detail} (run cosim check-fmu for all checks)",
                 file=file,
-                key="plant.fmu",
+                key="plant.parameters" if c.name == "plant.parameters" else "plant.fmu",
             )
 
 
@@ -271,6 +300,39 @@ def loop_options(ctx: RunContext) -> dict:
     )
 
 
+def _spare_core() -> bool:
+    """True when a core beyond the loop's is idle (1-minute load average); sweeps' workers are never idle."""
+    import os
+
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:
+        cores = os.cpu_count() or 1
+    try:
+        load = os.getloadavg()[0]
+    except OSError:
+        return False
+    return cores >= 2 and load <= cores - 1.5
+
+
+_preloaded = False
+
+
+def _preload_results() -> None:
+    """Import what writing the results needs (pandas, pyarrow, matplotlib: about 1 s) while the
+    supervised child runs the loop on the other core, instead of after it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
+    import pyarrow.parquet  # noqa: F401
+
+    from .results import files, report  # noqa: F401
+
+    global _preloaded
+    _preloaded = True
+
+
 def execute(ctx: RunContext, progress: bool = False) -> Recording:
     """Instantiate the plant and run the loop; the plant is freed afterwards whatever happens.
 
@@ -280,9 +342,48 @@ def execute(ctx: RunContext, progress: bool = False) -> Recording:
     if ctx.scn.options.isolate:
         from .fmu.isolation import execute_isolated
 
-        return execute_isolated(ctx, progress=progress)
+        # importing what writing the results needs takes about 1 s: on the other core while the loop runs
+        # when one is idle, else before the loop, so that it never lands in the loop's step times
+        spare = not _preloaded and _spare_core()
+        if not spare and not _preloaded:
+            _preload_results()
+        return execute_isolated(
+            ctx, instantiate, loop_options(ctx), progress=progress, while_waiting=_preload_results if spare else None
+        )
     try:
         instantiate(ctx)
         return simulate(ctx.plant, ctx.controller, ctx.encoder, progress=progress, **loop_options(ctx))
     finally:
         ctx.plant.terminate()
+
+
+def run_scenario(scn: Scenario, progress: bool = False, notify=None, wall_start: float | None = None):
+    """Prepare and run a validated scenario; its :class:`~cosim.results.run.Run`, in memory (nothing written).
+
+    A run that fails midway is returned with ``status == "aborted"`` and everything recorded up to
+    the failure; bad input raises :class:`~cosim.errors.InputError` before anything runs.
+    """
+    from .results.run import Run
+
+    wall_start = time.perf_counter() if wall_start is None else wall_start
+    src = scn.source()
+    base = Path(src.get("base_dir") or Path.cwd())
+    ctx = prepare(scn, base, src.get("file") or "<scenario>", notify=notify)
+    rec = execute(ctx, progress=progress)
+    return Run.from_recording(ctx, rec, wall_start)
+
+
+def controller_for(scn: Scenario):
+    """The scenario's controller alone, on its precomputed reference (no plant FMU is touched).
+
+    Its ``reference`` attribute is that reference at the controller's rate (a
+    :class:`controller.reference.ReferenceTable`).
+    """
+    from .controllers import make_controller
+
+    file = scn.source().get("file") or "<scenario>"
+    params = nominal_params(scn, file)
+    ref_plant, ref_ctrl = references(scn, params, file)
+    ctrl = make_controller(scn, ref_ctrl, params, file, ref_fine=ref_plant)
+    ctrl.reference = ref_ctrl  # what a user steps it along: theta_m*, u*, x* at the controller's rate
+    return ctrl

@@ -15,11 +15,24 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from .errors import InputError
 
-__all__ = ["Scenario", "load_scenario", "load_overlay", "parse_scenario", "apply_overrides", "scenario_hash"]
+__all__ = [
+    "Scenario",
+    "load_scenario",
+    "load_overlay",
+    "parse_scenario",
+    "apply_overrides",
+    "scenario_hash",
+    "file_kind",
+    "overrides_tag",
+    "validate_model",
+    "Strict",
+    "register_union_tags",
+    "derive",
+]
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -34,24 +47,53 @@ class KeyedError(ValueError):
         self.key = key
 
 
-class _Strict(BaseModel):
+class Strict(BaseModel):
+    """A block of a file: unknown keys are errors."""
+
     model_config = ConfigDict(extra="forbid", validate_assignment=False)
 
 
-class PlantCfg(_Strict):
-    fmu: str = "builtin"  # builtin, builtin:<variant> (vendor-demo, fault-demo), or a path
-    scale: dict[str, PosFloat] = {}  # contract name -> SI per FMU unit, for units the FMU does not define
-    fmi: Literal[2, 3] = 2
-    step: PosFloat = 2.0e-4
-    parameters: dict[str, float | int | str] = {}
-    variables: dict[str, str] = {}
-    initial: dict[str, str] = {}
+class PlantCfg(Strict):
+    """The plant FMU and how it is driven."""
+
+    fmu: str = Field(
+        "builtin",
+        description=(
+            "the plant FMU: builtin, builtin:VARIANT (vendor-demo, fault-demo, ...) or a "
+            "path relative to the scenario file"
+        ),
+    )
+    scale: dict[str, PosFloat] = Field(
+        {}, description="contract name: SI units per FMU unit, for variables whose unit the FMU does not declare"
+    )
+    fmi: Literal[2, 3] = Field(2, description="FMI version of the built-in FMU")
+    step: PosFloat = Field(2.0e-4, description="communication step of the plant [s] (5 kHz by default)")
+    parameters: dict[str, float | int | str] = Field(
+        {},
+        description=(
+            "FMU parameters to set, by the names of the FMU (the built-in FMU takes the "
+            "model symbols, checked against its parameter table)"
+        ),
+    )
+    variables: dict[str, str] = Field(
+        {},
+        description="contract name (u1, u2, theta1, theta_m1, ...): the FMU's variable name, for FMUs with other names",
+    )
+    initial: dict[str, str] = Field(
+        {}, description="contract state name: an FMU parameter that sets it, for FMUs whose outputs take no start value"
+    )
 
 
-class SensorsCfg(_Strict):
-    encoder_bits: Annotated[int, Field(ge=1, le=32)] | None = 12
-    resolution_rad: PosFloat | None = None
-    zero_offset_rad: Finite = 0.0
+class SensorsCfg(Strict):
+    """The motor encoders: quantisation of the motor angles the controller sees."""
+
+    encoder_bits: Annotated[int, Field(ge=1, le=32)] | None = Field(
+        12, description="motor encoder resolution, counts per motor revolution = 2^bits"
+    )
+    resolution_rad: PosFloat | None = Field(None, description="the encoder quantum directly, instead of encoder_bits")
+    zero_offset_rad: Finite = Field(
+        0.0, description="encoder zero offset z: the reading is q round((theta_m - z) / q) + z"
+    )
 
     @model_validator(mode="after")
     def _one_resolution(self):
@@ -68,30 +110,48 @@ class SensorsCfg(_Strict):
         return self.resolution_rad if self.resolution_rad is not None else 2 * math.pi / 2**self.encoder_bits
 
 
-class ExtendRetractCfg(_Strict):
-    kind: Literal["extend_retract"]
-    alpha_retracted_deg: Annotated[float, Field(ge=0, lt=180)] = 70.0
-    alpha_extended_deg: Annotated[float, Field(ge=0, lt=180)] = 0.0
-    phi_deg: Finite = 180.0
-    move_s: Annotated[float, Field(gt=0, le=1.0e4, allow_inf_nan=False)] = 0.9
-    dwell_s: Annotated[float, Field(ge=0, le=1.0e4, allow_inf_nan=False)] = 0.5
+class ExtendRetractCfg(Strict):
+    """The paper's motion along a straight line: extend over move_s, dwell, retract, dwell."""
+
+    kind: Literal["extend_retract"] = Field(description="the paper's motion: extend, dwell, retract, dwell")
+    alpha_retracted_deg: Annotated[float, Field(ge=0, lt=180)] = Field(
+        70.0, description="half the angle between the links when retracted (70 deg: R = 0.455 m)"
+    )
+    alpha_extended_deg: Annotated[float, Field(ge=0, lt=180)] = Field(
+        0.0, description="the same, extended (0 deg: R = 0.85 m)"
+    )
+    phi_deg: Finite = Field(180.0, description="direction of the straight line the load travels")
+    move_s: Annotated[float, Field(gt=0, le=1.0e4, allow_inf_nan=False)] = Field(
+        0.9, description="duration of each move"
+    )
+    dwell_s: Annotated[float, Field(ge=0, le=1.0e4, allow_inf_nan=False)] = Field(
+        0.5, description="standstill after each move"
+    )
 
 
-class JointPoint(_Strict):
-    t: Annotated[float, Field(ge=0, allow_inf_nan=False)]
-    theta1_deg: Finite
-    theta2_deg: Finite
+class JointPoint(Strict):
+    """A waypoint in joint angles."""
+
+    t: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(description="time of the waypoint")
+    theta1_deg: Finite = Field(description="upper arm angle (absolute)")
+    theta2_deg: Finite = Field(description="forearm angle (absolute)")
 
 
-class PolarPoint(_Strict):
-    t: Annotated[float, Field(ge=0, allow_inf_nan=False)]
-    R: PosFloat
-    phi_deg: Finite
+class PolarPoint(Strict):
+    """A waypoint as the load's polar position."""
+
+    t: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(description="time of the waypoint")
+    R: PosFloat = Field(description="load radius from the shoulder [m]")
+    phi_deg: Finite = Field(description="direction of the load from the shoulder")
 
 
-class WaypointsCfg(_Strict):
-    kind: Literal["waypoints"]
-    points: Annotated[list[JointPoint | PolarPoint], Field(min_length=1)]
+class WaypointsCfg(Strict):
+    """Poses at given times, joined by smooth S9 moves; held before the first and after the last."""
+
+    kind: Literal["waypoints"] = Field(description="poses at given times joined by smooth moves")
+    points: Annotated[list[JointPoint | PolarPoint], Field(min_length=1)] = Field(
+        description="the waypoints, joint {t, theta1_deg, theta2_deg} or polar {t, R, phi_deg}, in increasing t"
+    )
 
     @model_validator(mode="after")
     def _increasing(self):
@@ -101,30 +161,55 @@ class WaypointsCfg(_Strict):
         return self
 
 
-class LtiCfg(_Strict):
-    kp: tuple[PosFloat, PosFloat] = (1.26, 0.81)
-    integrator_hz: PosFloat = 2.5
-    lead_zero_hz: PosFloat = 3.0
-    lead_pole_hz: PosFloat = 75.0
-    notch_hz: PosFloat = 48.5
-    notch_zeta_zero: Annotated[float, Field(ge=0)] = 0.05
-    notch_zeta_pole: PosFloat = 0.3
-    lowpass_hz: PosFloat = 150.0
-    lowpass_zeta: PosFloat = 0.7
-    gain_scale: PosFloat = 1.0
+class LtiCfg(Strict):
+    """The industrial baseline per joint: PI, lead, notch and low-pass on the motor angle error, plus u*."""
+
+    kp: tuple[PosFloat, PosFloat] = Field((1.26, 0.81), description="proportional gain per joint [V per motor rad]")
+    integrator_hz: PosFloat = Field(2.5, description="integrator corner frequency")
+    lead_zero_hz: PosFloat = Field(3.0, description="lead zero")
+    lead_pole_hz: PosFloat = Field(75.0, description="lead pole")
+    notch_hz: PosFloat = Field(48.5, description="notch centre (the transmission mode)")
+    notch_zeta_zero: Annotated[float, Field(ge=0)] = Field(0.05, description="notch depth: damping of its zeros")
+    notch_zeta_pole: PosFloat = Field(0.3, description="notch width: damping of its poles")
+    lowpass_hz: PosFloat = Field(150.0, description="second-order low-pass corner")
+    lowpass_zeta: PosFloat = Field(0.7, description="low-pass damping")
+    gain_scale: PosFloat = Field(1.0, description="factor on both loops' gain (a detuning knob for studies)")
 
 
-class MpcCfg(_Strict):
-    N: Annotated[int, Field(ge=1, le=30)] = 10
-    Ns: Annotated[int, Field(ge=0, le=30)] = 3
-    form: Literal["velocity", "standard"] = "velocity"
-    backend: Literal["fast", "cvxpy", "cvxpy_enum"] = "fast"
-    solver: str | None = None
-    Q: tuple[PosFloat, PosFloat] = (100.0, 80.0)
-    P: tuple[PosFloat, PosFloat] = (100.0, 80.0)
-    R: tuple[PosFloat, PosFloat] = (7.0e-5, 8.0e-5)
-    Q_arm: tuple[NonNegFloat, NonNegFloat] = (0.0, 0.0)  # on n_i (theta_i - theta_i*): lets the MPC damp the arms
-    quiet_after_s: PosFloat | None = None  # standstill: u = u* once the reference has been still this long
+class MpcCfg(Strict):
+    """The offset-free LTV MPC and its single-amplifier MIQP."""
+
+    N: Annotated[int, Field(ge=1, le=30)] = Field(10, description="prediction horizon [controller samples]")
+    Ns: Annotated[int, Field(ge=0, le=30)] = Field(
+        3,
+        description=(
+            "switch horizon: free choice of the served motor for the first Ns samples, then "
+            "alternation (Ns = N: all 2^N sequences, the exact MIQP)"
+        ),
+    )
+    form: Literal["velocity", "standard"] = Field(
+        "velocity",
+        description="velocity: the offset-free velocity form; standard: the plain LTV prediction (not offset-free)",
+    )
+    backend: Literal["fast", "cvxpy", "cvxpy_enum"] = Field(
+        "fast",
+        description=(
+            "fast: the compiled exact solver (real time); cvxpy_enum: one CVXPY QP per "
+            "sequence; cvxpy: one Boolean MIQP through CVXPY"
+        ),
+    )
+    solver: str | None = Field(
+        None, description="the solver of a cvxpy backend (cvxpy_enum: CLARABEL, DAQP, OSQP; cvxpy: SCIP, GUROBI, CPLEX)"
+    )
+    Q: tuple[PosFloat, PosFloat] = Field((100.0, 80.0), description="stage weight on the motor angle errors")
+    P: tuple[PosFloat, PosFloat] = Field((100.0, 80.0), description="terminal weight on the motor angle errors")
+    R: tuple[PosFloat, PosFloat] = Field((7.0e-5, 8.0e-5), description="weight on the input increments")
+    Q_arm: tuple[NonNegFloat, NonNegFloat] = Field(
+        (0.0, 0.0), description="weight on the arm angle errors n_i (theta_i - theta_i*): lets the MPC damp the arms"
+    )
+    quiet_after_s: PosFloat | None = Field(
+        None, description="at standstill: apply u = u* once the reference has been still this long (none: never)"
+    )
 
     @model_validator(mode="after")
     def _ns_le_n(self):
@@ -133,29 +218,54 @@ class MpcCfg(_Strict):
         return self
 
 
-class UkfCfg(_Strict):
-    alpha: PosFloat = 0.5
-    beta: Finite = 2.0
-    kappa: Finite = 0.0
-    impl: Literal["compiled", "filterpy"] = "compiled"
-    disturbance_std: PosFloat = 5.0e-4  # N m per sqrt(s): random walk of the disturbance torques
-    process_std: PosFloat = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
-    r_scale: PosFloat = 1.0  # measurement variance in units of q^2 / 12
-    arm_process_std: PosFloat | None = None  # on the arms (inertia mismatch); default process_std / n
-    update_rate: Literal["controller", "encoder"] = "controller"  # encoder: predict + update per latched sample
-    measurement: Literal["point", "interval"] = "point"  # interval: a code says the angle is inside it
-    friction: Literal["sigmoid", "karnopp"] = "sigmoid"  # karnopp: the plant's stick-slip in the process model
-    estimate_friction: bool = False  # each motor's Coulomb level as two more filter states
-    friction_walk_std: PosFloat = 1.0e-3  # N m per sqrt(s): random walk of the friction levels
-    friction_init_std: PosFloat = 1.0e-2  # N m: prior spread around the model's F_c
-    estimate_payload: bool = False  # the payload mass M_L as one more filter state (the inertias follow)
-    payload_walk_std: PosFloat = 0.05  # kg per sqrt(s): random walk of the payload
-    payload_init_std: PosFloat = 0.1  # kg: prior spread around the model's M_L
+class UkfCfg(Strict):
+    """The unscented Kalman filter: 8 plant states and 2 disturbance torques, optionally friction levels and payload."""
+
+    alpha: PosFloat = Field(0.5, description="sigma-point spread")
+    beta: Finite = Field(2.0, description="prior knowledge of the distribution (2: Gaussian)")
+    kappa: Finite = Field(0.0, description="secondary scaling")
+    impl: Literal["compiled", "filterpy"] = Field(
+        "compiled", description="compiled: the real-time filter; filterpy: the reference implementation"
+    )
+    disturbance_std: PosFloat = Field(5.0e-4, description="random walk of the disturbance torques [N m per sqrt(s)]")
+    process_std: PosFloat = Field(
+        0.3, description="white acceleration noise on the motors [rad/s^2 per sqrt(Hz)] (the arms get it divided by n)"
+    )
+    r_scale: PosFloat = Field(1.0, description="measurement variance in units of q^2 / 12")
+    arm_process_std: PosFloat | None = Field(
+        None, description="acceleration noise on the arms (inertia mismatch); none: process_std / n"
+    )
+    update_rate: Literal["controller", "encoder"] = Field(
+        "controller",
+        description=(
+            "controller: one update per controller sample; encoder: predict and update at every latched encoder sample"
+        ),
+    )
+    measurement: Literal["point", "interval"] = Field(
+        "point", description="point: a code is a noisy angle; interval: a code says the angle lies inside it"
+    )
+    friction: Literal["sigmoid", "karnopp"] = Field(
+        "sigmoid", description="the filter's friction model: sigmoid (smooth) or karnopp (the plant's stick-slip)"
+    )
+    estimate_friction: bool = Field(False, description="estimate each motor's Coulomb level as two more filter states")
+    friction_walk_std: PosFloat = Field(1.0e-3, description="random walk of the friction levels [N m per sqrt(s)]")
+    friction_init_std: PosFloat = Field(
+        1.0e-2, description="prior spread of the friction levels around the model's F_c [N m]"
+    )
+    estimate_payload: bool = Field(
+        False, description="estimate the payload mass M_L as one more filter state (the inertias follow it)"
+    )
+    payload_walk_std: PosFloat = Field(0.05, description="random walk of the payload [kg per sqrt(s)]")
+    payload_init_std: PosFloat = Field(0.1, description="prior spread of the payload around the model's M_L [kg]")
 
 
-class EstimatorCfg(_Strict):
-    kind: Literal["full_state", "ukf"] = "full_state"
-    ukf: UkfCfg | None = None
+class EstimatorCfg(Strict):
+    """Where the MPC's state estimate comes from."""
+
+    kind: Literal["full_state", "ukf"] = Field(
+        "full_state", description="full_state: the true state (a ceiling); ukf: output feedback from the encoders"
+    )
+    ukf: UkfCfg | None = Field(None, description="the UKF's options (kind: ukf)")
 
     @model_validator(mode="after")
     def _blocks(self):
@@ -166,19 +276,34 @@ class EstimatorCfg(_Strict):
         return self
 
 
-class ModelCfg(_Strict):
-    parameters: dict[str, Finite] = {}
+class ModelCfg(Strict):
+    """The controller's nominal model."""
+
+    parameters: dict[str, Finite] = Field(
+        {},
+        description=(
+            "the controller's nominal model: these parameters instead of the nominal ones "
+            "(the plant is not changed: model-plant mismatch)"
+        ),
+    )
 
 
-class ControllerCfg(_Strict):
-    kind: Literal["lti", "mpc"]
-    rate_hz: PosFloat | None = None
-    sharing: bool = False
-    lti: LtiCfg | None = None
-    mpc: MpcCfg | None = None
-    estimator: EstimatorCfg | None = None
-    model: ModelCfg = ModelCfg()
-    command_delay: bool = False  # apply each command one controller sample late (a real target's delay)
+class ControllerCfg(Strict):
+    """The controller: kind, rate, amplifier sharing, and its block."""
+
+    kind: Literal["lti", "mpc"] = Field(description="lti: the industrial baseline; mpc: the offset-free MPC")
+    rate_hz: PosFloat | None = Field(
+        None, description="controller rate; divides the plant rate (default: 5000 for lti, 1000 for mpc)"
+    )
+    sharing: bool = Field(False, description="one amplifier for both motors: at every instant u1 = 0 or u2 = 0")
+    lti: LtiCfg | None = Field(None, description="the LTI's tuning (kind: lti)")
+    mpc: MpcCfg | None = Field(None, description="the MPC's options (kind: mpc)")
+    estimator: EstimatorCfg | None = Field(None, description="where the MPC's state comes from (kind: mpc)")
+    model: ModelCfg = Field(ModelCfg(), description="the controller's nominal model")
+    command_delay: bool = Field(
+        False,
+        description="apply each command one controller sample late, as a real target computing during the sample would",
+    )
 
     @model_validator(mode="after")
     def _blocks(self):
@@ -197,12 +322,16 @@ class ControllerCfg(_Strict):
         return self
 
 
-class SpecCfg(_Strict):
-    name: str
-    signal: Literal["e_line", "e_abs"]
-    abs_max: PosFloat | None = None
-    max: PosFloat | None = None
-    window: tuple[Finite, Finite] | None = None
+class SpecCfg(Strict):
+    """One pass/fail criterion on an error signal."""
+
+    name: str = Field(description="the spec's name in reports and JUnit")
+    signal: Literal["e_line", "e_abs"] = Field(
+        description="e_line: signed distance from the reference line; e_abs: distance from the reference point [m]"
+    )
+    abs_max: PosFloat | None = Field(None, description="limit on |signal| [m]")
+    max: PosFloat | None = Field(None, description="limit on the signal [m]")
+    window: tuple[Finite, Finite] | None = Field(None, description="[start, end] in s; none: the whole run")
 
     @model_validator(mode="after")
     def _one_limit(self):
@@ -217,23 +346,81 @@ class SpecCfg(_Strict):
         return self.abs_max if self.abs_max is not None else self.max
 
 
-class OptionsCfg(_Strict):
-    fatal_sharing_violation: bool = False
-    hold_on_overrun: bool = False  # reacts to wall-clock time: makes the run non-deterministic
-    isolate: bool = True  # the plant FMU in a supervised process: a crash or hang costs only the run
-    watchdog_s: PosFloat = 60.0  # isolated runs: no plant or controller step for this long ends the run
+class OptionsCfg(Strict):
+    """How the run is executed."""
+
+    fatal_sharing_violation: bool = Field(
+        False,
+        description="abort the run at the first instant with u1 != 0 and u2 != 0 while sharing (else they are counted)",
+    )
+    hold_on_overrun: bool = Field(
+        False,
+        description=(
+            "keep the previous command when a controller step overruns its period (reacts to "
+            "wall-clock time: the run is not reproducible)"
+        ),
+    )
+    isolate: bool = Field(
+        True, description="run the plant loop in a supervised process: an FMU crash or hang costs only the run"
+    )
+    watchdog_s: PosFloat = Field(
+        60.0, description="isolated runs: no plant or controller step for this long ends the run"
+    )
 
 
-class Scenario(_Strict):
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.\-]+$", max_length=100)]
-    description: str = ""
-    duration: PosFloat
-    plant: PlantCfg = PlantCfg()
-    sensors: SensorsCfg = SensorsCfg()
-    trajectory: Annotated[ExtendRetractCfg | WaypointsCfg, Field(discriminator="kind")]
-    controller: ControllerCfg
-    specs: list[SpecCfg] = []
-    options: OptionsCfg = OptionsCfg()
+class Scenario(Strict):
+    """A scenario file: one co-simulation run."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.\-]+$", max_length=100)] = Field(
+        description="the run's name (results/<name>/)"
+    )
+    description: str = Field("", description="free text, shown in reports")
+    duration: PosFloat = Field(description="simulated time, a whole number of plant steps")
+    plant: PlantCfg = Field(PlantCfg(), description="the plant FMU")
+    sensors: SensorsCfg = Field(SensorsCfg(), description="the motor encoders")
+    trajectory: Annotated[ExtendRetractCfg | WaypointsCfg, Field(discriminator="kind")] = Field(
+        description="the reference motion"
+    )
+    controller: ControllerCfg = Field(description="the controller")
+    specs: list[SpecCfg] = Field([], description="the pass/fail criteria")
+    options: OptionsCfg = Field(OptionsCfg(), description="how the run is executed")
+    _source: dict = PrivateAttr(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _waypoints_in_run(self):
+        if self.trajectory.kind == "waypoints":
+            for i, pt in enumerate(self.trajectory.points):
+                if pt.t > self.duration:
+                    raise KeyedError(
+                        f"trajectory.points[{i}].t",
+                        f"t = {pt.t:g} s lies after duration = {self.duration:g} s: the run would end before it "
+                        "(lengthen duration or drop the waypoint)",
+                    )
+        return self
+
+    @model_validator(mode="after")
+    def _model_parameters(self):
+        _check_params(self.controller.model.parameters, "controller.model.parameters")
+        if self.plant.fmu == "builtin" or self.plant.fmu.startswith("builtin:"):
+            _check_params(self.plant.parameters, "plant.parameters")
+        return self
+
+    @model_validator(mode="after")
+    def _waypoints_reachable(self):
+        """Polar waypoints within the arm's reach (of the controller's model, which plans the move)."""
+        if self.trajectory.kind != "waypoints":
+            return self
+        from controller.model import ScaraParams
+        from controller.reference import polar_to_joint
+
+        params = ScaraParams().replace(**self.controller.model.parameters)
+        for i, pt in enumerate(self.trajectory.points):
+            if hasattr(pt, "R"):
+                try:
+                    polar_to_joint(pt.R, math.radians(pt.phi_deg), params)
+                except ValueError as exc:
+                    raise KeyedError(f"trajectory.points[{i}].R", str(exc)) from None
+        return self
 
     @model_validator(mode="after")
     def _timing(self):
@@ -266,6 +453,65 @@ class Scenario(_Strict):
         """Every key with its default filled in, as plain data."""
         return self.model_dump(mode="json")
 
+    def source(self) -> dict[str, Any]:
+        """Where the scenario came from: ``file``, ``base_dir``, ``overlay``, ``set`` and the flat ``overrides``."""
+        return dict(self._source)
+
+
+def _check_params(params: dict, key: str) -> None:
+    """Names and values against the model's parameter table (units, bounds): the built-in plant's, or the
+    controller's model."""
+    from controller.model import ParameterError, ScaraParams
+
+    names = ScaraParams.names()
+    for name, value in params.items():
+        if name not in names or (key == "plant.parameters" and name == "v_s"):
+            known = [n for n in names if not (key == "plant.parameters" and n == "v_s")]
+            raise KeyedError(f"{key}.{name}", f"unknown parameter{_did_you_mean(name, known)}")
+        if isinstance(value, str) or isinstance(value, bool):
+            raise KeyedError(f"{key}.{name}", f"expected a number [{ScaraParams.unit(name)}], got {value!r}")
+    try:
+        ScaraParams().replace(**params)
+    except ParameterError as exc:
+        msg = str(exc)
+        bad = next((n for n in params if msg.startswith(f"parameter {n}:")), None)
+        if bad is None:
+            raise KeyedError(key, msg) from None
+        raise KeyedError(f"{key}.{bad}", msg.split(": ", 1)[1] + f" [{ScaraParams.unit(bad)}]") from None
+
+
+def _did_you_mean(word: str, choices) -> str:
+    import difflib
+
+    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=3, cutoff=0.6)
+    if close:
+        return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
+    return ""
+
+
+def file_kind(data: Any) -> str | None:
+    """``scenario``, ``sweep`` or ``tune``, judged by a file's top-level keys (None: none of these)."""
+    if not isinstance(data, dict):
+        return None
+    keys = set(data)
+    if keys & {"space", "evaluate", "objective", "sampler"}:
+        return "tune"
+    if keys & {"grid", "variants", "montecarlo", "pivot", "where"} and not keys & {"controller", "trajectory"}:
+        return "sweep"
+    if keys & {"controller", "trajectory", "duration", "name", "plant", "specs"}:
+        return "scenario"
+    return None
+
+
+COMMAND_OF = {"scenario": "cosim run", "sweep": "cosim sweep", "tune": "cosim tune"}
+
+
+def check_kind(data: Any, expected: str, file: str) -> None:
+    """Refuse a file of another kind, naming the command that takes it."""
+    kind = file_kind(data)
+    if kind is not None and kind != expected:
+        raise InputError(f"this is a {kind} file, not a {expected} file: use {COMMAND_OF[kind]}", file=file)
+
 
 # -- loading and errors ---------------------------------------------------
 def _key(loc: tuple) -> str:
@@ -282,11 +528,57 @@ def _key(loc: tuple) -> str:
     return out
 
 
-_UNION_TAGS = ("JointPoint", "PolarPoint")
+# pydantic names a union's alternative in an error's location; such a name is no key of the file.
+# Files of other kinds add theirs (cosim.studies.schema).
+_UNION_TAGS: tuple[str, ...] = ("JointPoint", "PolarPoint")
 
 
-def _format(exc: ValidationError) -> tuple[str, str]:
+def register_union_tags(*names: str) -> None:
+    """Alternatives of unions in another file kind's models, left out of error keys."""
+    global _UNION_TAGS
+    _UNION_TAGS = tuple(dict.fromkeys(_UNION_TAGS + names))
+
+
+def _fields_at(model: Any, loc: tuple) -> list[str]:
+    """The keys the schema allows at ``loc`` (a pydantic error location) below ``model``."""
+    import typing
+
+    for part in loc:
+        if isinstance(part, int) or part in _UNION_TAGS or part in ("extend_retract", "waypoints"):
+            continue
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            continue  # a key of a mapping of blocks (a searched key, a variant's name)
+        ann = field.annotation
+        stack, subs = [ann], []
+        while stack:  # through Optional, Annotated, list[...] and unions
+            a = stack.pop()
+            if isinstance(a, type) and issubclass(a, BaseModel):
+                subs.append(a)
+            else:
+                stack.extend(typing.get_args(a))
+        if not subs:
+            return []
+        model = subs[0]  # unions of blocks: the first alternative's keys
+    return list(getattr(model, "model_fields", {}))
+
+
+def _point_input(errors: list) -> list:
+    for e in errors:
+        if e["type"] == "extra_forbidden":
+            continue
+        if isinstance(e.get("input"), dict):
+            return list(e["input"])
+    keys = []
+    for e in errors:
+        if e["type"] == "extra_forbidden" and e["loc"][-1] not in keys:
+            keys.append(e["loc"][-1])
+    return keys
+
+
+def _format(exc: ValidationError, root: Any = None) -> tuple[str, str]:
     errors = exc.errors()
+    root = root or Scenario
 
     # A union reports one error list per alternative: keep the alternative
     # that came closest (fewest errors), then the deepest error in it.
@@ -300,7 +592,20 @@ def _format(exc: ValidationError) -> tuple[str, str]:
     counts: dict = {}
     for e in errors:
         counts[member(e)] = counts.get(member(e), 0) + 1
-    err = min(errors, key=lambda e: (counts[member(e)] if member(e) else 0, -len(e["loc"])))
+
+    def mismatch(e) -> bool:  # an alternative of another shape altogether (a word where a block was given)
+        shaped = isinstance(e.get("input"), (dict, list))
+        return member(e) is not None and shaped and not e["type"].startswith("missing")
+
+    def rank(e):
+        # a misspelt key is both missing and unknown: name the unknown one, with the suggestion
+        misspelt = 0 if e["type"] == "extra_forbidden" else 1
+        other_shape = mismatch(e) and e["type"] != "extra_forbidden"
+        return (other_shape, counts[member(e)] if member(e) else 0, -len(e["loc"]), misspelt)
+
+    err = min(errors, key=rank)
+    if member(err) is not None:  # a waypoint with keys of neither form: say so, not "missing theta1_deg"
+        err = next((e for e in errors if member(e) == member(err) and e["type"] == "extra_forbidden"), err)
     loc = tuple(err["loc"])
     cause = (err.get("ctx") or {}).get("error")
     if isinstance(cause, KeyedError):
@@ -309,7 +614,16 @@ def _format(exc: ValidationError) -> tuple[str, str]:
     msg = err["msg"].removeprefix("Value error, ")
     value = err.get("input")
     if err["type"] == "extra_forbidden":
-        return key, "unknown key (misspelt, or not allowed here)"
+        if any(part in ("JointPoint", "PolarPoint") for part in loc):  # a waypoint of neither form
+            return key, (
+                f"unknown key: a waypoint is {{t, theta1_deg, theta2_deg}} (joint angles) or {{t, R, phi_deg}} "
+                f"(polar), got {{{', '.join(map(str, _point_input(errors)))}}}"
+            )
+        allowed = _fields_at(root, loc[:-1])
+        hint = _did_you_mean(loc[-1], allowed)
+        if not hint:
+            hint = f" (expected one of {', '.join(allowed)})" if 0 < len(allowed) <= 10 else " (not allowed here)"
+        return key, "unknown key" + hint
     if err["type"] == "missing":
         return key, "required key is missing"
     if isinstance(value, dict):
@@ -319,13 +633,21 @@ def _format(exc: ValidationError) -> tuple[str, str]:
 
 def parse_scenario(data: Any, file: str = "<scenario>") -> Scenario:
     """Validate plain data into a :class:`Scenario`; raise :class:`InputError` on the first problem."""
+    return validate_model(Scenario, data, file, "scenario")
+
+
+def validate_model(model: type[BaseModel], data: Any, file: str, kind: str, key_prefix: str = "") -> Any:
+    """``data`` validated as ``model`` (a file of ``kind``); the first problem as one :class:`InputError`."""
     if not isinstance(data, dict):
         raise InputError(f"expected a mapping of keys at top level, got {type(data).__name__}", file=file)
+    check_kind(data, kind, file)
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        key, msg = _format(exc)
-        raise InputError(msg, file=file, key=key or None) from None
+        key, msg = _format(exc, model)
+        err = next(iter(exc.errors()), {})
+        value = err.get("input") if not isinstance(err.get("input"), dict) else None
+        raise InputError(msg, file=file, key=(key_prefix + key) if key else None, value=value) from None
 
 
 class _Loader(yaml.SafeLoader):
@@ -423,25 +745,56 @@ def _split(item: str, file: str) -> tuple[str, Any]:
 
 
 def load_scenario(
-    path: str | Path, overrides: list[str] | None = None, overlay: str | Path | None = None
+    path: str | Path,
+    overrides: list[str] | dict[str, Any] | None = None,
+    overlay: str | Path | dict[str, Any] | None = None,
 ) -> tuple[Scenario, Path]:
     """Read, override and validate a scenario file. Returns the scenario and its folder.
 
-    ``overlay``: a YAML file of dotted-key overrides (such as a tuning's ``best.yaml``), applied
-    before ``overrides``.
+    ``overlay``: a YAML file (such as a tuning's ``best.yaml``) or a mapping of dotted-key
+    overrides, applied before ``overrides`` (``["key=value", ...]`` or ``{key: value}``).
+    The scenario remembers both (:meth:`Scenario.source`).
     """
     path = Path(path)
     data = read_yaml(path)
-    layers = []
-    if overlay is not None:
-        layers.append((load_overlay(overlay), str(overlay)))
-    if overrides:
-        layers.append((overrides, "--set"))
-    for layer, source in layers:
+    if isinstance(data, dict):
+        check_kind(data, "scenario", str(path))
+    base = path.resolve().parent
+    src = {
+        "file": str(path),
+        "base_dir": str(base),
+        "overlay": str(overlay) if isinstance(overlay, (str, Path)) else None,
+        "set": list(overrides) if isinstance(overrides, list) else [],
+    }
+    return derive(data, src, overlay, overrides), base
+
+
+def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
+    """A scenario from plain ``data`` with ``overlay`` and then ``overrides`` applied; ``src`` says where
+    ``data`` came from (``file``, ``base_dir``, and ``overrides`` it already had)."""
+    file = src.get("file") or "<scenario>"
+    flat: dict[str, Any] = dict(src.get("overrides") or {})
+    for layer, where in ((overlay, "overlay"), (overrides, "--set")):
+        if layer is None:
+            continue
+        if isinstance(layer, (str, Path)):
+            where, layer = str(layer), load_overlay(layer)
         if not isinstance(data, dict):
-            raise InputError("expected a mapping of keys at top level", file=str(path))
-        data = apply_overrides(data, layer, file=source)
-    return parse_scenario(data, file=str(path)), path.resolve().parent
+            raise InputError("expected a mapping of keys at top level", file=file)
+        items = list(layer.items()) if isinstance(layer, dict) else [_split(o, where) for o in layer]
+        data = apply_overrides(data, layer, file=where)
+        for k, v in items:
+            flat.pop(k, None)  # a later layer's value of a key is the one in force, and comes last
+            flat[k] = v
+    scn = parse_scenario(data, file=file)
+    scn._source = {**src, "overrides": json.loads(json.dumps(flat, default=str))}
+    return scn
+
+
+def overrides_tag(overrides: dict[str, Any]) -> str:
+    """A short, stable name for a set of overrides: 8 hex digits of their canonical JSON."""
+    text = json.dumps(overrides, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:8]
 
 
 def load_overlay(path: str | Path) -> dict[str, Any]:

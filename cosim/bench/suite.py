@@ -110,7 +110,17 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
     """
     import tempfile
 
-    from ..commands import run_file
+    from ..results.run import Run
+    from ..runner import run_scenario
+    from ..scenario import load_scenario
+
+    def run_file(scenario, overrides, out):
+        """One run written to ``out``, timed as ``cosim run`` times it (figures included)."""
+        wall = time.perf_counter()
+        scn, _ = load_scenario(scenario, overrides)
+        run: Run = run_scenario(scn, wall_start=wall)
+        run.save(out)
+        return None, run.summary, out
 
     cases = {
         "per_step": (scen / "lti_switched_12bit.yaml", "loop_s"),
@@ -169,7 +179,7 @@ def run_bench(
     from controller.switching import switching_set
     from controller.ukf import UkfEstimator, UkfOptions
 
-    from ..cli import versions
+    from ..versions import versions
     from .daqp import daqp_installed
 
     scen = Path(__file__).resolve().parents[2] / "scenarios"
@@ -291,10 +301,14 @@ def run_bench(
     progress("closed loop: mpc_ukf_switched_12bit, 3 s ...")
     import tempfile
 
-    from ..commands import run_file
+    from ..runner import run_scenario
+    from ..scenario import load_scenario
 
     with tempfile.TemporaryDirectory() as tmp:
-        _, summary, _ = run_file(scen / "mpc_ukf_switched_12bit.yaml", out=tmp)
+        wall = time.perf_counter()
+        run = run_scenario(load_scenario(scen / "mpc_ukf_switched_12bit.yaml")[0], wall_start=wall)
+        run.save(Path(tmp) / "run")
+        summary = run.summary
     out["closed_loop"] = {
         "scenario": "mpc_ukf_switched_12bit",
         "wall_s": summary["timing"]["wall_s"],

@@ -24,10 +24,8 @@ from __future__ import annotations
 
 import mmap
 import os
-import pickle
 import select
 import signal
-import struct
 import sys
 import tempfile
 import time
@@ -35,8 +33,8 @@ import time
 import numpy as np
 
 from ..master import Recording, new_recording, simulate
-from ..runner import RunContext, instantiate, loop_options
 from .plant import CALL_NONE
+from .supervise import emit_to, messages, quiet_faults, signame
 
 __all__ = ["execute_isolated", "CtrlTable"]
 
@@ -156,32 +154,6 @@ class _Shared:
             pass
 
 
-def _emit_to(fd: int):
-    def emit(msg) -> None:
-        data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
-        os.write(fd, struct.pack("<I", len(data)) + data)
-
-    return emit
-
-
-def _messages(fd: int) -> list:
-    os.lseek(fd, 0, os.SEEK_SET)
-    raw = b""
-    while chunk := os.read(fd, 1 << 20):
-        raw += chunk
-    out, i = [], 0
-    while i + 4 <= len(raw):
-        (n,) = struct.unpack_from("<I", raw, i)
-        if i + 4 + n > len(raw):
-            break  # the child died while writing this one
-        try:
-            out.append(pickle.loads(raw[i + 4 : i + 4 + n]))
-        except Exception:
-            break
-        i += 4 + n
-    return out
-
-
 class _LogTee(list):
     """The plant's log lines, each also sent to the parent as it arrives (rare events)."""
 
@@ -194,7 +166,7 @@ class _LogTee(list):
         self.emit(("log", line))
 
 
-def _child(ctx: RunContext, sh: _Shared, emit) -> None:
+def _child(ctx, sh: _Shared, emit, instantiate, options: dict) -> None:
     a = sh.arrays
     C = a["counters"]
     plant = ctx.plant
@@ -211,15 +183,28 @@ def _child(ctx: RunContext, sh: _Shared, emit) -> None:
             emit(("input_error" if isinstance(exc, InputError) else "error", str(exc)))
             return
         C[_STARTED] = 1
-        out = simulate(plant, ctx.controller, ctx.encoder, counters=C[_ROWS : _CTRL + 1], rec=rec, **loop_options(ctx))
+        out = simulate(plant, ctx.controller, ctx.encoder, counters=C[_ROWS : _CTRL + 1], rec=rec, **options)
         emit(("done", out.error, out.loop_s, out.sharing_violations, out.overrun_holds))
     finally:
         plant.terminate()
         C[_CALL] = CALL_NONE
 
 
-def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
-    """Run the plant loop in a forked, supervised child; return what it recorded, crash or not."""
+def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, while_waiting=None) -> Recording:
+    """Run the plant loop in a forked, supervised child; return what it recorded, crash or not.
+
+    Parameters
+    ----------
+    ctx : cosim.runner.RunContext
+        The prepared run (scenario, plant, controller, encoder).
+    instantiate : callable
+        ``instantiate(ctx)``: instantiates and initialises the plant, in the child.
+    options : dict
+        The keyword arguments of :func:`cosim.master.simulate`.
+    while_waiting : callable, optional
+        Called in the parent once the child runs (to import what writing the results needs
+        on the other core meanwhile); a failure in it is ignored.
+    """
     scn = ctx.scn
     sh = _Shared(scn.n_ticks, scn.ratio)
     log = tempfile.TemporaryFile(prefix="cosim-run-")
@@ -231,11 +216,11 @@ def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
         code = 0
         try:
             os.close(alive_r)
-            _quiet_faults()
-            _child(ctx, sh, _emit_to(log.fileno()))
+            quiet_faults()
+            _child(ctx, sh, emit_to(log.fileno()), instantiate, options)
         except BaseException as exc:  # noqa: B036 - nothing may escape into the parent's code
             try:
-                _emit_to(log.fileno())(("error", f"{type(exc).__name__}: {exc}"))
+                emit_to(log.fileno())(("error", f"{type(exc).__name__}: {exc}"))
             except BaseException:  # noqa: B036
                 pass
             code = 70
@@ -243,29 +228,18 @@ def execute_isolated(ctx: RunContext, progress: bool = False) -> Recording:
             os._exit(code)
     os.close(alive_w)
     try:
-        _preload_while_waiting()
+        if while_waiting is not None:
+            try:
+                while_waiting()
+            except Exception:  # noqa: S110 - best effort: a failure here shows when the results are written
+                pass
         status, killed = _supervise(pid, alive_r, sh, scn, progress)
-        return _collect(ctx, sh, _messages(log.fileno()), status, killed)
+        return _collect(ctx, sh, messages(log.fileno()), status, killed)
     finally:
         os.close(alive_r)
         log.close()
         ctx.plant.terminate()  # the parent's copy: only removes the extracted FMU
         sh.close()
-
-
-def _preload_while_waiting() -> None:
-    """Import what writing the results needs (pandas, pyarrow, matplotlib: about 1 s) while the child
-    runs the loop on the other core, instead of after it. Best effort: a failure here shows later."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
-        import pyarrow.parquet  # noqa: F401
-
-        from ..results import files, report  # noqa: F401
-    except Exception:  # noqa: S110
-        pass
 
 
 def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tuple[int, str | None]:
@@ -307,7 +281,7 @@ def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tupl
     return status, killed
 
 
-def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str | None) -> Recording:
+def _collect(ctx, sh: _Shared, msgs: list, status: int, killed: str | None) -> Recording:
     from ..errors import InputError
 
     scn = ctx.scn
@@ -350,7 +324,7 @@ def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str 
     elif killed:
         rec.error = f"{killed}; {where} did not return (t = {t_now:.6g} s)"
     elif os.WIFSIGNALED(status):
-        rec.error = f"FMU crashed ({_signame(os.WTERMSIG(status))}) at t = {t_now:.6g} s in {where}"
+        rec.error = f"FMU crashed ({signame(os.WTERMSIG(status))}) at t = {t_now:.6g} s in {where}"
     else:
         code = os.WEXITSTATUS(status) if os.WIFEXITED(status) else status
         rec.error = f"the plant process exited (status {code}) at t = {t_now:.6g} s in {where}: the FMU called exit()"
@@ -360,78 +334,9 @@ def _collect(ctx: RunContext, sh: _Shared, msgs: list, status: int, killed: str 
     return rec
 
 
-def _quiet_faults() -> None:
-    """In the child: the supervisor reports a crash; a Python fault dump (pytest turns one on) is noise."""
-    import faulthandler
-
-    faulthandler.disable()
-    signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends the child; the parent writes what was recorded
-
-
-def _signame(sig: int) -> str:
-    try:
-        return signal.Signals(sig).name
-    except ValueError:
-        return f"signal {sig}"
-
-
 def _how(status: int, killed: str | None) -> str:
     if killed:
         return killed
-    return _signame(os.WTERMSIG(status))
+    return signame(os.WTERMSIG(status))
 
 
-def call_isolated(fn, timeout_s: float = 60.0):
-    """``fn(trace)`` in a forked child; ``trace`` is a shared one-element array of the last call code.
-
-    Returns ``("ok", value)``, ``("error", message)`` for a Python exception,
-    ``("crashed", signal name, code)``, ``("exited", status, code)`` or ``("hung", None, code)``.
-    """
-    mm = mmap.mmap(-1, 8)
-    trace = np.frombuffer(mm, dtype=np.int64, count=1)
-    trace[0] = CALL_NONE
-    out = tempfile.TemporaryFile(prefix="cosim-call-")
-    sys.stdout.flush()
-    sys.stderr.flush()
-    pid = os.fork()
-    if pid == 0:
-        code = 0
-        try:
-            _quiet_faults()
-            emit = _emit_to(out.fileno())
-            try:
-                emit(("ok", fn(trace)))
-            except Exception as exc:
-                emit(
-                    (
-                        "error",
-                        f"{type(exc).__name__}: {exc}" if not str(exc).startswith(type(exc).__name__) else str(exc),
-                    )
-                )
-        except BaseException:  # noqa: B036
-            code = 70
-        finally:
-            os._exit(code)
-    deadline = time.monotonic() + timeout_s
-    status = None
-    while time.monotonic() < deadline:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        time.sleep(0.01)
-    else:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
-        status = None
-    code = int(trace[0])
-    msgs = _messages(out.fileno())
-    out.close()
-    del trace
-    mm.close()
-    if status is None:
-        return ("hung", None, code)
-    if msgs:
-        return msgs[-1]
-    if os.WIFSIGNALED(status):
-        return ("crashed", _signame(os.WTERMSIG(status)), code)
-    return ("exited", os.WEXITSTATUS(status) if os.WIFEXITED(status) else status, code)

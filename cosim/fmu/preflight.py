@@ -14,7 +14,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Check", "preflight", "format_checks", "required_functions"]
+__all__ = ["Check", "preflight", "format_checks", "required_functions", "check_fmu_path"]
 
 _ME_ONLY_FMI2 = {
     "fmi2EnterEventMode",
@@ -33,8 +33,21 @@ _ME_ONLY_FMI2 = {
 @dataclass
 class Check:
     name: str
-    status: str  # PASS | WARN | FAIL
+    status: str  # PASS | WARN | FAIL | SKIP
     detail: str
+
+
+def check_fmu_path(path) -> Path:
+    """``path`` must be an FMU archive: a missing path or a directory is bad input (exit 2)."""
+    from ..errors import InputError
+
+    path = Path(path)
+    if path.is_dir():
+        hint = " (it holds an extracted FMU)" if (path / "modelDescription.xml").is_file() else ""
+        raise InputError(f"a directory{hint}: pass the .fmu archive", file=str(path))
+    if not path.exists():
+        raise InputError("FMU file not found", file=str(path))
+    return path
 
 
 def required_functions(version: str) -> list[str]:
@@ -159,7 +172,9 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         want = "input" if contract in INPUT_NAMES else "output"
         problems = []
         status = "PASS"
-        if v.type not in ("Real", "Float64", "Float32"):
+        if v.type == "Float32":  # fmpy exchanges Float64 only: every value would be read as garbage
+            status, problems = "FAIL", problems + ["type Float32: cosim exchanges Float64 (FMI 3) or Real (FMI 2)"]
+        elif v.type not in ("Real", "Float64"):
             status, problems = "FAIL", problems + [f"type {v.type}, expected Real/Float64"]
         if v.causality != want:
             if want == "output" and v.causality == "local":
@@ -194,6 +209,9 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
                     f"and plant.initial names no parameter for it",
                 )
 
+    if scn is not None and scn.plant.parameters:
+        out.append(_parameters_check(scn.plant.parameters, by_name))
+
     if validate:
         from fmpy.validation import validate_fmu
 
@@ -208,9 +226,37 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         else:
             add("fmpy validation", "PASS", "no problems")
 
-    if smoke and not any(c.status == "FAIL" for c in out):
-        out.append(_smoke(path, mapping, full_state, scn))
+    if smoke:
+        failed = [c.name for c in out if c.status == "FAIL"]
+        if failed:
+            out.append(Check("smoke run", "SKIP", f"not run: {', '.join(failed)} failed"))
+        else:
+            out.append(_smoke(path, mapping, full_state, scn))
     return out
+
+
+def _parameters_check(params: dict, by_name: dict) -> Check:
+    """``plant.parameters`` against the model description: each a parameter the FMU has, of a type it takes."""
+    import difflib
+
+    problems = []
+    for name, value in params.items():
+        v = by_name.get(name)
+        if v is None:
+            close = difflib.get_close_matches(name, list(by_name), n=2, cutoff=0.6)
+            hint = f" (did you mean {' or '.join(map(repr, close))}?)" if close else ""
+            problems.append(f"no variable {name!r}{hint}")
+        elif v.causality not in ("parameter", "input"):
+            problems.append(f"{name!r} has causality {v.causality}: it cannot be set")
+        elif getattr(v, "variability", None) == "constant":
+            problems.append(f"{name!r} is a constant")
+        elif v.type in ("Float32",):
+            problems.append(f"{name!r} is Float32: cosim sets Float64 values")
+        elif isinstance(value, str) and v.type not in ("String",):
+            problems.append(f"{name!r} is {v.type}, got the text {value!r}")
+    if problems:
+        return Check("plant.parameters", "FAIL", "; ".join(problems))
+    return Check("plant.parameters", "PASS", f"{len(params)} parameter(s) found in the model description")
 
 
 def _missing_exports(path: Path, lib: str, version: str) -> list[str] | None:
@@ -230,8 +276,8 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
 
     A crash or a hang of the FMU's binary is then a FAIL line, not the end of ``cosim check-fmu``.
     """
-    from .isolation import call_isolated
     from .plant import FmuPlant
+    from .supervise import call_isolated
 
     step = scn.plant.step if scn is not None else 2e-4
     params = dict(scn.plant.parameters) if scn is not None else {}

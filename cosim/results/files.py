@@ -1,26 +1,24 @@
-"""Turn a recording into the results directory of DESIGN.md, and read one back."""
+"""A recording as tables and a summary (the files of a results directory), and a directory read back."""
 
 from __future__ import annotations
 
 import json
-import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from controller.model import STATE_NAMES
 
 from ..master import Recording
-from ..runner import RunContext
 from ..scenario import scenario_hash
+from ..versions import versions
 from .metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
 
-__all__ = ["timeseries_frame", "controller_frame", "summarise", "write_results", "load_run"]
+__all__ = ["timeseries_frame", "controller_frame", "summarise", "load_run"]
 
 
-def timeseries_frame(ctx: RunContext, rec: Recording) -> pd.DataFrame:
+def timeseries_frame(ctx, rec: Recording) -> pd.DataFrame:
     n = rec.rows
     ref = ctx.ref_plant
     cols: dict[str, np.ndarray] = {"t": rec.t}
@@ -62,13 +60,8 @@ def controller_frame(rec: Recording) -> pd.DataFrame:
     return pd.DataFrame(cols)
 
 
-def _versions() -> dict[str, str]:
-    from ..cli import versions
-
-    return versions()
-
-
-def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
+def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
+    """The run's ``summary.json``: verdict, specs, metrics, timing, provenance (``ctx``: a prepared run)."""
     scn = ctx.scn
     completed = rec.error is None and rec.rows == scn.n_ticks + 1
     t_end = float(ts["t"].iloc[-1]) if len(ts) else 0.0
@@ -112,6 +105,7 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
                 "p99_us": us(99),
                 "max_us": float(step.max() * 1e6) if step.size else 0.0,
             },
+            "controller_steps": int(step.size),
             "deadline_misses": int(np.count_nonzero(step > period)),
             "overrun_holds": int(rec.overrun_holds),
         },
@@ -120,37 +114,12 @@ def summarise(ctx: RunContext, rec: Recording, ts: pd.DataFrame, wall_s: float) 
             "fmu": str(ctx.fmu_path),
             "fmu_sha256": ctx.fmu_sha256,
             "fmi_version": md_version,
-            "versions": _versions(),
+            "versions": versions(),
             "scenario_sha256": scenario_hash(resolved),
         },
+        "source": scn.source(),
         "plant_log": ctx.plant.log_lines[-50:],
     }
-
-
-def write_results(
-    ctx: RunContext, rec: Recording, out_dir: Path, wall_start: float, junit: Path | None = None, figures: bool = True
-) -> dict:
-    """Write every result file; returns the summary. Works for aborted runs too.
-
-    ``figures=False`` (sweeps, studies) leaves ``figures/`` out; ``cosim report DIR`` renders it on demand.
-    """
-    from .report import write_figures, write_junit, write_report
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    ts = timeseries_frame(ctx, rec)
-    ts.to_parquet(out_dir / "timeseries.parquet", index=False)
-    controller_frame(rec).to_parquet(out_dir / "controller.parquet", index=False)
-    (out_dir / "scenario.resolved.yaml").write_text(yaml.safe_dump(ctx.scn.resolved(), sort_keys=False))
-    summary = summarise(ctx, rec, ts, 0.0)
-    figs = write_figures(out_dir, summary, ts) if figures else {}
-    # wall_s: from the command's start to here, figures rendered; only the text files after it are left
-    # out, so summary.json and the reports show one and the same figure
-    summary["timing"]["wall_s"] = time.perf_counter() - wall_start
-    write_report(out_dir, summary, ts, figs)
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2))
-    if junit is not None:
-        write_junit(junit, summary)
-    return summary
 
 
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:

@@ -3,14 +3,15 @@
 A sweep submits its runs once; a tuning study submits a batch per round of
 trials, so the pool (or the Dask client) lives as long as the command and the
 workers' imports are paid once. Only the parent process talks to the results
-table or the study; workers only run scenarios (:func:`cosim.studies.sweep.run_one`).
+table or the study; workers only run scenarios (:func:`cosim.studies.worker.run_one`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass
-from pathlib import Path
+
+from .worker import death_message, failed, run_one
 
 __all__ = ["Job", "RunExecutor"]
 
@@ -63,8 +64,6 @@ class RunExecutor:
             self._dask = None
 
     def run(self, jobs: list[Job]) -> Iterator[tuple[Job, dict]]:
-        from .sweep import run_one
-
         if not jobs:
             return
         if self.scheduler:
@@ -89,8 +88,6 @@ class RunExecutor:
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
-        from .sweep import run_one
-
         if self._pool is None:
             self._pool = self._new_pool(self.workers)
         futures = {self._pool.submit(run_one, j.data, j.base_dir, j.run_dir, j.figures): j for j in jobs}
@@ -102,7 +99,7 @@ class RunExecutor:
             except BrokenProcessPool:
                 broken.append(job)  # this run, or one beside it, killed its worker
             except Exception as exc:
-                yield job, _failed(f"worker failed: {type(exc).__name__}: {exc}")
+                yield job, failed(f"worker failed: {type(exc).__name__}: {exc}")
         if broken:
             # A dead worker breaks the whole pool and every run in it; which run killed it is
             # unknown, so each affected run is retried alone in a pool of its own, and only
@@ -114,24 +111,6 @@ class RunExecutor:
                 try:
                     yield job, solo.submit(run_one, job.data, job.base_dir, job.run_dir, job.figures).result()
                 except BrokenProcessPool:
-                    yield job, _failed(_death_message(job))
+                    yield job, failed(death_message(job.run_dir))
                 finally:
                     solo.shutdown(wait=False, cancel_futures=True)
-
-
-def _failed(message: str) -> dict:
-    return {"status": "error", "passed": False, "error": message, "specs": [], "metrics": {}, "timing": {}}
-
-
-def _death_message(job: Job) -> str:
-    """What killed the worker, if the run left a crash record behind; else a plain statement."""
-    import json
-
-    f = Path(job.run_dir) / "summary.json"
-    try:
-        s = json.loads(f.read_text())
-        if s.get("error"):
-            return str(s["error"])
-    except (OSError, ValueError):
-        pass
-    return "the worker process running this run died (a crash outside the supervised plant loop)"

@@ -12,11 +12,9 @@ from __future__ import annotations
 
 import ast
 import itertools
-import json
 import math
 import os
 import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -24,12 +22,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from ..errors import InputError
 from ..scenario import apply_overrides, parse_scenario, read_yaml, scenario_hash
+from .worker import done_summary
 
 __all__ = ["SweepRun", "expand_sweep", "run_sweep"]
 
-_SWEEP_KEYS = {"base", "set", "variants", "grid", "where", "montecarlo", "pivot", "workers"}
 
 
 @dataclass
@@ -153,22 +151,66 @@ def _default_of(key: str):
     return None
 
 
-def expand_sweep(path: str | Path) -> tuple[list[SweepRun], dict]:
-    """Every run of a sweep file, validated. Returns the runs and the sweep's own options."""
+def expand_sweep(path: str | Path, overlay: dict[str, Any] | None = None) -> tuple[list[SweepRun], dict]:
+    """Every run of a sweep file, validated whole (pivot included). Returns the runs and the sweep's options.
+
+    ``overlay``: dotted overrides of the base scenario, applied before the sweep's own ``set``
+    (a tuning's ``best.yaml``, as ``cosim run BASE --overlay`` applies it).
+    """
+    from .schema import parse_sweep_file
+
     path = Path(path)
     spec = read_yaml(path)
-    if not isinstance(spec, dict):
-        raise InputError("expected a mapping with base, grid, variants, montecarlo", file=str(path))
-    unknown = set(spec) - _SWEEP_KEYS
-    if unknown:
-        raise InputError(
-            f"unknown key (expected {', '.join(sorted(_SWEEP_KEYS))})", file=str(path), key=sorted(unknown)[0]
-        )
-    return expand_spec(spec, path), {"pivot": spec.get("pivot"), "workers": spec.get("workers")}
+    model = parse_sweep_file(spec, str(path))
+    runs = expand_spec(spec, path, overlay=overlay)
+    if model.pivot is not None:
+        check_pivot(model.pivot.model_dump(), runs, str(path))
+    return runs, {"pivot": model.pivot.model_dump() if model.pivot else None, "workers": model.workers}
+
+
+# Columns of the sweep table besides the labels and the per-spec ones (cosim.results.files.summarise).
+TABLE_METRICS = (
+    "abs_error_mean_m",
+    "abs_error_max_m",
+    "line_error_max_m",
+    "sharing_violations",
+    "switches",
+    "solver_fallbacks",
+    "u_abs_max_v",
+    "u_at_bound_fraction",
+    "wall_s",
+    "controller_p99_us",
+)
+
+
+def check_pivot(pivot: dict, runs: list[SweepRun], file: str) -> None:
+    """A pivot's rows and columns must be swept keys, its value a column the table will have."""
+    from ..scenario import _did_you_mean
+
+    labels = list(dict.fromkeys(k for r in runs for k in r.labels))
+    specs = list(dict.fromkeys(s["name"] for r in runs for s in r.data.get("specs") or []))
+    values = [*TABLE_METRICS, *(f"spec.{n}" for n in specs)]
+    values += [f"motor_moving_fraction.{n}.m{i}" for n in specs for i in (1, 2)]
+    for key in ("index", "columns"):
+        if pivot[key] not in labels:
+            hint = _did_you_mean(pivot[key], labels)
+            raise InputError(
+                f"{pivot[key]!r} is not a swept key (swept: {', '.join(labels) or 'none'}){hint}",
+                file=file,
+                key=f"pivot.{key}",
+            )
+    if pivot["value"] not in values and pivot["value"] not in labels:
+        hint = _did_you_mean(pivot["value"], values) or f" (expected one of {', '.join(values[:8])}, ...)"
+        raise InputError(f"{pivot['value']!r} is not a column of the sweep table{hint}", file=file, key="pivot.value")
 
 
 def expand_spec(
-    spec: dict, path: Path, last: dict[str, Any] | None = None, file: str | None = None, key_prefix: str = ""
+    spec: dict,
+    path: Path,
+    last: dict[str, Any] | None = None,
+    file: str | None = None,
+    key_prefix: str = "",
+    overlay: dict[str, Any] | None = None,
 ) -> list[SweepRun]:
     """The runs of a sweep specification (``base``, ``set``, ``variants``, ``grid``, ``where``, ``montecarlo``).
 
@@ -196,7 +238,9 @@ def expand_spec(
         data = read_yaml(p)
         if not isinstance(data, dict):
             raise InputError("expected a scenario (a mapping of keys)", file=str(p))
-        return apply_overrides(data, _flatten(spec.get("set") or {}), file=file), p
+        if overlay:
+            data = apply_overrides(data, overlay, file="--overlay")
+        return apply_overrides(data, flatten_overrides(spec.get("set") or {}), file=file), p
 
     grid = spec.get("grid") or {}
     if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
@@ -221,7 +265,7 @@ def expand_spec(
     for vname, vover in variants.items():
         vover = dict(vover or {})
         base, base_path = load_base(vover.pop("base", None) or spec.get("base"))
-        vdata = apply_overrides(base, _flatten(vover), file=file)
+        vdata = apply_overrides(base, flatten_overrides(vover), file=file)
         for values in itertools.product(*(grid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
             if spec.get("where") and not _where(spec["where"], point, file):
@@ -246,58 +290,16 @@ def expand_spec(
     return runs
 
 
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+def flatten_overrides(d: dict, prefix: str = "") -> dict[str, Any]:
     """Nested overrides to dotted keys, except values that are whole blocks the user meant to replace."""
     out = {}
     for k, v in d.items():
         key = f"{prefix}{k}"
         if isinstance(v, dict) and v:
-            out.update(_flatten(v, key + "."))
+            out.update(flatten_overrides(v, key + "."))
         else:
             out[key] = v
     return out
-
-
-def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> dict:
-    """Run one resolved scenario into ``run_dir`` (in a worker process). Returns its summary.
-
-    ``figures``: render the PNG figures now; otherwise ``cosim report RUN_DIR`` renders them later.
-    """
-    from ..results.files import write_results
-    from ..runner import execute, prepare
-
-    wall = time.perf_counter()
-    scn = parse_scenario(data, file=run_dir)
-    try:
-        ctx = prepare(scn, Path(base_dir), run_dir)
-        rec = execute(ctx)
-        return write_results(ctx, rec, Path(run_dir), wall, figures=figures)
-    except Exception as exc:  # recorded in the table; the sweep goes on
-        Path(run_dir).mkdir(parents=True, exist_ok=True)
-        summary = {
-            "name": scn.name,
-            "status": "error",
-            "passed": False,
-            "error": f"{type(exc).__name__}: {exc}",
-            "specs": [],
-            "metrics": {},
-            "timing": {"wall_s": time.perf_counter() - wall},
-        }
-        (Path(run_dir) / "error.json").write_text(json.dumps(summary, indent=2))
-        return summary
-
-
-def _done(run_dir: Path, h: str) -> dict | None:
-    f = run_dir / "summary.json"
-    if not f.is_file():
-        return None
-    try:
-        s = json.loads(f.read_text())
-    except json.JSONDecodeError:
-        return None
-    if s.get("status") == "completed" and s.get("provenance", {}).get("scenario_sha256") == h:
-        return s
-    return None
 
 
 def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
@@ -332,15 +334,30 @@ def run_sweep(
     progress: bool = True,
     scheduler: str | None = None,
     figures: bool = False,
-) -> tuple[int, pd.DataFrame, Path]:
-    """Run (or resume) a sweep. Returns ``(exit_code, table, out_dir)``; ``figures``: render each run's."""
-    runs, opts = expand_sweep(path)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    overlay: str | Path | None = None,
+) -> tuple[pd.DataFrame, Path]:
+    """Run (or resume) a sweep. Returns ``(table, out_dir)``; ``figures``: render each run's.
+
+    The file is validated whole first; ``out`` is locked while the sweep runs.
+    """
+    from ..results.lock import ResultsLock, check_out_dir
+    from ..scenario import load_overlay
+
+    runs, opts = expand_sweep(path, load_overlay(overlay) if overlay is not None else None)
+    out = check_out_dir(out)
+    if workers is not None and workers < 1:
+        raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
+    with ResultsLock(out, f"cosim sweep {path}"):
+        return _run_sweep(path, runs, opts, out, workers, progress, scheduler, figures), out
+
+
+def _run_sweep(
+    path, runs: list[SweepRun], opts: dict, out: Path, workers, progress, scheduler, figures
+) -> pd.DataFrame:
     rows: dict[int, dict] = {}
     todo = []
     for run in runs:
-        done = _done(out / run.hash[:16], run.hash)
+        done = done_summary(out / run.hash[:16], run.hash)
         if done is not None:
             rows[run.index] = _row(run, done, True)
         else:
@@ -364,14 +381,7 @@ def run_sweep(
         from .sweep_report import write_pivot
 
         write_pivot(table, opts["pivot"], out, str(path))
-    statuses = set(table["status"])
-    if statuses - {"completed"}:
-        code = EXIT_ABORTED
-    elif not table["passed"].all():
-        code = EXIT_SPEC_FAILED
-    else:
-        code = EXIT_OK
-    return code, table, out
+    return table
 
 
 def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):

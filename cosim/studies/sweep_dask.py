@@ -1,6 +1,6 @@
 """Runs on a Dask cluster (``--scheduler ADDRESS``).
 
-Each run is one task executing :func:`cosim.studies.sweep.run_one` on a worker; the
+Each run is one task executing :func:`cosim.studies.worker.run_one` on a worker; the
 workers need this package installed and must see the output directory (a
 shared file system), as local processes do. ``--scheduler local:N`` starts a
 ``LocalCluster`` of N single-threaded workers (for trying it out, and for the
@@ -55,8 +55,7 @@ def execute_dask(client, jobs):
 
     from dask.distributed import as_completed
 
-    from .executor import _death_message, _failed
-    from .sweep import run_one
+    from .worker import death_message, failed, run_one
 
     futures = {}
     for job in jobs:
@@ -68,6 +67,6 @@ def execute_dask(client, jobs):
         try:
             summary = fut.result()
         except Exception as exc:
-            msg = _death_message(job)
-            summary = _failed(msg if "died" not in msg else f"Dask task failed: {type(exc).__name__}: {exc}")
+            msg = death_message(job.run_dir)
+            summary = failed(msg if "died" not in msg else f"Dask task failed: {type(exc).__name__}: {exc}")
         yield job, summary

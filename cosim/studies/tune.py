@@ -16,12 +16,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import EXIT_ABORTED, EXIT_OK, EXIT_SPEC_FAILED, InputError
+from ..errors import InputError
 from ..scenario import apply_overrides, parse_scenario, read_yaml
 
 __all__ = ["TuneSpec", "Dimension", "load_tune", "run_tune", "trial_objective"]
 
-_TUNE_KEYS = {"base", "set", "evaluate", "space", "objective", "sampler", "seed"}
 _EVAL_KEYS = {"variants", "grid", "where", "montecarlo"}
 _DISTS = ("uniform", "log_uniform", "int", "choice")
 SAMPLERS = ("tpe", "random", "cmaes")
@@ -108,18 +107,13 @@ def _objective(spec: Any, file: str) -> dict:
 
 def load_tune(path: str | Path) -> TuneSpec:
     """Read and validate a tune file whole, before anything runs."""
+    from .schema import parse_tune_file
     from .sweep import expand_spec
 
     path = Path(path)
     file = str(path)
     data = read_yaml(path)
-    if not isinstance(data, dict):
-        raise InputError("expected a mapping with base, space, evaluate, objective", file=file)
-    unknown = set(data) - _TUNE_KEYS
-    if unknown:
-        raise InputError(f"unknown key (expected {', '.join(sorted(_TUNE_KEYS))})", file=file, key=sorted(unknown)[0])
-    if "base" not in data:
-        raise InputError("required key is missing", file=file, key="base")
+    parse_tune_file(data, file)  # the whole file's shape, with the key of the first problem
     evaluate = data.get("evaluate") or {}
     if not isinstance(evaluate, dict):
         raise InputError(
@@ -135,8 +129,7 @@ def load_tune(path: str | Path) -> TuneSpec:
         raise InputError("expected at least one KEY: {distribution} entry", file=file, key="space")
     dims = [_dimension(str(k), v, file) for k, v in space.items()]
     sweep = {"base": data["base"], "set": data.get("set") or {}, **evaluate}
-    # the evaluation set first, whole: the check below reads its grid and its draws as mappings
-    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.")
+    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.")  # the evaluation set itself is valid
     swept = set(evaluate.get("grid") or {}) | set((evaluate.get("montecarlo") or {}).get("vary") or {})
     for d in dims:
         if d.key in swept:
@@ -265,20 +258,32 @@ def run_tune(
     out: str | Path | None = None,
     storage: str | None = None,
     progress: bool = True,
-) -> tuple[int, Path]:
-    """Run or resume a study until it has ``trials`` finished trials. Returns ``(exit_code, out_dir)``."""
+) -> dict:
+    """Run or resume a study until it has ``trials`` finished trials.
+
+    Returns the fields of :class:`cosim.api.TuneResult`: ``path``, ``trials`` (the table),
+    ``best_params``, ``best_value``, ``passed``, ``complete``.
+    """
+    from ..results.lock import ResultsLock, check_out_dir
+
+    if trials < 1:
+        raise InputError(f"expected at least 1, got {trials}", key="--trials")
+    if workers is not None and workers < 1:
+        raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
+    spec = load_tune(path)
+    out = check_out_dir(Path(out) if out else Path("results") / "tune" / spec.name)
+    with ResultsLock(out, f"cosim tune {path}"):
+        return _run_tune(spec, trials, workers, scheduler, out, storage, progress)
+
+
+def _run_tune(spec: TuneSpec, trials: int, workers, scheduler, out: Path, storage, progress: bool) -> dict:
     import os
 
     from optuna.trial import TrialState
 
     from .executor import RunExecutor
-    from .tune_report import write_outputs
+    from .tune_report import trials_frame, write_outputs
 
-    if trials < 1:
-        raise InputError(f"expected at least 1, got {trials}", key="--trials")
-    spec = load_tune(path)
-    out = Path(out) if out else Path("results") / "tune" / spec.name
-    out.mkdir(parents=True, exist_ok=True)
     storage = storage or f"sqlite:///{(out / 'study.db').resolve()}"
     study, rdb = _open_study(spec, storage)
     recovered = _recover(study, rdb)
@@ -319,15 +324,22 @@ def run_tune(
             bar.close()
     write_outputs(spec, study, out)
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
-    if not complete:
-        return EXIT_ABORTED, out
-    return (EXIT_OK if study.best_trial.user_attrs.get("passed") else EXIT_SPEC_FAILED), out
+    best = study.best_trial if complete else None
+    return {
+        "path": out,
+        "trials": trials_frame(spec, study),
+        "best_params": dict(best.params) if best else None,
+        "best_value": best.value if best else None,
+        "passed": bool(best.user_attrs.get("passed")) if best else False,
+        "complete": len(complete),
+    }
 
 
 def _plan(spec: TuneSpec, asked: list, out: Path):
     """The runs of a batch of trials: new jobs, runs already on disk, invalid trials."""
     from .executor import Job
-    from .sweep import _done, expand_spec
+    from .sweep import expand_spec
+    from .worker import done_summary
 
     jobs: dict[str, Job] = {}
     reused: dict[str, dict] = {}
@@ -346,7 +358,7 @@ def _plan(spec: TuneSpec, asked: list, out: Path):
             keys.append(r.hash)
             if r.hash in jobs or r.hash in reused:
                 continue
-            prior = _done(run_dir, r.hash)
+            prior = done_summary(run_dir, r.hash)
             if prior is not None:
                 reused[r.hash] = prior
             else:

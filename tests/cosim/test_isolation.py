@@ -7,8 +7,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+import cosim
 from cosim.cli import main
-from cosim.studies.sweep import run_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 LTI = str(SCENARIOS / "lti_switched_12bit.yaml")
@@ -99,8 +99,9 @@ grid: {{sensors.zero_offset_rad: [0.0, 1.0e-4, 2.0e-4]}}
 def test_a_crashing_variant_costs_only_its_own_runs(tmp_path, scheduler):
     if scheduler:
         pytest.importorskip("dask.distributed")
-    code, table, _ = run_sweep(sweep_file(tmp_path), tmp_path / "out", workers=2, progress=False, scheduler=scheduler)
-    assert code == 3
+    result = cosim.sweep(sweep_file(tmp_path), out=tmp_path / "out", workers=2, scheduler=scheduler)
+    table = result.table
+    assert not result.completed
     crash = table[table["variant"] == "crash"]
     good = table[table["variant"] == "good"]
     assert len(crash) == 3 and len(good) == 3

@@ -4,8 +4,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+import cosim
 from cosim import precompute
-from cosim.commands import run_file
 from tests.cosim.test_sweep import SCENARIOS
 
 
@@ -17,8 +17,8 @@ def cache(tmp_path, monkeypatch):
 
 
 def _run(tmp_path, name):
-    _, summary, out = run_file(SCENARIOS / "mpc_fullstate_switched.yaml", ["duration=0.15"], out=tmp_path / name)
-    return summary, pd.read_parquet(out / "timeseries.parquet")
+    run = cosim.run(SCENARIOS / "mpc_fullstate_switched.yaml", set=["duration=0.15"], out=tmp_path / name)
+    return run.summary, pd.read_parquet(run.path / "timeseries.parquet")
 
 
 def test_cold_warm_and_off_give_identical_runs(tmp_path, cache, monkeypatch):

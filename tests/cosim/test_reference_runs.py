@@ -1,5 +1,5 @@
-"""LTI and full-state runs reproduce the runs recorded before issue 11's options (tests/data/README.md):
-the new estimator and cost options, all off in these scenarios, change nothing in them."""
+"""LTI and full-state runs reproduce runs recorded before the estimator and cost options of the output-feedback
+work landed (tests/data/README.md): those options, all off in these scenarios, change nothing in them."""
 
 import importlib.util
 from pathlib import Path
@@ -27,5 +27,8 @@ def test_runs_equal_the_recorded_ones(tmp_path, name):
     with np.load(ROOT / "tests" / "data" / "reference_runs.npz") as old:
         for c in rec.COLUMNS:
             a, b = new[f"{name}.{c}"], old[f"{name}.{c}"]
-            # bit-identical on this machine; 1e-12 leaves room only for another BLAS's last bits
-            assert a.shape == b.shape and np.max(np.abs(a - b)) <= 1e-12 * max(1.0, np.max(np.abs(b))), c
+            # Bit-identical where recorded. OpenBLAS picks its kernels by processor, and another kernel's
+            # last bits in the precomputed LTV data go round the MPC's closed loop: measured on another
+            # processor 1e-12 rad in theta_m and 3.5e-10 V in u (the same with every kernel choice it offers).
+            # An option that changed the behaviour moves u by millivolts.
+            assert a.shape == b.shape and np.max(np.abs(a - b)) <= 1e-8 * max(1.0, np.max(np.abs(b))), c

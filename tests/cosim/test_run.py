@@ -206,10 +206,10 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
 
     import pandas as pd
 
-    from cosim.commands import run_file
+    import cosim
     from cosim.results import report
 
-    _, _, out = run_file(SCENARIOS / "lti_switched_12bit.yaml", ["duration=0.3"], out=tmp_path / "r")
+    out = cosim.run(SCENARIOS / "lti_switched_12bit.yaml", set=["duration=0.3"], out=tmp_path / "r").path
     summary, ts = json.loads((out / "summary.json").read_text()), pd.read_parquet(out / "timeseries.parquet")
     runs = [(summary["name"], summary, ts)]
     serial = report.figures(runs, parallel=False)

@@ -5,9 +5,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+import cosim
 from cosim.cli import main
 from cosim.errors import InputError
-from cosim.studies.sweep import expand_sweep, run_sweep
+from cosim.studies.sweep import expand_sweep
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -56,7 +57,7 @@ montecarlo:
         ("base: BASE\nwhere: \"__import__('os')\"\ngrid: {duration: [0.2]}\n", "where"),
         ('base: BASE\nwhere: "controller.mpc.N > 1"\ngrid: {duration: [0.2]}\n', "not a swept key"),
         ("base: BASE\ngridd: {duration: [0.2]}\n", "gridd: unknown key"),
-        ("base: BASE\nmontecarlo: {draws: 1, vary: {plant.parameters.k1: {normal: [0, 1]}}}\n", "unknown distribution"),
+        ("base: BASE\nmontecarlo: {draws: 1, vary: {plant.parameters.k1: {normal: [0, 1]}}}\n", "normal: unknown key"),
     ],
 )
 def test_bad_sweeps_are_refused_before_anything_runs(tmp_path, text, match):
@@ -72,14 +73,16 @@ def test_sweep_runs_once_and_resumes(tmp_path, capsys):
         "value: abs_error_mean_m, scale: 1.0e6, name: table}\n",
     )
     out = tmp_path / "out"
-    code, table, _ = run_sweep(f, out, workers=2, progress=False)
-    assert code == 0 and len(table) == 2 and not table["reused"].any()
+    result = cosim.sweep(f, out=out, workers=2)
+    table = result.table
+    assert result.passed and len(table) == 2 and not table["reused"].any()
     for name in ("sweep.parquet", "sweep.csv", "sweep.md", "table.csv", "table.md", "table.png"):
         assert (out / name).is_file()
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")}
     assert len(stamps) == 2
-    code2, table2, _ = run_sweep(f, out, workers=2, progress=False)
-    assert code2 == 0 and table2["reused"].all()
+    again = cosim.sweep(f, out=out, workers=2)
+    table2 = again.table
+    assert again.passed and table2["reused"].all()
     assert {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")} == stamps  # nothing ran again
     pd.testing.assert_frame_equal(
         table.drop(columns=["reused", "wall_s", "controller_p99_us"]),
@@ -114,8 +117,8 @@ def test_dask_local_cluster_gives_the_same_table_as_local_processes(tmp_path):
         "base: BASE\nset: {duration: 0.2}\ngrid: {controller.lti.gain_scale: [0.8, 1.2]}\n"
         "montecarlo: {draws: 2, seed: 3, vary: {plant.parameters.M_L: {uniform: [0.0, 0.3]}}}\n",
     )
-    _, local, _ = run_sweep(f, tmp_path / "local", workers=2, progress=False)
-    _, dask, _ = run_sweep(f, tmp_path / "dask", progress=False, scheduler="local:2")
+    local = cosim.sweep(f, out=tmp_path / "local", workers=2).table
+    dask = cosim.sweep(f, out=tmp_path / "dask", scheduler="local:2").table
     drop = ["reused", "wall_s", "controller_p99_us"]
     assert len(local) == 4
     pd.testing.assert_frame_equal(local.drop(columns=drop), dask.drop(columns=drop))

@@ -7,8 +7,9 @@ import pandas as pd
 import pytest
 import yaml
 
+import cosim
 from cosim.cli import main
-from cosim.studies.tune import load_tune, run_tune
+from cosim.studies.tune import load_tune
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -17,6 +18,12 @@ def tune_file(tmp_path, body: str, name: str = "tune.yaml") -> Path:
     f = tmp_path / name
     f.write_text(body.replace("LTI", str(SCENARIOS / "lti_switched_12bit.yaml")))
     return f
+
+
+def run_tune(f, trials: int, workers=None, out=None, progress=False, scheduler=None) -> tuple[int, Path]:
+    """``cosim.tune`` with the exit code ``cosim tune`` gives for its result."""
+    r = cosim.tune(f, trials=trials, workers=workers, out=out, scheduler=scheduler, progress=progress)
+    return (3 if not r.complete else 0 if r.passed else 1), r.path
 
 
 def study(out: Path):
@@ -139,7 +146,7 @@ sampler: random
         ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [3, 1]}}\n", "empty range"),
         ("base: LTI\nspace: {controller.lti.integrator_hz: {log_uniform: [0, 1]}}\n", "low > 0"),
         ("base: LTI\nspace: {controller.lti.kp.5: {uniform: [1, 2]}}\n", "list index"),
-        ("base: LTI\nspace: {controller.lti.integrator_hz: {normal: [1, 2]}}\n", "expected one of"),
+        ("base: LTI\nspace: {controller.lti.integrator_hz: {normal: [1, 2]}}\n", "normal: unknown key"),
         ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [1, 2]}}\nsampler: grid\n", "sampler"),
         ("base: LTI\nspaces: {}\n", "spaces: unknown key"),
         ("base: LTI\nspace: {controller.lti.integrator_hz: {uniform: [-1, 2]}}\n", "integrator_hz"),
@@ -188,3 +195,39 @@ sampler: random
             for h in study(out).trials[int(row["number"])].user_attrs["runs"]
         ]
         assert row["objective"] == pytest.approx(max(r["metrics"]["abs_error_mean_m"] for r in runs))
+
+
+SHARED = """
+base: LTI
+set: {duration: 0.3, controller.sharing: false, specs.1.window: [0.1, 0.3]}
+evaluate:
+  grid: {sensors.zero_offset_rad: [0.0, 2.0e-4]}
+space:
+  controller.lti.gain_scale: {uniform: [0.8, 1.2]}
+sampler: random
+seed: 3
+"""
+
+
+def test_best_yaml_is_the_scored_configuration_and_a_sweep_with_it_reproduces_the_objective(tmp_path, capsys):
+    f = tune_file(tmp_path, SHARED)
+    code, out = run_tune(f, trials=3, workers=1, out=tmp_path / "out")
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    # the study's own set: is in it (the bundled LTI shares the amplifier; the study ran it unshared)
+    assert best["controller.sharing"] is False and best["duration"] == 0.3
+    assert set(best) == {"duration", "controller.sharing", "specs.1.window", "controller.lti.gain_scale"}
+    run_dir = tmp_path / "check"
+    assert run_lti(run_dir, "--overlay", str(out / "best.yaml")) in (0, 1)
+    assert json.loads((run_dir / "summary.json").read_text())["metrics"]["switches"] == 0  # unshared, as scored
+    sweep = tmp_path / "eval.yaml"
+    grid = "grid: {sensors.zero_offset_rad: [0.0, 2.0e-4]}"
+    sweep.write_text(f"base: {SCENARIOS / 'lti_switched_12bit.yaml'}\n{grid}\n")
+    result = cosim.sweep(sweep, out=tmp_path / "sweep", workers=1, overlay=out / "best.yaml")
+    margins = [
+        row[f"spec.{name}"] / limit
+        for _, row in result.table.iterrows()
+        for name, limit in (("line_error", 1e-3), ("abs_error_extended", 1e-5))
+        if row[f"spec.{name}"] == row[f"spec.{name}"]
+    ]
+    trials = pd.read_csv(out / "trials.csv")
+    assert max(margins) == pytest.approx(trials["objective"].min(), rel=1e-12)

@@ -1,0 +1,401 @@
+"""The Python API: everything the ``cosim`` command line does, as functions that return objects.
+
+Each ``cosim`` sub-command is a thin layer over one of these functions. They raise exceptions of
+one hierarchy (:class:`~cosim.errors.CosimError`; bad input is :class:`~cosim.errors.InputError`,
+which carries the file, the key and the value); only the command line turns them into exit codes.
+
+>>> import cosim
+>>> run = cosim.run("scenarios/lti_switched_12bit.yaml", set={"duration": 0.5})  # doctest: +SKIP
+>>> run.passed, run.metrics["abs_error_mean_m"]  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from .errors import InputError
+from .results.run import Run
+from .scenario import Scenario, overrides_tag
+
+__all__ = [
+    "Run",
+    "Scenario",
+    "SweepResult",
+    "TuneResult",
+    "load_scenario",
+    "run",
+    "load_run",
+    "default_out",
+    "sweep",
+    "tune",
+    "check_fmu",
+    "validate",
+    "schema",
+    "controller_from_scenario",
+    "report",
+    "bench",
+    "build_fmu",
+]
+
+Overrides = dict[str, Any] | list[str] | None
+
+
+def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None, overlay=None) -> Scenario:  # noqa: A002
+    """Read and validate a scenario, with overrides.
+
+    Parameters
+    ----------
+    source : path, dict or Scenario
+        A scenario file, the same content as a mapping, or a scenario to derive from.
+    set : dict or list of str, optional
+        Overrides of dotted keys, ``{"controller.mpc.Ns": 5}`` or ``["controller.mpc.Ns=5"]``
+        (values parsed as YAML), applied after ``overlay``.
+    overlay : path or dict, optional
+        A file (such as a tuning's ``best.yaml``) or mapping of dotted-key overrides.
+
+    Returns
+    -------
+    Scenario
+        Validated, every default filled in; :meth:`Scenario.source` says where it came from.
+
+    Raises
+    ------
+    InputError
+        The first problem, naming the file, the key and the value.
+    """
+    from .scenario import derive
+    from .scenario import load_scenario as load_file
+
+    if isinstance(source, (str, Path)):
+        scn, _ = load_file(source, set, overlay)
+        return scn
+    if isinstance(source, Scenario):
+        return derive(source.resolved(), source.source(), overlay, set)
+    if isinstance(source, dict):
+        return derive(source, {"file": "<dict>", "base_dir": str(Path.cwd())}, overlay, set)
+    raise InputError(f"expected a scenario file, a mapping or a Scenario, got {type(source).__name__}")
+
+
+def default_out(scn: Scenario, root: str | Path = "results") -> Path:
+    """Where ``cosim run`` writes a scenario's results without ``--out``: ``results/<name>``, or
+    ``results/<name>+<8 hex digits>`` when the run has overrides, so it never lands on the file's own run."""
+    overrides = scn.source().get("overrides") or {}
+    name = scn.name + (f"+{overrides_tag(overrides)}" if overrides else "")
+    return Path(root) / name
+
+
+def run(
+    scenario: str | Path | dict | Scenario,
+    *,
+    set: Overrides = None,  # noqa: A002 - the CLI's word
+    overlay=None,
+    out: str | Path | None = None,
+    junit: str | Path | None = None,
+    figures: bool = True,
+    overwrite: bool = False,
+    progress: bool = False,
+    notify=None,
+) -> Run:
+    """Run one scenario: validate it whole, co-simulate, evaluate the specs.
+
+    Parameters
+    ----------
+    scenario : path, dict or Scenario
+        What to run (see :func:`load_scenario`).
+    set, overlay
+        Overrides, as in :func:`load_scenario`.
+    out : path, optional
+        Write the results directory here (locked for the run's whole length). Nothing is written
+        without it; :meth:`Run.save` writes later.
+    junit : path, optional
+        Also write a JUnit XML file, one test case per spec.
+    figures : bool
+        Render the report's figures (with ``out``).
+    overwrite : bool
+        Replace results of another run in ``out`` (refused otherwise).
+    progress : bool
+        A progress bar on a terminal.
+    notify : callable, optional
+        ``notify(message)`` is told of slow one-off steps before they start (compiling kernels).
+
+    Returns
+    -------
+    Run
+        ``status`` ``"completed"`` or ``"aborted"`` (a failure midway: what was recorded up to
+        it, and ``error``); ``passed`` when every evaluated spec holds.
+
+    Raises
+    ------
+    InputError
+        Bad input, before anything runs (the scenario, its FMU, ``out``; a second writer of ``out``).
+    """
+    from .results.lock import ResultsLock, check_out_dir
+    from .results.run import check_may_write
+    from .runner import run_scenario
+
+    wall = time.perf_counter()
+    scn = load_scenario(scenario, set=set, overlay=overlay)
+    if junit is not None:
+        if Path(junit).is_dir():
+            raise InputError("a directory: give the path of the JUnit file to write", file=str(junit), key="--junit")
+        check_out_dir(Path(junit).parent, key="--junit")
+    if out is None:
+        result = run_scenario(scn, progress=progress, notify=notify, wall_start=wall)
+        if junit is not None:
+            from .results.report import write_junit
+
+            write_junit(Path(junit), result.summary)
+        return result
+    out = check_out_dir(out)
+    with ResultsLock(out, f"cosim run {scn.source().get('file') or scn.name}"):
+        identity = {"name": scn.name, "source": {"overrides": scn.source().get("overrides") or {}}}
+        check_may_write(out, identity, overwrite)  # before the run: refused with nothing run
+        result = run_scenario(scn, progress=progress, notify=notify, wall_start=wall)
+        result._write(out, junit, figures, overwrite=True)
+    return result
+
+
+def load_run(path: str | Path) -> Run:
+    """A results directory read back as a :class:`Run`."""
+    return Run.load(path)
+
+
+@dataclass
+class SweepResult:
+    """A sweep's table (one row per run: swept values, metrics, verdict, status) and its folder."""
+
+    table: pd.DataFrame
+    path: Path
+
+    @property
+    def completed(self) -> bool:
+        """Every run completed (none aborted or failed to start)."""
+        return bool((self.table["status"] == "completed").all())
+
+    @property
+    def passed(self) -> bool:
+        """Every run completed and passed every evaluated spec."""
+        return self.completed and bool(self.table["passed"].fillna(False).astype(bool).all())
+
+    def pass_rates(self) -> pd.DataFrame:
+        """Per variant: runs, completed, spec pass rate and each spec's pass rate."""
+        from .studies.sweep import pass_rates
+
+        return pass_rates(self.table)
+
+
+def sweep(
+    path: str | Path,
+    *,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    figures: bool = False,
+    overlay: str | Path | None = None,
+    progress: bool = False,
+) -> SweepResult:
+    """Run or resume a sweep file (variants x grid x Monte-Carlo draws).
+
+    The whole file is validated, every run and the pivot included, before the first run. Runs
+    already completed in ``out`` (default ``results/sweeps/<file stem>``) are reused, so a
+    sweep is a study on disk that every call resumes; ``out`` is locked while the sweep runs.
+    ``overlay`` (a file of dotted-key overrides, such as a tuning's ``best.yaml``) changes the
+    base scenario before the sweep's own ``set``.
+    """
+    from .studies.sweep import run_sweep
+
+    out = Path(out) if out is not None else Path("results") / "sweeps" / Path(path).stem
+    table, out_dir = run_sweep(
+        path, out, workers=workers, progress=progress, scheduler=scheduler, figures=figures, overlay=overlay
+    )
+    return SweepResult(table, out_dir)
+
+
+@dataclass
+class TuneResult:
+    """A study's outcome: its folder, the best trial and the table of every trial."""
+
+    path: Path
+    trials: pd.DataFrame
+    best_params: dict | None
+    best_value: float | None
+    passed: bool
+    complete: int  # trials that finished with a value (failed ones are in the table too)
+
+    @property
+    def best_overlay(self) -> Path | None:
+        """``best.yaml``: the overlay that runs the best trial's configuration (``cosim run BASE --overlay``)."""
+        p = self.path / "best.yaml"
+        return p if p.is_file() else None
+
+
+def tune(
+    path: str | Path,
+    *,
+    trials: int = 20,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    storage: str | None = None,
+    progress: bool = False,
+) -> TuneResult:
+    """Run or resume a tuning study (Optuna) until it has ``trials`` finished trials.
+
+    The study lives in ``storage`` (default SQLite in ``out``, itself by default
+    ``results/tune/<file stem>``); calling again with more trials resumes it.
+    """
+    from .studies.tune import run_tune
+
+    outcome = run_tune(
+        path, trials=trials, workers=workers, scheduler=scheduler, out=out, storage=storage, progress=progress
+    )
+    return TuneResult(**outcome)
+
+
+def check_fmu(fmu: str | Path, *, scenario: str | Path | Scenario | None = None, smoke: bool = True) -> list:
+    """Pre-flight checks of an FMU against the plant contract.
+
+    Returns a list of :class:`~cosim.fmu.preflight.Check` (``name``, ``status``: PASS, WARN, FAIL
+    or SKIP, ``detail``). ``scenario`` supplies the mapping, the step and the parameters to check;
+    ``smoke`` adds a short run in a process of its own.
+    """
+    from .fmu.preflight import check_fmu_path, preflight
+
+    scn = load_scenario(scenario) if scenario is not None and not isinstance(scenario, Scenario) else scenario
+    check_fmu_path(fmu)
+    return preflight(fmu, scn, smoke=smoke)
+
+
+def validate(path: str | Path) -> tuple[str, Any]:
+    """Check any file whole, as the command that takes it would, and resolve it.
+
+    Returns ``(kind, resolved)``: ``"scenario"`` and the resolved scenario (a dict); ``"sweep"`` and
+    the list of the runs' resolved scenarios; ``"tune"`` and the evaluation runs of the study.
+    """
+    from .scenario import file_kind, read_yaml
+
+    data = read_yaml(path)
+    kind = file_kind(data)
+    if kind == "sweep":
+        from .studies.sweep import expand_sweep
+
+        runs, _ = expand_sweep(path)
+        return kind, [{"labels": r.labels, "scenario": r.data} for r in runs]
+    if kind == "tune":
+        from .studies.tune import load_tune
+
+        spec = load_tune(path)
+        return kind, {"runs": spec.n_runs, "space": [d.key for d in spec.space], "evaluate": spec.labels}
+    return "scenario", load_scenario(path).resolved()
+
+
+def schema(kind: str = "scenario") -> dict:
+    """The JSON Schema of a ``scenario``, ``sweep`` or ``tune`` file."""
+    from .studies.schema import json_schema
+
+    if kind not in ("scenario", "sweep", "tune"):
+        raise InputError(f"expected scenario, sweep or tune, got {kind!r}", key="kind")
+    return json_schema(kind)
+
+
+def controller_from_scenario(scenario: str | Path | dict | Scenario):
+    """The scenario's controller alone, on its precomputed reference, to step by hand.
+
+    The controller follows :class:`controller.base.Controller`: ``step(j, meas)`` at sample
+    ``j`` (time ``j / rate_hz``) takes a :class:`controller.base.Measurement` (``t``, the
+    quantised motor angles ``y`` [rad], and for full-state scenarios ``x_true``) and returns a
+    :class:`controller.base.Command` (``u`` [V], ``sigma``, ``info``); ``reset()`` starts over.
+    Its ``reference`` attribute holds the reference it follows at its own rate (``t``,
+    ``theta_m``, ``u_star``, ``x_star``, ...).
+
+    >>> ctrl = cosim.controller_from_scenario("scenarios/mpc_ukf_switched_12bit.yaml")  # doctest: +SKIP
+    >>> from controller.base import Measurement  # doctest: +SKIP
+    >>> cmd = ctrl.step(0, Measurement(t=0.0, y=ctrl.reference.theta_m[0]))  # doctest: +SKIP
+    """
+    from .runner import controller_for
+
+    scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    return controller_for(scn)
+
+
+def report(paths: list[str | Path] | str | Path, format: str = "md", figures: str | Path | None = None) -> str:  # noqa: A002
+    """The report of one results directory (a run, a sweep or a study), or the comparison of several runs.
+
+    Parameters
+    ----------
+    paths : path or list of paths
+        One run's directory (its figures are rendered if missing), a sweep's or a study's
+        directory, or several runs' directories to compare (every figure overlays every run).
+    format : {"md", "html"}
+        Markdown, or one self-contained HTML page (figures inline).
+    figures : path, optional
+        Also write the (overlaid) figures there as PNG files.
+    """
+    from .results.report import compare_runs, ensure_figures, markdown_to_html
+
+    dirs = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
+    if format not in ("md", "html"):
+        raise InputError(f"expected md or html, got {format!r}", key="--format")
+    for d in dirs:
+        if not d.is_dir():
+            raise InputError("results directory not found", file=str(d))
+    if len(dirs) == 1 and not (dirs[0] / "summary.json").is_file():
+        d = dirs[0]
+        study = d / "report.md" if (d / "trials.csv").is_file() else None
+        if (d / "sweep.md").is_file() or study is not None:
+            md_file = study or d / "sweep.md"
+            md = md_file.read_text()
+            if format == "md":
+                return md
+            if study is not None and (d / "report.html").is_file():
+                return (d / "report.html").read_text()
+            figs = {p.stem: p.read_bytes() for p in sorted(d.glob("*.png"))}
+            return markdown_to_html(md, figs, f"sweep {d.name}")
+        raise InputError(
+            "not a results directory (no summary.json of a run, sweep.md of a sweep or trials.csv of a study)",
+            file=str(d),
+        )
+    for d in dirs:
+        if not (d / "summary.json").is_file():
+            raise InputError("not a run's results directory (no summary.json)", file=str(d))
+    if len(dirs) == 1:
+        ensure_figures(dirs[0])  # a sweep's or a study's run: its figures were left for now
+    return compare_runs(dirs, format, Path(figures) if figures else None)
+
+
+def bench(repeat: int = 3, miqp_instances: int = 30, progress=None) -> dict:
+    """Per-step timings of the real-time parts (MPC backends, UKF, plant step, loop); see ``cosim bench``.
+
+    Returns every figure as one mapping (medians, p99 and max in microseconds, and ratios).
+    """
+    from .bench.suite import run_bench
+
+    if repeat < 1:
+        raise InputError(f"expected a positive number of passes, got {repeat}", key="--repeat")
+    if miqp_instances < 0:
+        raise InputError(f"expected a number of instances >= 0, got {miqp_instances}", key="--miqp-instances")
+    return run_bench(repeat=repeat, miqp_instances=miqp_instances, progress=progress or (lambda m: None))
+
+
+def build_fmu(
+    out: str | Path | None = None, fmi: int = 2, variant: str = "builtin", force: bool = False, quiet: bool = True
+) -> Path:
+    """Build the built-in plant FMU (cached by source hash); copied to ``out`` if given. Returns its path."""
+    from fmu_plant.build import BuildError
+    from fmu_plant.build import build_fmu as _build
+
+    if out is not None:
+        from .results.lock import check_out_dir
+
+        if Path(out).is_dir():
+            raise InputError("a directory: give the path of the .fmu file to write", file=str(out))
+        check_out_dir(Path(out).parent, key="--out")
+    try:
+        return Path(_build(out=out, fmi=fmi, variant=variant, force=force, quiet=quiet))
+    except (BuildError, ValueError) as exc:
+        raise InputError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None

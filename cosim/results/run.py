@@ -1,0 +1,224 @@
+"""A run's results as one object: tables, summary and verdict in memory, written only when asked."""
+
+from __future__ import annotations
+
+import html
+import json
+import time
+from pathlib import Path
+
+import pandas as pd
+import yaml
+
+from ..errors import InputError
+from .files import controller_frame, load_run, summarise, timeseries_frame
+from .lock import LOCK_NAME, ResultsLock
+
+__all__ = ["Run", "write_results"]
+
+# The files a results directory is made of; another run's files are never mixed in.
+_RUN_FILES = ("summary.json", "timeseries.parquet", "controller.parquet", "scenario.resolved.yaml")
+
+
+class Run:
+    """One co-simulation run: what was run, what it recorded and its verdict.
+
+    Attributes
+    ----------
+    summary : dict
+        Everything ``summary.json`` holds: status, verdict, specs, metrics, timing, provenance,
+        and the overrides the run was made with (``summary["source"]``).
+    timeseries : pandas.DataFrame
+        One row per plant step [SI units]: ``t``, the 8 states, the references, the quantised
+        motor angles ``y1``, ``y2``, the commands ``u1``, ``u2`` [V], ``sigma``, the load's
+        position and the errors ``e_line``, ``e_abs`` [m].
+    controller : pandas.DataFrame
+        One row per controller sample: ``t``, ``j``, ``step_time_s`` and the controller's own
+        figures (cost, status, estimates, ...).
+    scenario : dict
+        The resolved scenario (every key with its default), as ``scenario.resolved.yaml``.
+    path : pathlib.Path or None
+        The results directory, once written or when loaded.
+    """
+
+    def __init__(
+        self,
+        summary: dict,
+        timeseries: pd.DataFrame,
+        controller: pd.DataFrame | None = None,
+        scenario: dict | None = None,
+        path: Path | None = None,
+    ) -> None:
+        self.summary = summary
+        self.timeseries = timeseries
+        self.controller = controller if controller is not None else pd.DataFrame()
+        self.scenario = scenario or {}
+        self.path = path
+
+    # -- construction ------------------------------------------------------
+    @classmethod
+    def from_recording(cls, ctx, rec, wall_start: float | None = None) -> Run:
+        """The run of a prepared context ``ctx`` (:class:`cosim.runner.RunContext`) and its recording."""
+        ts = timeseries_frame(ctx, rec)
+        summary = summarise(ctx, rec, ts, 0.0)
+        if wall_start is not None:
+            summary["timing"]["wall_s"] = time.perf_counter() - wall_start
+        return cls(summary, ts, controller_frame(rec), ctx.scn.resolved())
+
+    @classmethod
+    def load(cls, path: str | Path) -> Run:
+        """Read a results directory back."""
+        path = Path(path)
+        summary, ts = load_run(path)
+        ctrl = pd.read_parquet(path / "controller.parquet") if (path / "controller.parquet").is_file() else None
+        scn_file = path / "scenario.resolved.yaml"
+        scenario = yaml.safe_load(scn_file.read_text()) if scn_file.is_file() else {}
+        return cls(summary, ts, ctrl, scenario, path)
+
+    # -- the verdict -------------------------------------------------------
+    @property
+    def name(self) -> str:
+        return self.summary["name"]
+
+    @property
+    def status(self) -> str:
+        """``completed`` or ``aborted`` (then :attr:`error` says why)."""
+        return self.summary["status"]
+
+    @property
+    def passed(self) -> bool:
+        """True when the run completed and every evaluated spec holds."""
+        return bool(self.summary["passed"])
+
+    @property
+    def error(self) -> str | None:
+        return self.summary.get("error")
+
+    @property
+    def metrics(self) -> dict:
+        """The run's figures: ``abs_error_mean_m``, ``line_error_max_m``, ``switches``, ... [SI units]."""
+        return self.summary["metrics"]
+
+    @property
+    def timing(self) -> dict:
+        return self.summary["timing"]
+
+    @property
+    def specs(self) -> pd.DataFrame:
+        """One row per spec: ``name``, ``signal``, ``value``, ``limit`` [m], ``passed``, ``skipped``, ..."""
+        return pd.DataFrame(self.summary["specs"])
+
+    @property
+    def overrides(self) -> dict:
+        """The dotted keys the run changed against its scenario file (``--overlay``, then ``--set``)."""
+        return dict((self.summary.get("source") or {}).get("overrides") or {})
+
+    # -- output --------------------------------------------------------------
+    def save(
+        self, path: str | Path, *, junit: str | Path | None = None, figures: bool = True, overwrite: bool = False
+    ) -> Path:
+        """Write the results directory (locked while writing); returns it.
+
+        A directory holding another scenario's results (another name or other overrides) is
+        refused unless ``overwrite``; a directory another process is writing is always refused.
+        """
+        path = Path(path)
+        with ResultsLock(path, f"saving {self.name}"):
+            self._write(path, junit, figures, overwrite)
+        return path
+
+    def _write(self, path: Path, junit, figures: bool, overwrite: bool) -> None:
+        """Write into ``path``; the caller holds its lock."""
+        from .report import write_figures, write_junit, write_report
+
+        check_may_write(path, self.summary, overwrite)
+        wall_start = time.perf_counter() - self.summary["timing"]["wall_s"]
+        self.timeseries.to_parquet(path / "timeseries.parquet", index=False)
+        self.controller.to_parquet(path / "controller.parquet", index=False)
+        (path / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario, sort_keys=False))
+        stale = path / "figures"
+        if stale.is_dir():
+            for f in stale.glob("*.png"):
+                f.unlink()
+        figs = write_figures(path, self.summary, self.timeseries) if figures else {}
+        # wall_s: from the run's start to here, figures rendered; only the text files after it are left
+        # out, so summary.json and the reports show one and the same figure
+        self.summary["timing"]["wall_s"] = time.perf_counter() - wall_start
+        write_report(path, self.summary, self.timeseries, figs)
+        (path / "summary.json").write_text(json.dumps(self.summary, indent=2))
+        if junit is not None:
+            write_junit(Path(junit), self.summary)
+        self.path = path
+
+    def report(self, format: str = "md") -> str:  # noqa: A002 - the CLI's word
+        """The run's report as Markdown (``md``) or a self-contained HTML page (``html``)."""
+        from .report import figures, html_page, markdown
+
+        if format == "md":
+            return markdown([self.summary])
+        if format == "html":
+            figs = figures([(self.name, self.summary, self.timeseries)]) if len(self.timeseries) else {}
+            return html_page([self.summary], figs)
+        raise InputError(f"expected md or html, got {format!r}", key="format")
+
+    def _repr_html_(self) -> str:
+        verdict = "PASSED" if self.passed else ("ABORTED" if self.status != "completed" else "FAILED")
+        colour = "#2a2" if self.passed else "#c22"
+        rows = "".join(
+            f"<tr><td>{html.escape(s['name'])}</td><td>{_num(s['value'])}</td><td>{s['limit']:.1e}</td>"
+            f"<td>{'skipped' if s['skipped'] else ('pass' if s['passed'] else 'FAIL')}</td></tr>"
+            for s in self.summary["specs"]
+        )
+        err = f"<p>{html.escape(self.error)}</p>" if self.error else ""
+        return (
+            f"<div><b>{html.escape(self.name)}</b>: <b style='color:{colour}'>{verdict}</b>{err}"
+            "<table><tr><th>spec</th><th>value [m]</th><th>limit [m]</th><th>verdict</th></tr>"
+            f"{rows}</table></div>"
+        )
+
+    def __repr__(self) -> str:
+        return f"Run({self.name!r}, status={self.status!r}, passed={self.passed}, path={self.path})"
+
+
+def _num(v) -> str:
+    return "-" if v is None else f"{v:.3e}"
+
+
+def check_may_write(path: Path, summary: dict, overwrite: bool = False) -> None:
+    """Refuse to write ``summary``'s run over the results of another scenario (name or overrides)."""
+    old_file = path / "summary.json"
+    if overwrite or not old_file.is_file():
+        others = [p.name for p in path.iterdir() if p.name not in (LOCK_NAME,)] if path.is_dir() else []
+        if others and not overwrite and not old_file.is_file() and not any(n in _RUN_FILES for n in others):
+            raise InputError(
+                f"the directory is not empty and holds no run ({', '.join(sorted(others)[:3])}, ...); "
+                "choose another --out, or pass --overwrite",
+                file=str(path),
+            )
+        return
+    try:
+        old = json.loads(old_file.read_text())
+    except (OSError, ValueError):
+        return  # a broken summary: nothing readable to protect
+    same = old.get("name") == summary.get("name") and (old.get("source") or {}).get("overrides") == (
+        summary.get("source") or {}
+    ).get("overrides")
+    if not same:
+        raise InputError(
+            f"holds the results of another run ({old.get('name')!r}"
+            f"{', with overrides' if (old.get('source') or {}).get('overrides') else ''}); "
+            "choose another --out, or pass --overwrite to replace them",
+            file=str(path),
+        )
+
+
+def write_results(ctx, rec, out_dir: Path, wall_start: float, junit: Path | None = None, figures: bool = True) -> dict:
+    """A prepared run's recording written to ``out_dir`` (a sweep's or a study's run); returns the summary.
+
+    ``figures=False`` leaves ``figures/`` out; ``cosim report DIR`` renders it on demand.
+    """
+    run = Run.from_recording(ctx, rec, wall_start)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    run._write(out_dir, junit, figures, overwrite=True)  # the caller owns out_dir (a sweep's run directory)
+    return run.summary

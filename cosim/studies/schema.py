@@ -1,0 +1,145 @@
+"""The sweep and tune files as typed models: validated whole before any run, and their JSON Schema.
+
+The semantics (which runs a sweep makes, how a trial is scored) live in :mod:`cosim.studies.sweep`
+and :mod:`cosim.studies.tune`; these models say what a file may contain, so that a misspelt key,
+a value of the wrong type or a file of another kind is refused with the key that is wrong.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from ..scenario import KeyedError, Strict, register_union_tags, validate_model
+
+__all__ = ["SweepFile", "TuneFile", "parse_sweep_file", "parse_tune_file", "json_schema"]
+
+Number = Annotated[float, Field(allow_inf_nan=False)]
+Range = Annotated[list[Number], Field(min_length=2, max_length=2)]
+
+
+class VaryDist(Strict):
+    """A Monte-Carlo distribution of one key: exactly one of ``uniform``, ``scale_uniform``, ``same_as``."""
+
+    uniform: Range | None = Field(None, description="[low, high]: the value drawn uniformly in it")
+    scale_uniform: Range | None = Field(None, description="[low, high]: the base value times a factor drawn in it")
+    same_as: str | None = Field(None, description="the value drawn for another varied key (listed before this one)")
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("uniform", "scale_uniform", "same_as") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("expected exactly one of uniform: [low, high], scale_uniform: [low, high], same_as: KEY")
+        for k in ("uniform", "scale_uniform"):
+            r = getattr(self, k)
+            if r is not None and not r[0] <= r[1]:
+                raise KeyedError(k, f"expected [low, high] with low <= high, got {r}")
+        return self
+
+
+class MonteCarlo(Strict):
+    """Random draws crossed with the variants and the grid."""
+
+    draws: Annotated[int, Field(ge=1, le=100_000)] = Field(1, description="draws per variant and grid point")
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="draw d uses the generator seeded with [seed, d]")
+    vary: dict[str, VaryDist] = Field({}, description="dotted scenario key: its distribution")
+
+
+class Pivot(Strict):
+    """A two-way table of one column of the sweep table (such as the paper's Table 2), with a heat map."""
+
+    index: str = Field(description="swept key of the rows")
+    columns: str = Field(description="swept key of the columns")
+    value: str = Field(description="a column of the sweep table, e.g. abs_error_mean_m")
+    scale: Annotated[float, Field(gt=0, allow_inf_nan=False)] = Field(1.0, description="factor applied to value")
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.\-]+$")] = Field("pivot", description="file name stem")
+
+
+class Evaluation(Strict):
+    """The runs of a sweep: variants x grid points x Monte-Carlo draws."""
+
+    variants: dict[str, dict[str, Any] | None] = Field(
+        {}, description="NAME: {overrides}; a variant may name its own base scenario"
+    )
+    grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
+        {}, description="dotted key: [values]; every combination is a run"
+    )
+    where: str | None = Field(
+        None, description="keep only grid points where this holds, e.g. 'controller.mpc.Ns <= controller.mpc.N'"
+    )
+    montecarlo: MonteCarlo | None = None
+
+
+class SweepFile(Evaluation):
+    """A sweep file (``cosim sweep``)."""
+
+    base: str | None = Field(None, description="the scenario file, relative to this file")
+    set: dict[str, Any] = Field({}, description="overrides applied to every run (dotted keys or nested)")
+    pivot: Pivot | None = None
+    workers: Annotated[int, Field(ge=1, le=1024)] | None = Field(None, description="default worker processes")
+
+    @model_validator(mode="after")
+    def _base(self):
+        if self.base is None and not (self.variants and all((v or {}).get("base") for v in self.variants.values())):
+            raise KeyedError("base", "required key is missing (or give every variant its own base)")
+        return self
+
+
+class SearchDist(Strict):
+    """The distribution of one searched key: exactly one of ``uniform``, ``log_uniform``, ``int``, ``choice``."""
+
+    uniform: Range | None = None
+    log_uniform: Range | None = None
+    int: Range | None = None
+    choice: Annotated[list[Any], Field(min_length=1)] | None = None
+
+    @model_validator(mode="after")
+    def _one(self):
+        given = [k for k in ("uniform", "log_uniform", "int", "choice") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError(
+                "expected exactly one of {uniform: [low, high]}, {log_uniform: [low, high]}, {int: [low, high]}, "
+                "{choice: [values...]}"
+            )
+        return self
+
+
+class MetricObjective(Strict):
+    """Minimise one summary metric (or spec value), reduced over the evaluation runs."""
+
+    metric: str
+    reduce: Literal["mean", "max"] = "mean"
+
+
+class TuneFile(Strict):
+    """A tune file (``cosim tune``)."""
+
+    base: str = Field(description="the scenario file, relative to this file")
+    set: dict[str, Any] = Field({}, description="overrides applied to every run of every trial")
+    evaluate: Evaluation = Field(Evaluation(), description="the runs each trial is scored on (sweep syntax)")
+    space: Annotated[dict[str, SearchDist], Field(min_length=1)] = Field(description="dotted key: its distribution")
+    objective: Literal["worst_margin"] | MetricObjective = Field(
+        "worst_margin", description="worst_margin: the largest value / limit over runs and specs (< 1: all pass)"
+    )
+    sampler: Literal["tpe", "random", "cmaes"] = "tpe"
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+register_union_tags("MetricObjective", "literal['worst_margin']", "str", "dict[str,any]", "list[any]")
+
+
+def parse_sweep_file(data: Any, file: str) -> SweepFile:
+    return validate_model(SweepFile, data, file, "sweep")
+
+
+def parse_tune_file(data: Any, file: str) -> TuneFile:
+    return validate_model(TuneFile, data, file, "tune")
+
+
+def json_schema(kind: str) -> dict:
+    """The JSON Schema of a ``scenario``, ``sweep`` or ``tune`` file."""
+    from ..scenario import Scenario
+
+    model = {"scenario": Scenario, "sweep": SweepFile, "tune": TuneFile}[kind]
+    return model.model_json_schema()
