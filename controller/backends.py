@@ -74,7 +74,7 @@ def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):
 
 def _solver_kwargs(name: str) -> dict:
     """QP tolerances tight enough that the CVXPY enumeration is exact at our cost scale (the QP is scaled to O(1))."""
-    if name == "OSQP":  # only with polishing and tight tolerances (MODEL.md section 10)
+    if name == "OSQP":  # only with polishing and tight tolerances (docs/controllers.md, Backends)
         return {"polish": True, "eps_abs": 1e-12, "eps_rel": 1e-12, "max_iter": 200000}
     if name == "CLARABEL":
         return {"tol_gap_abs": 1e-14, "tol_gap_rel": 1e-14, "tol_feas": 1e-12}

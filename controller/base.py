@@ -1,4 +1,4 @@
-"""The controller protocol and the data that crosses it (DESIGN.md contracts)."""
+"""The controller protocol and the data that crosses it (docs/reference/api.md, The controller protocol)."""
 
 from __future__ import annotations
 

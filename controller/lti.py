@@ -1,4 +1,4 @@
-"""The industrial LTI baseline (paper section 4.1, MODEL.md section 12).
+"""The industrial LTI baseline (paper section 4.1, docs/controllers.md).
 
 Per joint, on the motor error ``e = theta_m* - y``::
 
@@ -26,7 +26,7 @@ __all__ = ["LtiTuning", "LtiController", "tustin", "controller_sections"]
 
 @dataclass(frozen=True)
 class LtiTuning:
-    """Tuning of MODEL.md section 12 (frequencies in Hz, gains in V per motor rad)."""
+    """The baseline's tuning (docs/controllers.md) (frequencies in Hz, gains in V per motor rad)."""
 
     kp: tuple[float, float] = (1.26, 0.81)
     integrator_hz: float = 2.5

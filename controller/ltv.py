@@ -1,4 +1,4 @@
-"""LTV prediction model along the reference (MODEL.md section 8).
+"""LTV prediction model along the reference (docs/controllers.md, Prediction model).
 
 ``A_k = df/dx (x*(k Ts))`` analytically (friction omitted: ``x*``, ``u*`` are
 friction-free and friction is part of the disturbance), and its ZOH

@@ -1,4 +1,4 @@
-"""Nominal SCARA dynamics in numpy (MODEL.md sections 2-4).
+"""Nominal SCARA dynamics in numpy (docs/model.md).
 
 The same equations as the C plant in ``fmu_plant/model/scara.c``, but with
 smooth friction (``F = F_c tanh(dtheta_m / v_s)``) or none, as the paper's
@@ -52,7 +52,7 @@ def _p(default: float, unit: str, description: str, minimum: float | None = 0.0,
 
 @dataclass(frozen=True)
 class ScaraParams:
-    """Physical parameters of the SCARA plant (MODEL.md section 4), SI units.
+    """Physical parameters of the SCARA plant (docs/model.md, Parameters), SI units.
 
     Values are validated on construction; use :meth:`replace` to derive a
     modified set (it validates again).
@@ -134,7 +134,7 @@ class ScaraParams:
 
     @property
     def inertia(self) -> tuple[float, float, float, float, float]:
-        """Lumped constants ``(a1, a2, b, s, j)`` of MODEL.md section 2."""
+        """Lumped constants ``(a1, a2, b, s, j)`` of docs/model.md, Equations of motion."""
         m3p = self.m3 + self.M_L + self.m_w
         s3 = self.m3 * self.c3 + self.M_L * self.E
         J3W = self.J3 + self.m3 * self.c3**2 + self.J_L + self.M_L * self.E**2

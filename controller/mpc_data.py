@@ -26,7 +26,7 @@ from .reference import ReferenceTable
 __all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
 
 C_MOTOR = np.zeros((2, 8))
-C_MOTOR[0, 2] = C_MOTOR[1, 3] = 1.0  # the cost is on the MOTOR position error (MODEL.md section 10)
+C_MOTOR[0, 2] = C_MOTOR[1, 3] = 1.0  # the cost is on the MOTOR position error (docs/controllers.md)
 
 
 def output_matrix(params: ScaraParams, arm: bool) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Prediction matrices: the corrected velocity form for LTV systems (MODEL.md section 9)
+"""Prediction matrices: the corrected velocity form for LTV systems (docs/controllers.md, Velocity form)
 and the standard (not offset-free) LTV prediction.
 
 Velocity form, for ``p = 0..N-1``, ``dA = A_{k+p} - A_{k+p-1}``,

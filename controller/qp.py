@@ -1,7 +1,7 @@
 """Exact small dense QPs for the single-amplifier MPC, compiled with numba.
 
 For a fixed switching sequence the MIQP is a QP in the active inputs only,
-with box bounds (MODEL.md section 10)::
+with box bounds (docs/controllers.md, One amplifier)::
 
     min_z  z' H z + 2 g' z + c     s.t.  lb <= z <= ub
 

@@ -1,4 +1,4 @@
-"""Reference trajectories and their exact state and input (MODEL.md section 6).
+"""Reference trajectories and their exact state and input (docs/model.md, The reference).
 
 A trajectory is a list of timed joint poses joined by the C4 profile
 ``S9``; the paper's extend-retract motion is one such list. For it,

@@ -1,4 +1,4 @@
-"""Switching sets ``S(N, Ns, last_sigma)`` (MODEL.md section 10, paper Table 1).
+"""Switching sets ``S(N, Ns, last_sigma)`` (docs/controllers.md, paper Table 1).
 
 ``sigma = 1``: the amplifier serves motor 1 (``u2 = 0``); ``0``: motor 2.
 

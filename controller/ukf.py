@@ -1,4 +1,4 @@
-"""Unscented Kalman filter on filterpy with disturbance states (paper 4.2, MODEL.md section 11).
+"""Unscented Kalman filter on filterpy with disturbance states (paper 4.2, docs/controllers.md).
 
 State ``z = [x - x*_k, d]`` (8 plant-state deviations from the reference and
 two random-walk disturbance torques on the motors), optionally followed by

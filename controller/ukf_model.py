@@ -7,7 +7,7 @@ absolute state ``x*_k + z`` with the input held, then subtract
 ``x*_{k+1}``. One call propagates every sigma point.
 
 Friction: the paper's sigmoid ``F_c tanh(v / v_s)`` (``friction = 0``), or
-the plant's Karnopp stick-slip (``friction = 1``, MODEL.md section 3), with
+the plant's Karnopp stick-slip (``friction = 1``, docs/model.md, Friction), with
 the mode decided once per RK4 sub-step as the plant does. The filter has no
 stuck flag in its state, so a motor counts as stuck when friction alone
 could stop it within the sub-step (``|v| <= F_c h / Jm``) and stiction holds
@@ -195,7 +195,7 @@ def _propagate(p, z, xs0, xs1, u, h, n_sub, out, ws, pz):
             pz[15] = max(p[15] + z[i], 0.0)
             pz[16] = max(p[16] + z[i + 1], 0.0)
         if p[25] >= 0.0:
-            # every lumped inertia is linear in M_L (MODEL.md section 2; J_L is not estimated)
+            # every lumped inertia is linear in M_L (docs/model.md, Equations of motion; J_L is not estimated)
             dm = max(z[int(p[25])], -p[26])
             L, E = p[22], p[23]
             pz[0] = p[0] + dm * L * L

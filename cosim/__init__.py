@@ -28,7 +28,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-_API = (
+API_NAMES = (
     "Run",
     "Scenario",
     "SweepResult",
@@ -49,11 +49,11 @@ _API = (
 )
 _ERRORS = ("CosimError", "InputError", "RunAborted")
 
-__all__ = [*_API, *_ERRORS]
+__all__ = [*API_NAMES, *_ERRORS]
 
 
 def __getattr__(name: str):
-    if name in _API:
+    if name in API_NAMES:
         from . import api
 
         return getattr(api, name)

@@ -18,29 +18,12 @@ from typing import Any
 
 import pandas as pd
 
+from . import API_NAMES
 from .errors import InputError
 from .results.run import Run
 from .scenario import Scenario, overrides_tag
 
-__all__ = [
-    "Run",
-    "Scenario",
-    "SweepResult",
-    "TuneResult",
-    "load_scenario",
-    "run",
-    "load_run",
-    "default_out",
-    "sweep",
-    "tune",
-    "check_fmu",
-    "validate",
-    "schema",
-    "controller_from_scenario",
-    "report",
-    "bench",
-    "build_fmu",
-]
+__all__ = list(API_NAMES)  # the names cosim re-exports: one list, in cosim/__init__.py
 
 Overrides = dict[str, Any] | list[str] | None
 

@@ -78,7 +78,7 @@ def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
     if steps and misses > 0.001 * steps:
         print(
             f"  warning: {misses} of {steps} controller steps ({100 * misses / steps:.2g} %) overran the sample "
-            f"period (p99 {tm['controller_step']['p99_us']:.0f} us): this machine did not run the controller in "
+            f"period (p99 {tm['controller_step']['p99_us']:.0f} us): the machine did not run the controller in "
             "real time; the verdict holds for the simulated loop",
             file=stream,
         )

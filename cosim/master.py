@@ -1,4 +1,4 @@
-"""The co-simulation master (DESIGN.md "Master timing").
+"""The co-simulation master (docs/model.md, Encoders and rates).
 
 Integer tick counter, ``t = i dt``. At each tick ``i``: read the plant
 outputs at ``t_i``; on a controller tick quantise, call the controller and

@@ -36,7 +36,7 @@ __all__ = [
 
 
 def nominal_params(scn: Scenario, file: str = "<scenario>") -> ScaraParams:
-    """The controller's nominal model: MODEL.md defaults plus ``controller.model.parameters``.
+    """The controller's nominal model: the nominal parameters (docs/model.md) plus ``controller.model.parameters``.
 
     It does not follow ``plant.parameters``: a plant change the controller is
     not told about is model-plant mismatch, which is what robustness studies need.
@@ -182,7 +182,7 @@ def _announce_compilation(scn: Scenario, notify) -> None:
         if c.estimator.kind == "ukf" and c.estimator.ukf.impl == "compiled":
             needed += ("ukf_fast", "ukf_model")
     if needed and not kernels_cached(needed):
-        notify("compiling the controller's kernels (first run after an install or an edit only: about 20 s)")
+        notify("compiling the controller's kernels (first run after an install or an edit only: 20-60 s)")
 
 
 def instantiate(ctx: RunContext) -> None:
@@ -199,7 +199,7 @@ _BYTES_PER_ROW = 2048
 
 
 def check_memory(scn: Scenario, file: str) -> None:
-    """Refuse, before anything is allocated, a run whose recording cannot fit in this machine's memory."""
+    """Refuse, before anything is allocated, a run whose recording cannot fit in the memory available."""
     rows = scn.n_ticks + 1
     need = rows * _BYTES_PER_ROW
     avail = _available_memory()
@@ -255,7 +255,7 @@ def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
 
 
 def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) -> dict[str, float]:
-    """Start values that put the plant at ``x*(0)`` (DESIGN.md plant contract)."""
+    """Start values that put the plant at ``x*(0)`` (the plant contract, docs/vendor-fmus.md)."""
     start = {}
     for i, contract in enumerate(OUTPUT_NAMES):
         fmu_name = plant.mapping[contract]

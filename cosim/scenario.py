@@ -1,4 +1,4 @@
-"""Scenario files: load, override, validate, resolve (DESIGN.md "Scenario YAML").
+"""Scenario files: load, override, validate, resolve (docs/reference/scenario.md).
 
 Validation happens before anything runs. Every error is one line naming the
 file, the key, the value and what was expected. Keys with a unit suffix

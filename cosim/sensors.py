@@ -1,4 +1,4 @@
-"""Encoder quantisation of the motor angles (MODEL.md section 5)."""
+"""Encoder quantisation of the motor angles (docs/model.md, Encoders and rates)."""
 
 from __future__ import annotations
 

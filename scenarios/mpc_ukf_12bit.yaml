@@ -9,11 +9,11 @@ controller:
   rate_hz: 1000
   sharing: false
   mpc: {N: 10, Ns: 3, form: velocity, backend: fast, Q: [100, 80], P: [100, 80], R: [7.0e-5, 8.0e-5],
-        Q_arm: [50, 50]}   # the arms in the cost: damps them through sticking motors (issue 11)
+        Q_arm: [50, 50]}   # the arms in the cost: damps them through sticking motors
   estimator:
     kind: ukf
     ukf: {alpha: 0.5, beta: 2.0, kappa: 0.0, impl: compiled, disturbance_std: 5.0e-4, process_std: 0.3, r_scale: 1.0,
-          update_rate: encoder, measurement: interval, friction: karnopp}   # issue 11
+          update_rate: encoder, measurement: interval, friction: karnopp}   # the plant's stick-slip, every encoder sample
 specs:
   - {name: line_error, signal: e_line, abs_max: 1.0e-3}
   - {name: abs_error_extended, signal: e_abs, window: [0.9, 1.4], max: 1.0e-5}

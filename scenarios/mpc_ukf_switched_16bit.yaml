@@ -9,11 +9,11 @@ controller:
   rate_hz: 1000
   sharing: true
   mpc: {N: 10, Ns: 3, form: velocity, backend: fast, Q: [100, 80], P: [100, 80], R: [7.0e-5, 8.0e-5],
-        Q_arm: [30, 31]}   # the arms in the cost: damps them through sticking motors (issue 11)
+        Q_arm: [30, 31]}   # the arms in the cost: damps them through sticking motors
   estimator:
     kind: ukf
-    # issue 11; the noise levels and Q_arm from `cosim tune scenarios/tune_ukf_16bit_refine.yaml --trials 24`
-    # (trial 4, rounded), checked on 32 offsets x 3 payloads
+    # the noise levels and Q_arm from `cosim tune scenarios/tune_ukf_16bit_refine.yaml --trials 24`
+    # (one of its best trials, rounded), checked on 32 offsets x 3 payloads
     ukf: {alpha: 0.5, beta: 2.0, kappa: 0.0, impl: compiled, disturbance_std: 6.8e-4, process_std: 0.045,
           arm_process_std: 5.8e-5, r_scale: 1.0, update_rate: encoder, measurement: interval, friction: karnopp}
 specs:

@@ -1,4 +1,4 @@
-# Issue 11: the bundled MPC + UKF at 12 bits wherever the set point falls in an encoder code: 16 encoder
+# The bundled MPC + UKF at 12 bits wherever the set point falls in an encoder code: 16 encoder
 # zero offsets spread evenly over one code (2 pi / 4096 = 1.534 mrad), shared amplifier and not, with the
 # switched LTI (the paper's industrial baseline) beside them.
 #   cosim sweep scenarios/offset_sweep_12bit.yaml --out results/offset_sweep_12bit

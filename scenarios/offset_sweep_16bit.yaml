@@ -1,4 +1,4 @@
-# Issue 11: the bundled MPC + UKF at 16 bits over 8 encoder zero offsets spread evenly over one code.
+# The bundled MPC + UKF at 16 bits over 8 encoder zero offsets spread evenly over one code.
 #   cosim sweep scenarios/offset_sweep_16bit.yaml --out results/offset_sweep_16bit
 base: mpc_ukf_switched_16bit.yaml
 grid:

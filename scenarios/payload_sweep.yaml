@@ -1,4 +1,4 @@
-# Issue 11: the plant's payload anywhere in 0-0.3 kg while the controller's model assumes 0.15 kg, at
+# The plant's payload anywhere in 0-0.3 kg while the controller's model assumes 0.15 kg, at
 # nominal stiffness and with both transmissions 10 % softer or stiffer (33 runs, bundled MPC + UKF, 12 bit).
 #   cosim sweep scenarios/payload_sweep.yaml --out results/payload_sweep
 base: mpc_ukf_switched_12bit.yaml

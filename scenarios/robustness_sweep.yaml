@@ -1,6 +1,6 @@
 # Robustness: MPC + UKF (shared amplifier, 12 bit) vs the periodically switched LTI over a
 # Monte-Carlo of plant parameters the controllers are not told about (model-plant mismatch), with the
-# full-state MPC as the ceiling and the MPC + UKF as it was before issue 11 (mpc_ukf_before).
+# full-state MPC as the ceiling and the MPC + UKF with the paper's filter (mpc_ukf_before: sigmoid friction, 1 ms point updates, motor-only cost).
 #   cosim sweep scenarios/robustness_sweep.yaml --out results/robustness
 variants:
   mpc_ukf: {base: mpc_ukf_switched_12bit.yaml}

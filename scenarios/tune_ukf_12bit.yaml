@@ -3,7 +3,7 @@
 # cosim tune scenarios/tune_ukf_12bit.yaml --trials 20
 base: mpc_ukf_switched_12bit.yaml
 set: {duration: 3.0, controller.estimator.ukf.update_rate: controller, controller.estimator.ukf.measurement: point,
-      controller.estimator.ukf.friction: sigmoid, controller.mpc.Q_arm: [0, 0]}  # the filter before issue 11's fix
+      controller.estimator.ukf.friction: sigmoid, controller.mpc.Q_arm: [0, 0]}  # the paper's filter
 evaluate:
   grid:
     sensors.zero_offset_rad: [0.0, 1.9175e-4, 3.835e-4, 5.7524e-4, 7.6699e-4, 9.5874e-4, 1.15049e-3, 1.34223e-3]

@@ -8,7 +8,7 @@ set:
   duration: 3.0
   controller.estimator.ukf.update_rate: encoder
   controller.estimator.ukf.measurement: interval
-  controller.estimator.ukf.friction: sigmoid  # as measured before issue 11's fix
+  controller.estimator.ukf.friction: sigmoid  # the paper's filter
   controller.mpc.Q_arm: [0, 0]
 evaluate:
   grid:

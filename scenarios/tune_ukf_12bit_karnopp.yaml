@@ -1,6 +1,6 @@
 # Tune the bundled mpc_ukf_switched_12bit (Karnopp friction, encoder-rate interval updates, Q_arm) over
-# 8 encoder offsets at the midpoints between the README sweep's grid, each with the nominal, an empty and
-# a full gripper (24 runs per trial); the README's 16 offsets and 33 payload runs are the held-out check.
+# 8 encoder offsets at the midpoints between offset_sweep_12bit.yaml's grid, each with the nominal, an empty and
+# a full gripper (24 runs per trial); offset_sweep_12bit.yaml and payload_sweep.yaml are the held-out check.
 #   cosim tune scenarios/tune_ukf_12bit_karnopp.yaml --trials 24
 base: mpc_ukf_switched_12bit.yaml
 evaluate:

@@ -169,7 +169,7 @@ def _record_instances(scenario, seconds: float, overrides=()):
 def run_bench(
     repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, miqp_instances: int = 30, progress=print
 ) -> dict:
-    """Every figure of ``cosim bench`` (see the README's performance table)."""
+    """Every figure of ``cosim bench`` (see the Real time section of docs/results.md)."""
     import platform
     from pathlib import Path
 

@@ -1,4 +1,4 @@
-"""The plant adapter: one FMU behind the contract of DESIGN.md.
+"""The plant adapter: one FMU behind the plant contract (docs/vendor-fmus.md).
 
 Contract names: inputs ``u1``, ``u2`` [V]; outputs ``theta1``, ``theta2``,
 ``theta_m1``, ``theta_m2`` [rad] and, for full-state scenarios, the four

@@ -47,6 +47,8 @@ def check_fmu_path(path) -> Path:
         raise InputError(f"a directory{hint}: pass the .fmu archive", file=str(path))
     if not path.exists():
         raise InputError("FMU file not found", file=str(path))
+    if not zipfile.is_zipfile(path):
+        raise InputError("not an FMU: an FMU is a zip archive (.fmu) holding modelDescription.xml", file=str(path))
     return path
 
 
@@ -124,7 +126,7 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         add("binary for this platform", "PASS", lib)
         missing = _missing_exports(path, lib, md.fmiVersion)
         if missing is None:
-            add("exported functions", "FAIL", "the binary cannot be loaded on this machine")
+            add("exported functions", "FAIL", "the binary cannot be loaded here")
         elif missing:
             add("exported functions", "FAIL", f"{len(missing)} missing: {', '.join(missing)}")
         else:

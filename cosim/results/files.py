@@ -118,8 +118,62 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
             "scenario_sha256": scenario_hash(resolved),
         },
         "source": scn.source(),
+        "run": what_was_run(ctx),
         "plant_log": ctx.plant.log_lines[-50:],
     }
+
+
+def what_was_run(ctx) -> dict:
+    """What a report says was run: controller, estimator, encoders, payload, sharing, FMU, changed parameters."""
+    from controller.model import ScaraParams
+
+    scn = ctx.scn
+    c = scn.controller
+    nominal = ScaraParams()
+    plant_params = dict(scn.plant.parameters)
+    builtin = scn.plant.fmu == "builtin" or scn.plant.fmu.startswith("builtin:")
+    changed = {k: v for k, v in plant_params.items() if not (builtin and getattr(nominal, k, None) == v)}
+    out: dict = {
+        "description": scn.description,
+        "duration_s": scn.duration,
+        "trajectory": scn.trajectory.kind,
+        "controller": c.kind,
+        "rate_hz": c.rate_hz,
+        "sharing": c.sharing,
+        "command_delay": c.command_delay,
+        "encoder_bits": scn.sensors.encoder_bits,
+        "encoder_resolution_rad": scn.sensors.resolution,
+        "encoder_zero_offset_rad": scn.sensors.zero_offset_rad,
+        "payload_kg": float(plant_params.get("M_L", nominal.M_L)) if builtin else plant_params.get("M_L"),
+        "plant_parameters_changed": changed,
+        "model_parameters": dict(c.model.parameters),
+        "u_limits_v": [ctx.params.u_m, ctx.params.u_M],
+        "fmu": {
+            "kind": "built-in" if builtin else "vendor",
+            "name": scn.plant.fmu,
+            "model": getattr(ctx.plant.md, "modelName", None),
+            "guid": getattr(ctx.plant.md, "guid", None) or getattr(ctx.plant.md, "instantiationToken", None),
+            "fmi_version": getattr(ctx.plant.md, "fmiVersion", None),
+        },
+    }
+    if c.kind == "mpc":
+        m = c.mpc
+        out["mpc"] = {"N": m.N, "Ns": m.Ns, "form": m.form, "backend": m.backend, "Q_arm": list(m.Q_arm)}
+        e = c.estimator
+        out["estimator"] = {"kind": e.kind}
+        if e.kind == "ukf":
+            u = e.ukf
+            out["estimator"].update(
+                friction=u.friction,
+                update_rate=u.update_rate,
+                measurement=u.measurement,
+                estimate_friction=u.estimate_friction,
+                estimate_payload=u.estimate_payload,
+                impl=u.impl,
+            )
+    else:
+        out["lti"] = {"kp": list(c.lti.kp), "gain_scale": c.lti.gain_scale, "integrator_hz": c.lti.integrator_hz}
+    return out
 
 
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:

@@ -1,4 +1,4 @@
-"""Tracking errors and spec verdicts (paper eqs. 5-7, MODEL.md section 7).
+"""Tracking errors and spec verdicts (paper eqs. 5-7, docs/model.md, Errors and specs).
 
 Errors come from the plant's TRUE arm angles, never from estimates, with the
 geometry (``L``, ``E``) of the scenario's nominal model.

@@ -1,210 +1,42 @@
-"""Reports: figures, Markdown, self-contained HTML, JUnit; for one run or several.
+"""Reports of one run or a comparison of several: Markdown, self-contained HTML, JUnit.
 
-The figures are those an engineer looks at first: the absolute error with
-zooms on the spec windows and the spec line (paper Fig. 7a), the line error
-(Fig. 7b), and the two amplifier commands with the switching pattern.
+A report says what was run (controller, estimator, encoders, payload, sharing, the FMU, the
+overrides, the versions) before it says what happened (the specs, the metrics, the figures of
+:mod:`cosim.results.figures`). Every text that came from a file is escaped; the HTML page holds
+its figures inline and loads nothing from outside.
 """
 
 from __future__ import annotations
 
 import base64
 import html
-import io
-import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-import numpy as np
 import pandas as pd
 
-__all__ = ["write_report", "write_junit", "markdown", "html_page", "figures", "compare_runs"]
+from . import figures as figs_mod
+from .files import load_run
+
+__all__ = [
+    "write_report",
+    "write_junit",
+    "markdown",
+    "html_page",
+    "figures",
+    "compare_runs",
+    "markdown_to_html",
+    "write_figures",
+    "ensure_figures",
+]
 
 UM = 1e6
 MM = 1e3
 
 
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _env(t, y, n_max: int = 1500):
-    """At most ``2 n_max`` points that draw like all of them: the min and max of each of ``n_max``
-    buckets (in time order), so peaks and chatter envelopes survive; short series pass unchanged."""
-    t, y = np.asarray(t, float), np.asarray(y, float)
-    n = len(t)
-    if n <= 2 * n_max:
-        return t, y
-    per = n // n_max
-    m = per * n_max
-    yb = y[:m].reshape(n_max, per)
-    tb = t[:m].reshape(n_max, per)
-    nan = np.isnan(yb)
-    i_lo = np.where(nan, np.inf, yb).argmin(axis=1)  # an all-NaN bucket stays a gap
-    i_hi = np.where(nan, -np.inf, yb).argmax(axis=1)
-    first = np.minimum(i_lo, i_hi)
-    second = np.maximum(i_lo, i_hi)
-    rows = np.arange(n_max)
-    tt = np.stack([tb[rows, first], tb[rows, second]], axis=1).ravel()
-    yy = np.stack([yb[rows, first], yb[rows, second]], axis=1).ravel()
-    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
-
-
-def _windows(summary: dict) -> list[tuple[str, list[float], float]]:
-    return [(s["name"], s["window"], s["limit"]) for s in summary["specs"] if s["signal"] == "e_abs" and s["window"]]
-
-
-def figures(runs: list[tuple[str, dict, pd.DataFrame]], parallel: bool = True) -> dict[str, bytes]:
-    """PNG figures (name -> bytes) overlaying one or more runs.
-
-    ``parallel``: the largest figure is drawn in a forked process while this one draws the others
-    (matplotlib's drawing is single-threaded and took most of a run's reporting time).
-    """
-    draw = {"abs_error": _abs_error_png, "line_error": _line_error_png, "commands": _commands_png}
-    # the two slower ones in children, the quick one here; a child that fails is drawn here instead
-    children = {k: _fork_render(draw[k], runs) for k in ("abs_error", "commands")} if parallel else {}
-    out = {"line_error": _line_error_png(runs)}
-    for k, (pid, fd) in children.items():
-        out[k] = _collect_render(pid, fd)
-    return {k: out.get(k) or draw[k](runs) for k in ("abs_error", "line_error", "commands")}
-
-
-def _fork_render(fn, runs) -> tuple[int, int]:
-    """Start ``fn(runs)`` in a forked child writing its PNG to a pipe; ``(0, -1)`` if that cannot be done."""
-    if not hasattr(os, "fork"):
-        return 0, -1
-    try:
-        r, w = os.pipe()
-        pid = os.fork()
-    except OSError:
-        return 0, -1
-    if pid == 0:  # the child: draw, write, leave without running the parent's clean-up
-        code = 1
-        try:
-            os.close(r)
-            data = fn(runs)
-            with os.fdopen(w, "wb") as fh:
-                fh.write(data)
-            code = 0
-        finally:
-            os._exit(code)
-    os.close(w)
-    return pid, r
-
-
-def _collect_render(pid: int, fd: int) -> bytes | None:
-    if pid <= 0:
-        return None
-    with os.fdopen(fd, "rb") as fh:
-        data = fh.read()
-    _, status = os.waitpid(pid, 0)
-    return data if status == 0 and data else None  # a failed child: drawn here instead
-
-
-def _abs_error_png(runs) -> bytes:
-    plt = _plt()
-    windows = _windows(runs[0][1])
-    ncol = max(1, len(windows))
-
-    # absolute error, full run on top, one zoom per spec window below
-    # fixed margins, not constrained_layout: the layout solver took most of the rendering time
-    fig = plt.figure(figsize=(10, 6.5))
-    grid = fig.add_gridspec(2, ncol, left=0.08, right=0.98, top=0.95, bottom=0.08, hspace=0.35, wspace=0.25)
-    ax = fig.add_subplot(grid[0, :])
-    for label, _, ts in runs:
-        ax.plot(*_env(ts["t"], ts["e_abs"] * UM), lw=0.8, label=label)
-    for _, (a, b), _lim in windows:
-        ax.axvspan(a, b, color="0.9", zorder=0)
-    ax.set_yscale("log")
-    ax.set_ylim(bottom=1e-3)  # the exact start (e = 0) would stretch the log axis
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("absolute error [um]")
-    ax.set_title("Absolute error of the load (shaded: spec windows)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    for k, (name, (a, b), lim) in enumerate(windows):
-        axz = fig.add_subplot(grid[1, k])
-        top = lim * UM
-        for label, _, ts in runs:
-            m = (ts["t"] >= a) & (ts["t"] <= b)
-            axz.plot(*_env(ts["t"][m], ts["e_abs"][m] * UM), lw=0.8, label=label)
-            if m.any():
-                top = max(top, float(ts["e_abs"][m].max() * UM))
-        axz.axhline(lim * UM, color="r", ls="--", lw=1, label=f"spec {lim * UM:g} um")
-        axz.set_ylim(0, 1.1 * top)
-        axz.set_xlim(a, b)
-        axz.set_title(f"zoom: {name} [{a:g}, {b:g}] s")
-        axz.set_xlabel("t [s]")
-        axz.set_ylabel("absolute error [um]")
-        axz.grid(True, alpha=0.3)
-    return _png(fig)
-
-
-def _line_error_png(runs) -> bytes:
-    plt = _plt()
-    fig, ax = plt.subplots(figsize=(10, 3.5))
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.9, bottom=0.15)
-    for label, _, ts in runs:
-        ax.plot(*_env(ts["t"], ts["e_line"] * MM), lw=0.8, label=label)
-    lims = [s["limit"] for s in runs[0][1]["specs"] if s["signal"] == "e_line"]
-    for lim in lims:
-        ax.axhline(lim * MM, color="r", ls="--", lw=1)
-        ax.axhline(-lim * MM, color="r", ls="--", lw=1)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("line error [mm]")
-    peak = max(float(np.nanmax(np.abs(ts["e_line"]))) for _, _, ts in runs) * MM
-    ax.set_ylim(-1.2 * max(peak, 1e-6), 1.2 * max(peak, 1e-6))
-    ax.set_title(
-        f"Line error (spec +-{lims[0] * MM:g} mm, off scale: peak {peak:.3g} mm)"
-        if lims and lims[0] * MM > 1.2 * peak
-        else "Line error"
-    )
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
-    return _png(fig)
-
-
-def _commands_png(runs) -> bytes:
-    plt = _plt()
-    label, summary, ts = runs[0]
-    fig, axes = plt.subplots(3, 1, figsize=(10, 7), gridspec_kw={"height_ratios": [3, 3, 1.4]})
-    fig.subplots_adjust(left=0.08, right=0.98, top=0.95, bottom=0.07, hspace=0.45)
-    axes[0].plot(*_env(ts["t"], ts["u1"]), lw=0.6, label="u1")
-    axes[0].plot(*_env(ts["t"], ts["u2"]), lw=0.6, label="u2", alpha=0.8)
-    axes[0].set_ylabel("command [V]")
-    axes[0].set_title(f"Amplifier commands ({label})")
-    axes[0].legend(loc="upper right", fontsize=8)
-    axes[0].grid(True, alpha=0.3)
-    t_mid = float(ts["t"].iloc[len(ts) // 3]) if len(ts) else 0.0
-    m = (ts["t"] >= t_mid) & (ts["t"] <= t_mid + 0.02)
-    axes[1].step(ts["t"][m], ts["u1"][m], where="post", lw=0.9, label="u1")
-    axes[1].step(ts["t"][m], ts["u2"][m], where="post", lw=0.9, label="u2")
-    axes[1].set_ylabel("command [V]")
-    axes[1].set_title(f"zoom: 20 ms from t = {t_mid:.3f} s")
-    axes[1].grid(True, alpha=0.3)
-    axes[1].legend(loc="upper right", fontsize=8)
-    if np.isfinite(ts["sigma"]).any():
-        axes[2].step(ts["t"][m], ts["sigma"][m], where="post", color="k", lw=0.9)
-        axes[2].set_yticks([0, 1], ["motor 2", "motor 1"])
-        axes[2].set_title("served motor (sigma)")
-    else:
-        axes[2].text(
-            0.5, 0.5, "no sharing: both amplifiers active", ha="center", va="center", transform=axes[2].transAxes
-        )
-        axes[2].set_yticks([])
-    axes[2].set_xlabel("t [s]")
-    return _png(fig)
-
-
-def _png(fig) -> bytes:
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    _plt().close(fig)
-    return buf.getvalue()
+def figures(runs, parallel: bool = True) -> dict[str, bytes]:
+    """PNG figures (name -> bytes) overlaying one or more runs (see :mod:`cosim.results.figures`)."""
+    return figs_mod.render(runs, parallel=parallel)
 
 
 def _fmt(v, scale=1.0, unit=""):
@@ -220,17 +52,79 @@ def _spec_value(s: dict) -> str:
     return f"{_fmt(s['value'], scale, unit)} / {_fmt(s['limit'], scale, unit)}"
 
 
-def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None) -> str:
-    """A compact Markdown summary (fits a CI job summary)."""
+def _esc(text) -> str:
+    """Text from a file, safe in Markdown and HTML: no markup, no table breaks."""
+    return html.escape(str(text), quote=False).replace("|", "\\|").replace("\n", " ")
+
+
+def _what_rows(s: dict) -> list[str]:
+    w = s.get("run") or {}
+    if not w:
+        return []
+    rows = []
+    if w.get("description"):
+        rows.append(("description", w["description"]))
+    ctrl = w["controller"]
+    if ctrl == "mpc":
+        m = w.get("mpc") or {}
+        text = f"MPC, N = {m.get('N')}, Ns = {m.get('Ns')}, {m.get('form')} form, backend {m.get('backend')}"
+        if any(m.get("Q_arm") or []):
+            text += f", Q_arm {m.get('Q_arm')}"
+        rows.append(("controller", text))
+        e = w.get("estimator") or {}
+        if e.get("kind") == "ukf":
+            extra = [
+                k.replace("estimate_", "estimates ") for k in ("estimate_friction", "estimate_payload") if e.get(k)
+            ]
+            text = (
+                f"UKF ({e.get('impl')}), {e.get('friction')} friction, updates at the {e.get('update_rate')} rate, "
+                f"{e.get('measurement')} measurement"
+            )
+            rows.append(("estimator", text + "".join(f", {x}" for x in extra)))
+        else:
+            rows.append(("estimator", "full state (the plant's true state)"))
+    else:
+        lti = w.get("lti") or {}
+        rows.append(("controller", f"switched LTI baseline, kp {lti.get('kp')}, gain scale {lti.get('gain_scale')}"))
+    rows.append(("rate", f"{w['rate_hz']:g} Hz" + (", each command one sample late" if w.get("command_delay") else "")))
+    rows.append(("amplifier", "one, shared by both motors" if w["sharing"] else "one per motor"))
+    bits = w.get("encoder_bits")
+    enc = f"{bits} bit" if bits else f"{w.get('encoder_resolution_rad'):.4g} rad resolution"
+    rows.append(("encoders", f"{enc}, zero offset {w.get('encoder_zero_offset_rad'):.4g} rad"))
+    if w.get("payload_kg") is not None:
+        rows.append(("payload", f"{w['payload_kg']:g} kg"))
+    if w.get("plant_parameters_changed"):
+        changed = w["plant_parameters_changed"].items()
+        rows.append(
+            (
+                "plant parameters",
+                ", ".join(f"{k} = {v:g}" if isinstance(v, float) else f"{k} = {v}" for k, v in changed),
+            )
+        )
+    if w.get("model_parameters"):
+        rows.append(("controller's model", ", ".join(f"{k} = {v:g}" for k, v in w["model_parameters"].items())))
+    overrides = (s.get("source") or {}).get("overrides") or {}
+    rows.append(("overrides", ", ".join(f"{k} = {v}" for k, v in overrides.items()) or "none (the file as it is)"))
+    f = w.get("fmu") or {}
+    fmu = f"{f.get('kind')} ({f.get('name')}), {f.get('model')}, FMI {f.get('fmi_version')}, GUID {f.get('guid')}"
+    rows.append(("plant FMU", fmu))
+    versions = (s.get("provenance") or {}).get("versions") or {}
+    rows.append(("versions", ", ".join(f"{k} {v}" for k, v in versions.items())))
+    return ["| what was run | |", "|---|---|", *[f"| {k} | {_esc(v)} |" for k, v in rows], ""]
+
+
+def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None, labels: list[str] | None = None) -> str:
+    """A compact Markdown report: what was run, the specs and metrics (fits a CI job summary)."""
     lines = []
     if len(summaries) == 1:
         s = summaries[0]
         verdict = "PASSED" if s["passed"] else ("ABORTED" if s["status"] == "aborted" else "FAILED")
-        lines += [f"## {s['name']}: {verdict}", ""]
+        lines += [f"## {_esc(labels[0] if labels else s['name'])}: {verdict}", ""]
         if s["error"]:
-            lines += [f"**Run aborted:** {s['error']}", ""]
+            lines += [f"**Run aborted:** {_esc(s['error'])}", ""]
+        lines += _what_rows(s)
         lines += ["| spec | value / limit | verdict |", "|---|---|---|"]
-        lines += [f"| {x['name']} | {_spec_value(x)} | {_verdict(x)} |" for x in s["specs"]]
+        lines += [f"| {_esc(x['name'])} | {_spec_value(x)} | {_verdict(x)} |" for x in s["specs"]]
         m, tm = s["metrics"], s["timing"]
         lines += [
             "",
@@ -242,49 +136,55 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None) 
             f"| switches | {m['switches']} |",
             f"| solver fallbacks | {m['solver_fallbacks']} |",
             *[
-                f"| motors moving in {name} (motor 1 / 2) | {100 * f[0]:.0f} % / {100 * f[1]:.0f} % |"
+                f"| motors moving in {_esc(name)} (motor 1 / 2) | {100 * f[0]:.0f} % / {100 * f[1]:.0f} % |"
                 for name, f in (m.get("motor_moving_fraction") or {}).items()
             ],
             f"| controller step p50 / p99 / max | {tm['controller_step']['p50_us']:.0f} / "
             f"{tm['controller_step']['p99_us']:.0f} / {tm['controller_step']['max_us']:.0f} us |",
-            f"| deadline misses | {tm['deadline_misses']} |",
+            f"| deadline misses | {tm['deadline_misses']} of {tm.get('controller_steps', '?')} steps |",
             f"| wall / simulated time | {tm['wall_s']:.2f} s / {tm['sim_s']:.2f} s |",
         ]
     else:
-        names = [x["name"] for x in summaries[0]["specs"]]
+        labels = labels or [s["name"] for s in summaries]
+        names = list(dict.fromkeys(x["name"] for s in summaries for x in s["specs"]))
         lines += [
             "## Comparison",
             "",
-            "| run | status | " + " | ".join(names) + " | mean abs error |",
+            "| run | status | " + " | ".join(_esc(n) for n in names) + " | mean abs error |",
             "|---|---|" + "---|" * len(names) + "---|",
         ]
-        for s in summaries:
+        for label, s in zip(labels, summaries, strict=True):
             by = {x["name"]: x for x in s["specs"]}
             cells = [f"{_spec_value(by[n])} {_verdict(by[n])}" if n in by else "-" for n in names]
-            lines.append(
-                f"| {s['name']} | {'PASS' if s['passed'] else s['status'].upper() if s['error'] else 'FAIL'}"
-                f" | " + " | ".join(cells) + f" | {_fmt(s['metrics']['abs_error_mean_m'], UM, ' um')} |"
-            )
+            status = "PASS" if s["passed"] else (s["status"].upper() if s["error"] else "FAIL")
+            mean = _fmt(s["metrics"]["abs_error_mean_m"], UM, " um")
+            lines.append(f"| {_esc(label)} | {status} | " + " | ".join(cells) + f" | {mean} |")
+        lines.append("")
+        for label, s in zip(labels, summaries, strict=True):
+            lines += [f"### {_esc(label)}", "", *_what_rows(s)]
     if figure_links:
-        lines += [""] + [f"![{k}]({v})" for k, v in figure_links.items()]
+        lines += [""] + [f"![{figs_mod.ALT.get(k, k)}]({v})" for k, v in figure_links.items()]
     return "\n".join(lines) + "\n"
 
 
-def html_page(summaries: list[dict], figs: dict[str, bytes]) -> str:
+def html_page(summaries: list[dict], figs: dict[str, bytes], labels: list[str] | None = None) -> str:
     """A self-contained HTML page (figures embedded)."""
-    title = summaries[0]["name"] if len(summaries) == 1 else "comparison"
-    return markdown_to_html(markdown(summaries), figs, title)
+    title = (labels[0] if labels else summaries[0]["name"]) if len(summaries) == 1 else "comparison"
+    return markdown_to_html(markdown(summaries, labels=labels), figs, title)
 
 
 def markdown_to_html(md: str, figs: dict[str, bytes], title: str) -> str:
-    """The project's Markdown reports (headings, paragraphs, tables) as one self-contained page."""
+    """The project's Markdown reports (headings, paragraphs, tables) as one self-contained page.
+
+    The Markdown's text is already escaped (:func:`_esc`); it is kept as such, not escaped twice.
+    """
     import re
 
     body = []
     in_table = False
     for line in md.splitlines():
         if line.startswith("|"):
-            cells = [c.strip() for c in line.strip("|").split("|")]
+            cells = [c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", line.strip()[1:-1])]
             if set("".join(cells)) <= set("-"):
                 continue
             if not in_table:
@@ -293,7 +193,7 @@ def markdown_to_html(md: str, figs: dict[str, bytes], title: str) -> str:
                 tag = "th"
             else:
                 tag = "td"
-            row = "".join(f"<{tag} class='{_cls(c)}'>{html.escape(c)}</{tag}>" for c in cells)
+            row = "".join(f"<{tag} class='{_cls(c)}'>{_inline(c)}</{tag}>" for c in cells)
             body.append(f"<tr>{row}</tr>")
             continue
         if in_table:
@@ -302,35 +202,53 @@ def markdown_to_html(md: str, figs: dict[str, bytes], title: str) -> str:
         heading = re.match(r"^(#{1,3}) (.*)", line)
         if heading:
             level = len(heading.group(1))
-            body.append(f"<h{level}>{html.escape(heading.group(2))}</h{level}>")
+            body.append(f"<h{level}>{_inline(heading.group(2))}</h{level}>")
         elif line.startswith("!["):
             continue  # figure links: the figures are embedded below
         elif line.strip():
-            text = re.sub(r"[*][*](.*?)[*][*]", r"<b>\1</b>", html.escape(line))
-            body.append(f"<p>{text}</p>")
+            body.append(f"<p>{_inline(line)}</p>")
     if in_table:
         body.append("</table>")
     for name, png in figs.items():
         data = base64.b64encode(png).decode()
-        body.append(f"<h3>{html.escape(name)}</h3><img alt='{name}' src='data:image/png;base64,{data}'/>")
+        alt = quoteattr(figs_mod.ALT.get(name, name))
+        body.append(f"<h3>{html.escape(name)}</h3><img alt={alt} src='data:image/png;base64,{data}'/>")
     style = (
         "body{font-family:sans-serif;max-width:1100px;margin:2em auto}table{border-collapse:collapse;"
         "margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px}.PASS{background:#dfd}.FAIL{background:#fdd}"
         "img{max-width:100%}"
     )
     return (
-        f"<!doctype html><html><head><meta charset='utf-8'><title>{html.escape(title)}</title><style>{style}</style>"
-        f"</head><body>{''.join(body)}</body></html>\n"
+        f"<!doctype html><html><head><meta charset='utf-8'><link rel='icon' href='data:,'>"
+        f"<title>{html.escape(title)}</title>"
+        f"<style>{style}</style></head><body>{''.join(body)}</body></html>\n"
     )
+
+
+def _inline(text: str) -> str:
+    """Markdown inline text (already escaped) to HTML: bold and code spans; anything else stays text."""
+    import re
+
+    text = text.replace("<", "&lt;").replace(">", "&gt;")  # an unescaped angle bracket never becomes markup
+    text = re.sub(r"&amp;(lt|gt|amp);", r"&\1;", text)
+    text = re.sub(r"[*][*](.*?)[*][*]", r"<b>\1</b>", text)
+    return re.sub(r"`([^`]*)`", r"<code>\1</code>", text)
 
 
 def _cls(cell: str) -> str:
     return "PASS" if cell.endswith("PASS") else ("FAIL" if cell.endswith("FAIL") else "")
 
 
-def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame) -> dict[str, bytes]:
+def _run_data(run_dir: Path, label: str | None = None) -> figs_mod.RunData:
+    summary, ts = load_run(run_dir)
+    f = Path(run_dir) / "controller.parquet"
+    ctrl = pd.read_parquet(f) if f.is_file() else None
+    return figs_mod.RunData(label or summary["name"], summary, ts, ctrl)
+
+
+def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame, ctrl: pd.DataFrame | None = None) -> dict[str, bytes]:
     """Render and write ``figures/*.png`` of one run; returns them for the HTML report."""
-    figs = figures([(summary["name"], summary, ts)]) if len(ts) else {}
+    figs = figures([figs_mod.RunData(summary["name"], summary, ts, ctrl)]) if len(ts) else {}
     (out_dir / "figures").mkdir(exist_ok=True)
     for name, png in figs.items():
         (out_dir / "figures" / f"{name}.png").write_bytes(png)
@@ -339,15 +257,13 @@ def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame) -> dict[str, b
 
 def ensure_figures(run_dir: Path) -> bool:
     """Render a run's figures if they are missing (and its reports with them). True if it rendered."""
-    from .files import load_run
-
     run_dir = Path(run_dir)
     if any((run_dir / "figures").glob("*.png")):
         return False
-    summary, ts = load_run(run_dir)
-    if not len(ts):
+    r = _run_data(run_dir)
+    if not len(r.ts):
         return False
-    write_report(run_dir, summary, ts, write_figures(run_dir, summary, ts))
+    write_report(run_dir, r.summary, r.ts, write_figures(run_dir, r.summary, r.ts, r.ctrl))
     return True
 
 
@@ -360,18 +276,43 @@ def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str,
     (out_dir / "report.html").write_text(html_page([summary], figs))
 
 
+def comparison_labels(run_dirs: list[Path], summaries: list[dict]) -> list[str]:
+    """Each run by its directory, and the scenario keys in which it differs from the first run."""
+    import yaml
+
+    from .compare import flat_keys
+
+    flat = []
+    for d in run_dirs:
+        f = Path(d) / "scenario.resolved.yaml"
+        flat.append(flat_keys(yaml.safe_load(f.read_text())) if f.is_file() else {})
+    labels = []
+    for i, d in enumerate(run_dirs):
+        a, b = flat[0], flat[i]
+        both = sorted(
+            (k for k in set(a) & set(b) if a[k] != b[k] and k not in ("name", "description")),
+            key=lambda k: (k.count("."), k),
+        )
+        diff = [f"{k}={b[k]}" for k in both]
+        # keys of a block only one run has (an estimator under kind: mpc): named once, by the block
+        blocks = sorted({k.rsplit(".", 1)[0] for k in set(a) ^ set(b) if "." in k}, key=len)
+        for blk in blocks:
+            if not any(blk.startswith(o + ".") for o in blocks if o != blk):
+                diff.append(f"{blk}: {'only here' if any(k.startswith(blk + '.') for k in b) else 'absent'}")
+        shown = ", ".join(diff[:3]) + (", ..." if len(diff) > 3 else "")
+        labels.append(f"{Path(d).name}" + (f" ({shown})" if shown and i else ""))
+    return labels
+
+
 def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None = None) -> str:
     """The report of one run, or the comparison of several, as Markdown or HTML text.
 
-    With ``figures_dir`` the (overlaid) figures are also written there as PNG files.
+    Runs are labelled by their directory and the keys in which they differ from the first; every
+    figure overlays every run. With ``figures_dir`` the figures are also written there as PNG files.
     """
-    from .files import load_run
-
-    runs = []
-    for d in run_dirs:
-        summary, ts = load_run(d)
-        runs.append((summary["name"], summary, ts))
-    summaries = [r[1] for r in runs]
+    summaries = [load_run(d)[0] for d in run_dirs]
+    labels = comparison_labels(run_dirs, summaries) if len(run_dirs) > 1 else None
+    runs = [_run_data(d, lab) for d, lab in zip(run_dirs, labels or [None] * len(run_dirs), strict=True)]
     figs = figures(runs) if fmt == "html" or figures_dir else {}
     if figures_dir:
         figures_dir.mkdir(parents=True, exist_ok=True)
@@ -381,11 +322,13 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None
         if figures_dir:
             links = {k: str(figures_dir / f"{k}.png") for k in figs}
         elif len(run_dirs) == 1:  # link the run's own figures
-            links = {p.stem: str(p) for p in sorted((Path(run_dirs[0]) / "figures").glob("*.png"))}
+            order = figs_mod.names_for(runs)
+            present = {p.stem: str(p) for p in (Path(run_dirs[0]) / "figures").glob("*.png")}
+            links = {k: present[k] for k in order if k in present}
         else:
             links = None
-        return markdown(summaries, links)
-    return html_page(summaries, figs)
+        return markdown(summaries, links, labels)
+    return html_page(summaries, figs, labels)
 
 
 def write_junit(path: Path, summary: dict) -> None:

@@ -140,7 +140,7 @@ class Run:
         if stale.is_dir():
             for f in stale.glob("*.png"):
                 f.unlink()
-        figs = write_figures(path, self.summary, self.timeseries) if figures else {}
+        figs = write_figures(path, self.summary, self.timeseries, self.controller) if figures else {}
         # wall_s: from the run's start to here, figures rendered; only the text files after it are left
         # out, so summary.json and the reports show one and the same figure
         self.summary["timing"]["wall_s"] = time.perf_counter() - wall_start
@@ -152,12 +152,13 @@ class Run:
 
     def report(self, format: str = "md") -> str:  # noqa: A002 - the CLI's word
         """The run's report as Markdown (``md``) or a self-contained HTML page (``html``)."""
+        from .figures import RunData
         from .report import figures, html_page, markdown
 
         if format == "md":
             return markdown([self.summary])
         if format == "html":
-            figs = figures([(self.name, self.summary, self.timeseries)]) if len(self.timeseries) else {}
+            figs = figures([RunData(self.name, self.summary, self.timeseries, self.controller)])
             return html_page([self.summary], figs)
         raise InputError(f"expected md or html, got {format!r}", key="format")
 

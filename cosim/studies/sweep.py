@@ -1,4 +1,4 @@
-"""Sweeps: a base scenario times variants times a grid times Monte-Carlo draws (DESIGN.md "Sweep YAML").
+"""Sweeps: a base scenario times variants times a grid times Monte-Carlo draws (docs/reference/sweep.md).
 
 Every run is validated before any runs. One directory per run under
 ``--out``, named by the resolved scenario's hash, so a sweep that is
@@ -142,7 +142,7 @@ def _draw(spec: dict, key: str, base_value, rng, drawn: dict, file: str):
 
 
 def _default_of(key: str):
-    """Base value of a plant or model parameter that the scenario does not set: the MODEL.md default."""
+    """Base value of a plant or model parameter that the scenario does not set: the nominal value."""
     from controller.model import ScaraParams
 
     name = key.rsplit(".", 1)[-1]

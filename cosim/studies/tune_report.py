@@ -83,9 +83,9 @@ def _figures(spec, study, fig_dir: Path) -> dict[str, bytes]:
     import optuna
     from optuna.trial import TrialState
 
-    from ..results.report import _plt, _png
+    from ..results.figures import plt_module, to_png
 
-    _plt()
+    plt_module()
     out: dict[str, bytes] = {}
     complete = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))
     if not complete:
@@ -98,14 +98,18 @@ def _figures(spec, study, fig_dir: Path) -> dict[str, bytes]:
         if all(t.value > 0 for t in complete):
             ax.set_yscale("log")
         if spec.objective["kind"] == "worst_margin":
-            ax.axhline(1.0, color="k", lw=0.8, ls="--")  # below: every evaluated spec holds
-        out["history"] = _png(_tidy(ax))
+            ax.axhline(1.0, color="k", lw=0.8, ls="--", label="margin 1: below it every evaluated spec holds")
+            ax.legend(loc="upper right", fontsize=8)
+        from matplotlib.ticker import MaxNLocator
+
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))  # trials are counted, never fractional
+        out["history"] = to_png(_tidy(ax))
         imp = _importances(study)
         if imp:
             ax = ovm.plot_param_importances(
                 study, evaluator=optuna.importance.PedAnovaImportanceEvaluator(), params=list(imp)
             )
-            out["importances"] = _png(_tidy(ax))
+            out["importances"] = to_png(_tidy(ax))
     fig_dir.mkdir(parents=True, exist_ok=True)
     for name, png in out.items():
         (fig_dir / f"{name}.png").write_bytes(png)

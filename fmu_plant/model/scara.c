@@ -1,6 +1,6 @@
 /*
  * SCARA plant: equations of motion, Karnopp stick-slip friction and a
- * fixed-step RK4 integrator (MODEL.md sections 2-5).
+ * fixed-step RK4 integrator (docs/model.md).
  */
 #include <math.h>
 #include "scara.h"

@@ -1,5 +1,5 @@
 /*
- * SCARA plant: equations of motion only (MODEL.md sections 2-4).
+ * SCARA plant: equations of motion only (docs/model.md).
  *
  * No FMI in this file and no global state: every function works on the
  * structures it is given, so any number of instances may coexist.
@@ -33,7 +33,7 @@ typedef struct {
     int friction_model;          /* SCARA_FRICTION_* */
 } ScaraParams;
 
-/* Lumped inertia constants of MODEL.md section 2, derived from ScaraParams. */
+/* Lumped inertia constants of docs/model.md, derived from ScaraParams. */
 typedef struct {
     double a1, a2, b, s, j;
 } ScaraInertia;
@@ -66,7 +66,7 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
 /* Load position from the arm angles (paper eqs. 1-2). */
 void scara_load_position(const ScaraParams *p, const double x[SCARA_NX], double *x_load, double *y_load);
 
-/* Kinetic plus elastic energy (MODEL.md section 2). */
+/* Kinetic plus elastic energy (docs/model.md). */
 double scara_energy(const ScaraParams *p, const ScaraInertia *in, const double x[SCARA_NX]);
 
 /* Clamp to the amplifier limits; returns 1 if clamping was needed. */

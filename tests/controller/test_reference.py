@@ -1,4 +1,4 @@
-"""Reference trajectories: the exact x*, u* of MODEL.md section 6."""
+"""Reference trajectories: the exact x*, u* of docs/model.md."""
 
 import math
 

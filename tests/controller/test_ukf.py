@@ -213,7 +213,7 @@ def test_interval_measurement_paths_agree(recorded_fine, impl):
 
 
 def _karnopp_numpy(params, x, u, d, h, n_sub):
-    """The Karnopp process model written again from MODEL.md section 3 on the numpy model (the reference)."""
+    """The Karnopp process model written again from docs/model.md (Friction) on the numpy model (the reference)."""
     m = ScaraModel(params, "none")
     Fc, Jm, Fs = (
         m.Fc + np.array([params.F_c1, params.F_c2]),
@@ -363,7 +363,7 @@ def test_friction_levels_converge_to_the_plants(tmp_path):
 
 
 def test_payload_state_acts_as_the_models_payload_moved():
-    """The payload state changes every lumped inertia as ``M_L`` does (MODEL.md section 2), alone and with the
+    """The payload state changes every lumped inertia as ``M_L`` does (docs/model.md), alone and with the
     friction levels before it in the state."""
     import dataclasses
 

@@ -255,7 +255,6 @@ def test_paths_that_are_directories_missing_or_not_yaml(tmp_path, capsys, comman
     code = main(args + (["--out", str(tmp_path / "out")] if command in ("run", "sweep", "tune") else []))
     cap = capsys.readouterr()
     assert code == 2 and "Traceback" not in cap.err + cap.out
-    if command == "check-fmu" and target == "FILE":  # a file that is no FMU: the table of checks, one FAIL
-        assert "FAIL" in cap.out
-    else:
-        check(code, cap.err)
+    check(code, cap.err)
+    if command == "check-fmu" and target == "FILE":  # a file that is no FMU: said in one line
+        assert "not an FMU" in cap.err

@@ -1,4 +1,4 @@
-"""Issue 11's representative cases: the bundled MPC + UKF at 12 bits where the set point falls awkwardly
+"""Representative cases: the bundled MPC + UKF at 12 bits where the set point falls awkwardly
 in an encoder code and with an empty gripper; the filter as it was before fails both (so these can fail)."""
 
 import json
@@ -10,7 +10,7 @@ from cosim.cli import main
 
 SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
 Q12 = 2 * math.pi / 4096
-BEFORE = [  # the estimator and cost before issue 11
+BEFORE = [  # the paper's estimator and cost
     "controller.estimator.ukf.update_rate=controller",
     "controller.estimator.ukf.measurement=point",
     "controller.estimator.ukf.friction=sigmoid",

@@ -154,13 +154,14 @@ def test_report_command_md_and_html(switched_run, tmp_path, capsys):
     assert main(["report", str(out)]) == 0
     md = capsys.readouterr().out
     assert "| abs_error_retracted |" in md and "lti_switched_12bit" in md
-    assert f"![abs_error]({out}/figures/abs_error.png)" in md  # links to the figures, for a CI summary
+    assert f"]({out}/figures/abs_error.png)" in md  # links to the figures, for a CI summary
     other = tmp_path / "copy"
     shutil.copytree(out, other)
     page = tmp_path / "cmp.html"
     assert main(["report", str(out), str(other), "--out", str(page)]) == 0
     html = page.read_text()
-    assert html.count("data:image/png;base64,") == 3 and "Comparison" in html
+    # every figure inline, each overlaying both runs: path, joints, errors, commands, step times (LTI: no estimator)
+    assert html.count("data:image/png;base64,") == 6 and "Comparison" in html
     assert main(["report", str(tmp_path / "nope")]) == 2
 
 
@@ -207,7 +208,7 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
     import pandas as pd
 
     import cosim
-    from cosim.results import report
+    from cosim.results import figures, report
 
     out = cosim.run(SCENARIOS / "lti_switched_12bit.yaml", set=["duration=0.3"], out=tmp_path / "r").path
     summary, ts = json.loads((out / "summary.json").read_text()), pd.read_parquet(out / "timeseries.parquet")
@@ -215,12 +216,12 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
     serial = report.figures(runs, parallel=False)
     assert report.figures(runs, parallel=True) == serial
     parent = os.getpid()
-    draw = report._abs_error_png
+    draw = figures.DRAW["abs_error"]
 
     def fails_in_the_child(r):
         if os.getpid() != parent:
             raise RuntimeError("child")
         return draw(r)
 
-    monkeypatch.setattr(report, "_abs_error_png", fails_in_the_child)
+    monkeypatch.setitem(figures.DRAW, "abs_error", fails_in_the_child)
     assert report.figures(runs, parallel=True) == serial  # drawn in the parent instead

@@ -9,7 +9,7 @@ from cosim.sensors import Encoder
 def test_twelve_bit_resolution_and_rounding():
     enc = Encoder.from_bits(12)
     assert enc.q == 2 * math.pi / 4096
-    assert enc.q == pytest.approx(1.534e-3, abs=1e-6)  # MODEL.md: 1.534 mrad
+    assert enc.q == pytest.approx(1.534e-3, abs=1e-6)  # docs/model.md: 1.534 mrad
     x = np.array([0.49 * enc.q, 0.51 * enc.q])
     assert enc(x).tolist() == [0.0, enc.q]
 

@@ -105,7 +105,8 @@ def test_sweep_runs_leave_figures_to_cosim_report(tmp_path, capsys):
     (run,) = [p.parent for p in out.glob("*/summary.json")]
     assert (run / "report.md").is_file() and not list(run.glob("figures/*.png"))
     assert main(["report", str(run)]) == 0  # renders the missing figures on demand
-    assert {p.name for p in run.glob("figures/*.png")} == {"abs_error.png", "line_error.png", "commands.png"}
+    expected = {"path", "joints", "abs_error", "line_error", "commands", "step_times"}  # LTI: no estimator
+    assert {p.stem for p in run.glob("figures/*.png")} == expected
     assert "figures/abs_error.png" in (run / "report.md").read_text()
     assert main(["sweep", str(f), "--out", str(tmp_path / "o2"), "--quiet", "--workers", "1", "--figures"]) == 0
     assert len(list((tmp_path / "o2").glob("*/figures/abs_error.png"))) == 1

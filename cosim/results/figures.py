@@ -1,0 +1,439 @@
+"""The report's figures, for one run or overlaying several: what an engineer looks at first.
+
+- ``path``: the load's path in the plane, reference and actual, with a zoom of each spec window
+  (the deviation from the reference point, with the spec's circle);
+- ``joints``: both joints against their references, and the tracking errors;
+- ``abs_error``: the absolute error with zooms on the spec windows (paper Fig. 7a);
+- ``line_error``: the line error against its spec (Fig. 7b);
+- ``commands``: both amplifier commands with the amplifier's limits, and which motor it served;
+- ``estimation``: the estimator's error on every estimated physical state (the co-simulation knows
+  the truth), and the augmented states (disturbances, friction, payload) as estimates;
+- ``step_times``: the distribution of controller step times against the sample period.
+
+Every limit line has its legend entry; every figure overlays every run given.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["RunData", "draw", "render", "ALT", "plt_module", "to_png"]
+
+UM = 1e6
+MM = 1e3
+
+ALT = {
+    "path": "The load's path in the plane, reference against actual, and a zoom of each spec window",
+    "joints": "Both joint angles against their references, and the joint tracking errors",
+    "abs_error": "Absolute error of the load over the run on a log scale, with zooms on the spec windows",
+    "line_error": "Line error of the load against its spec limits",
+    "commands": "Both amplifier commands with the amplifier limits, and which motor the amplifier served",
+    "estimation": "Estimation error of the estimated angles and velocities, and the estimated disturbance states",
+    "step_times": "Distribution of the controller's step times against the sample period",
+}
+
+
+@dataclass
+class RunData:
+    """One run as the figures see it: a label, its summary, its time series and controller table."""
+
+    label: str
+    summary: dict
+    ts: pd.DataFrame
+    ctrl: pd.DataFrame | None = None
+
+
+def _as_runs(runs) -> list[RunData]:
+    return [r if isinstance(r, RunData) else RunData(*r) for r in runs]
+
+
+def plt_module():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def to_png(fig) -> bytes:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt_module().close(fig)
+    return buf.getvalue()
+
+
+def _env(t, y, n_max: int = 1500):
+    """At most ``2 n_max`` points that draw like all of them: the min and max of each of ``n_max``
+    buckets (in time order), so peaks and chatter envelopes survive; short series pass unchanged."""
+    t, y = np.asarray(t, float), np.asarray(y, float)
+    n = len(t)
+    if n <= 2 * n_max:
+        return t, y
+    per = n // n_max
+    m = per * n_max
+    yb = y[:m].reshape(n_max, per)
+    tb = t[:m].reshape(n_max, per)
+    nan = np.isnan(yb)
+    i_lo = np.where(nan, np.inf, yb).argmin(axis=1)  # an all-NaN bucket stays a gap
+    i_hi = np.where(nan, -np.inf, yb).argmax(axis=1)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    rows = np.arange(n_max)
+    tt = np.stack([tb[rows, first], tb[rows, second]], axis=1).ravel()
+    yy = np.stack([yb[rows, first], yb[rows, second]], axis=1).ravel()
+    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
+
+
+def _windows(summary: dict) -> list[tuple[str, list[float], float]]:
+    return [(s["name"], s["window"], s["limit"]) for s in summary["specs"] if s["signal"] == "e_abs" and s["window"]]
+
+
+def _label(ax, xlabel: str, ylabel: str, title: str) -> None:
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+
+
+def _colours(n: int) -> list:
+    return [f"C{i % 10}" for i in range(n)]
+
+
+# -- the figures ---------------------------------------------------------------------------------------
+def path_fig(runs: list[RunData]):
+    from matplotlib.ticker import MaxNLocator
+
+    plt = plt_module()
+    windows = _windows(runs[0].summary)
+    fig = plt.figure(figsize=(10, 4.2))
+    n = 1 + len(windows)
+    grid = fig.add_gridspec(1, n, left=0.08, right=0.96, top=0.86, bottom=0.14, wspace=0.5)
+    ax = fig.add_subplot(grid[0, 0])
+    ref = runs[0].ts
+    ax.plot(ref["x_load_ref"] * MM, ref["y_load_ref"] * MM, "k--", lw=1.0, label="reference")
+    for c, r in zip(_colours(len(runs)), runs, strict=True):
+        ax.plot(r.ts["x_load"] * MM, r.ts["y_load"] * MM, color=c, lw=0.8, label=r.label)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("y [mm]")
+    ax.set_title("Load path")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    for k, (name, (a, b), lim) in enumerate(windows):
+        axz = fig.add_subplot(grid[0, k + 1])
+        for c, r in zip(_colours(len(runs)), runs, strict=True):
+            m = (r.ts["t"] >= a) & (r.ts["t"] <= b)
+            dx = (r.ts["x_load"][m] - r.ts["x_load_ref"][m]) * UM
+            dy = (r.ts["y_load"][m] - r.ts["y_load_ref"][m]) * UM
+            axz.plot(dx, dy, color=c, lw=0.8)
+        phi = np.linspace(0, 2 * np.pi, 200)
+        axz.plot(lim * UM * np.cos(phi), lim * UM * np.sin(phi), "r--", lw=1, label=f"spec {lim * UM:g} um")
+        axz.plot([0], [0], "k+", label="reference point")
+        axz.set_aspect("equal", adjustable="datalim")
+        axz.xaxis.set_major_locator(MaxNLocator(5))
+        axz.yaxis.set_major_locator(MaxNLocator(5))
+        axz.set_title(f"{name}\n[{a:g}, {b:g}] s", fontsize=9)
+        axz.set_xlabel("dx [um]")
+        axz.set_ylabel("dy [um]")
+        axz.grid(True, alpha=0.3)
+        axz.legend(loc="upper right", fontsize=7)
+    fig.suptitle("Where the load went (zooms: deviation from the reference point in each window)", fontsize=10)
+    return fig
+
+
+def joints_fig(runs: list[RunData]):
+    plt = plt_module()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.09, hspace=0.3, wspace=0.3)
+    ref = runs[0].ts
+    for j, name in enumerate(("theta1", "theta2")):
+        ax = axes[0, j]
+        ax.plot(*_env(ref["t"], np.degrees(ref[f"{name}_ref"])), "k--", lw=1.0, label="reference")
+        for c, r in zip(_colours(len(runs)), runs, strict=True):
+            ax.plot(*_env(r.ts["t"], np.degrees(r.ts[name])), color=c, lw=0.8, label=r.label)
+            axes[1, j].plot(*_env(r.ts["t"], (r.ts[name] - r.ts[f"{name}_ref"]) * UM), color=c, lw=0.7, label=r.label)
+        ax.set_ylabel(f"{name} [deg]")
+        ax.set_title(f"joint {j + 1}: angle")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+        axes[1, j].set_ylabel(f"{name} - {name}* [urad]")
+        axes[1, j].set_title(f"joint {j + 1}: tracking error")
+        axes[1, j].set_xlabel("t [s]")
+        axes[1, j].grid(True, alpha=0.3)
+    return fig
+
+
+def abs_error_fig(runs: list[RunData]):
+    plt = plt_module()
+    windows = _windows(runs[0].summary)
+    ncol = max(1, len(windows))
+    # fixed margins, not constrained_layout: the layout solver took most of the rendering time
+    fig = plt.figure(figsize=(10, 6.5))
+    grid = fig.add_gridspec(2, ncol, left=0.09, right=0.98, top=0.94, bottom=0.09, hspace=0.4, wspace=0.3)
+    ax = fig.add_subplot(grid[0, :])
+    for c, r in zip(_colours(len(runs)), runs, strict=True):
+        ax.plot(*_env(r.ts["t"], r.ts["e_abs"] * UM), color=c, lw=0.8, label=r.label)
+    for i, (_, (a, b), _lim) in enumerate(windows):
+        ax.axvspan(a, b, color="0.9", zorder=0, label="spec windows" if i == 0 else None)
+    ax.set_yscale("log")
+    ax.set_ylim(bottom=1e-3)  # the exact start (e = 0) would stretch the log axis
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("absolute error [um]")
+    ax.set_title("Absolute error of the load")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    for k, (name, (a, b), lim) in enumerate(windows):
+        axz = fig.add_subplot(grid[1, k])
+        top = lim * UM
+        for c, r in zip(_colours(len(runs)), runs, strict=True):
+            m = (r.ts["t"] >= a) & (r.ts["t"] <= b)
+            axz.plot(*_env(r.ts["t"][m], r.ts["e_abs"][m] * UM), color=c, lw=0.8)
+            if m.any():
+                top = max(top, float(r.ts["e_abs"][m].max() * UM))
+        axz.axhline(lim * UM, color="r", ls="--", lw=1, label=f"spec {lim * UM:g} um")
+        axz.set_ylim(0, 1.1 * top)
+        axz.set_xlim(a, b)
+        axz.set_title(f"zoom: {name} [{a:g}, {b:g}] s", fontsize=9)
+        axz.set_xlabel("t [s]")
+        axz.set_ylabel("absolute error [um]")
+        axz.grid(True, alpha=0.3)
+        axz.legend(loc="upper right", fontsize=7)
+    return fig
+
+
+def line_error_fig(runs: list[RunData]):
+    plt = plt_module()
+    fig, ax = plt.subplots(figsize=(10, 3.6))
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.88, bottom=0.16)
+    for c, r in zip(_colours(len(runs)), runs, strict=True):
+        ax.plot(*_env(r.ts["t"], r.ts["e_line"] * MM), color=c, lw=0.8, label=r.label)
+    lims = [s["limit"] for s in runs[0].summary["specs"] if s["signal"] == "e_line"]
+    peak = max(float(np.nanmax(np.abs(r.ts["e_line"]))) if len(r.ts) else 0.0 for r in runs) * MM
+    span = 1.2 * max(peak, 1e-6)
+    for lim in lims:
+        on_scale = lim * MM <= span
+        label = f"spec +-{lim * MM:g} mm" + ("" if on_scale else f" (off scale: peak {peak:.3g} mm)")
+        if on_scale:
+            ax.axhline(lim * MM, color="r", ls="--", lw=1, label=label)
+            ax.axhline(-lim * MM, color="r", ls="--", lw=1)
+        else:
+            ax.plot([], [], color="r", ls="--", lw=1, label=label)  # a legend entry for the line beyond the axis
+    ax.set_ylim(-span, span)
+    _label(ax, "t [s]", "line error [mm]", "Line error of the load")
+    return fig
+
+
+def _limits(r: RunData) -> tuple[float, float] | None:
+    lim = (r.summary.get("run") or {}).get("u_limits_v")
+    return tuple(lim) if lim else None
+
+
+def commands_fig(runs: list[RunData]):
+    plt = plt_module()
+    fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), gridspec_kw={"height_ratios": [3, 3, 1.6]})
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.95, bottom=0.08, hspace=0.55)
+    colours = _colours(len(runs))
+    peak = max(float(np.nanmax(np.abs(r.ts[["u1", "u2"]].to_numpy()))) if len(r.ts) else 0.0 for r in runs)
+    limits = _limits(runs[0])
+    for k, u in enumerate(("u1", "u2")):
+        ax = axes[k]
+        for c, r in zip(colours, runs, strict=True):
+            ax.plot(*_env(r.ts["t"], r.ts[u]), color=c, lw=0.6, label=r.label)
+        span = 1.15 * max(peak, 1e-3)
+        if limits:
+            lo, hi = limits
+            on = max(abs(lo), abs(hi)) <= span
+            label = f"amplifier limits {lo:g} / {hi:g} V" + ("" if on else " (off scale)")
+            if on:
+                ax.axhline(hi, color="r", ls="--", lw=1, label=label)
+                ax.axhline(lo, color="r", ls="--", lw=1)
+            else:
+                ax.plot([], [], color="r", ls="--", lw=1, label=label)
+        ax.set_ylim(-span, span)
+        ax.set_ylabel(f"{u} [V]")
+        ax.set_title(f"amplifier command to motor {k + 1}", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=7)
+    ax = axes[2]
+    t0 = float(runs[0].ts["t"].iloc[len(runs[0].ts) // 3]) if len(runs[0].ts) else 0.0
+    shown = False
+    for i, (c, r) in enumerate(zip(colours, runs, strict=True)):
+        m = (r.ts["t"] >= t0) & (r.ts["t"] <= t0 + 0.02)
+        if np.isfinite(r.ts["sigma"][m]).any():
+            ax.step(r.ts["t"][m], r.ts["sigma"][m] + 1.5 * i, where="post", color=c, lw=0.9, label=r.label)
+            shown = True
+    if shown:
+        ticks = [v + 1.5 * i for i in range(len(runs)) for v in (0, 1)]
+        ax.set_yticks(ticks, ["motor 2", "motor 1"] * len(runs), fontsize=7)
+        ax.set_title(f"served motor (sigma), 20 ms from t = {t0:.3f} s", fontsize=9)
+    else:
+        ax.text(0.5, 0.5, "no sharing: both amplifiers active", ha="center", va="center", transform=ax.transAxes)
+        ax.set_yticks([])
+        ax.set_title("served motor", fontsize=9)
+    ax.set_xlabel("t [s]")
+    return fig
+
+
+STATE_LABELS = ("theta1", "theta2", "theta_m1", "theta_m2", "dtheta1", "dtheta2", "dtheta_m1", "dtheta_m2")
+
+
+def _has_estimates(r: RunData) -> bool:
+    return r.ctrl is not None and "xhat_0" in r.ctrl.columns and len(r.ctrl) > 0
+
+
+def estimation_fig(runs: list[RunData]):
+    plt = plt_module()
+    runs = [r for r in runs if _has_estimates(r)]
+    fig, axes = plt.subplots(3, 2, figsize=(10, 8.5), sharex=True)
+    fig.subplots_adjust(left=0.1, right=0.98, top=0.93, bottom=0.07, hspace=0.42, wspace=0.3)
+    panels = [
+        (axes[0, 0], (0, 1), 1e6, "arm angle error [urad]"),
+        (axes[0, 1], (2, 3), 1e3, "motor angle error [mrad]"),
+        (axes[1, 0], (4, 5), 1e3, "arm rate error [mrad/s]"),
+        (axes[1, 1], (6, 7), 1.0, "motor rate error [rad/s]"),
+    ]
+    styles = ("-", ":")
+    for c, r in zip(_colours(len(runs)), runs, strict=True):
+        dt = float(r.ts["t"].iloc[1] - r.ts["t"].iloc[0]) if len(r.ts) > 1 else 1.0
+        rows = np.clip(np.rint(r.ctrl["t"].to_numpy() / dt).astype(int), 0, len(r.ts) - 1)
+        t = r.ctrl["t"].to_numpy()
+        for ax, idx, scale, ylabel in panels:
+            for s, i in zip(styles, idx, strict=True):
+                err = (r.ctrl[f"xhat_{i}"].to_numpy() - r.ts[STATE_LABELS[i]].to_numpy()[rows]) * scale
+                ax.plot(*_env(t, err), color=c, ls=s, lw=0.7, label=f"{STATE_LABELS[i]} ({r.label})")
+            ax.set_ylabel(ylabel)
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="upper right", fontsize=6)
+        for s, i in zip(styles, (0, 1), strict=True):
+            if f"dist_{i}" in r.ctrl.columns:
+                axes[2, 0].plot(t, r.ctrl[f"dist_{i}"] * 1e3, color=c, ls=s, lw=0.7, label=f"d{i + 1} ({r.label})")
+            if f"friction_{i}" in r.ctrl.columns:
+                label = f"F_c{i + 1} ({r.label})"
+                axes[2, 1].plot(t, r.ctrl[f"friction_{i}"] * 1e3, color=c, ls=s, lw=0.7, label=label)
+        if "payload" in r.ctrl.columns:
+            ax2 = axes[2, 1]
+            ax2.plot(t, r.ctrl["payload"] * 1e3, color=c, ls="-.", lw=0.7, label=f"M_L [g] ({r.label})")
+    axes[2, 0].set_ylabel("disturbance torque [mN m]")
+    axes[2, 0].set_title("estimated disturbances (no true value)", fontsize=9)
+    axes[2, 1].set_title("estimated friction [mN m] and payload [g]", fontsize=9)
+    for ax in axes[2]:
+        ax.set_xlabel("t [s]")
+        ax.grid(True, alpha=0.3)
+        if ax.get_lines():
+            ax.legend(loc="upper right", fontsize=6)
+        else:
+            ax.text(0.5, 0.5, "not estimated in this run", ha="center", va="center", transform=ax.transAxes)
+    fig.suptitle("Estimation error (estimate - true state, at the controller samples)", fontsize=10)
+    return fig
+
+
+def _has_steps(r: RunData) -> bool:
+    return r.ctrl is not None and "step_time_s" in r.ctrl.columns and len(r.ctrl) > 0
+
+
+def step_times_fig(runs: list[RunData]):
+    plt = plt_module()
+    runs = [r for r in runs if _has_steps(r)]
+    fig, ax = plt.subplots(figsize=(10, 3.8))
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.88, bottom=0.16)
+    rate = (runs[0].summary.get("run") or {}).get("rate_hz")
+    period_us = 1e6 / rate if rate else None
+    top = max(float(r.ctrl["step_time_s"].max()) * 1e6 for r in runs)
+    hi = max(top, period_us or 0.0) * 1.1
+    bins = np.linspace(0.0, hi, 80)
+    for c, r in zip(_colours(len(runs)), runs, strict=True):
+        us = r.ctrl["step_time_s"].to_numpy() * 1e6
+        p99 = float(np.percentile(us, 99))
+        ax.hist(us, bins=bins, histtype="step", color=c, lw=1.0, label=f"{r.label}: p99 {p99:.0f} us")
+    if period_us:
+        ax.axvline(period_us, color="r", ls="--", lw=1, label=f"deadline (sample period) {period_us:g} us")
+    ax.set_yscale("log")
+    _label(ax, "controller step time [us]", "steps", "Controller step times (compute per sample)")
+    return fig
+
+
+DRAW = {
+    "path": path_fig,
+    "joints": joints_fig,
+    "abs_error": abs_error_fig,
+    "line_error": line_error_fig,
+    "commands": commands_fig,
+    "estimation": estimation_fig,
+    "step_times": step_times_fig,
+}
+
+
+def names_for(runs) -> list[str]:
+    """The figures these runs have data for, in report order."""
+    runs = _as_runs(runs)
+    if not runs or not any(len(r.ts) for r in runs):
+        return []
+    out = ["path", "joints", "abs_error", "line_error", "commands"]
+    if any(_has_estimates(r) for r in runs):
+        out.append("estimation")
+    if any(_has_steps(r) for r in runs):
+        out.append("step_times")
+    return out
+
+
+def draw(name: str, runs):
+    """One figure as a matplotlib ``Figure`` (the caller closes it)."""
+    return DRAW[name](_as_runs(runs))
+
+
+def render(runs, parallel: bool = True) -> dict[str, bytes]:
+    """Every figure these runs have data for, as PNG bytes (name -> bytes), in report order.
+
+    ``parallel``: all but one figure are drawn in forked processes while this one draws the last
+    (matplotlib's drawing is single-threaded and took most of a run's reporting time); a child that
+    fails is drawn here instead, so the result is the same either way.
+    """
+    runs = _as_runs(runs)
+    names = names_for(runs)
+    if not names:
+        return {}
+    children = {n: _fork_render(n, runs) for n in names[1:]} if parallel else {}
+    out = {names[0]: to_png(draw(names[0], runs))}
+    for n, (pid, fd) in children.items():
+        out[n] = _collect_render(pid, fd)
+    return {n: out.get(n) or to_png(draw(n, runs)) for n in names}
+
+
+def _fork_render(name: str, runs) -> tuple[int, int]:
+    """Start drawing ``name`` in a forked child writing its PNG to a pipe; ``(0, -1)`` if that cannot be done."""
+    if not hasattr(os, "fork"):
+        return 0, -1
+    try:
+        r, w = os.pipe()
+        pid = os.fork()
+    except OSError:
+        return 0, -1
+    if pid == 0:  # the child: draw, write, leave without running the parent's clean-up
+        code = 1
+        try:
+            os.close(r)
+            data = to_png(draw(name, runs))
+            with os.fdopen(w, "wb") as fh:
+                fh.write(data)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(w)
+    return pid, r
+
+
+def _collect_render(pid: int, fd: int) -> bytes | None:
+    if pid <= 0:
+        return None
+    with os.fdopen(fd, "rb") as fh:
+        data = fh.read()
+    _, status = os.waitpid(pid, 0)
+    return data if status == 0 and data else None  # a failed child: drawn here instead

@@ -1,0 +1,113 @@
+"""Reports that describe themselves: what was run, every figure readable (no clipped text), escaped input."""
+
+import json
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from cosim.cli import main
+from cosim.results import figures
+from cosim.results.report import _run_data
+
+SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("report")
+    a, b = tmp / "mpc_ukf", tmp / "lti_longer_directory_name"
+    assert main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--quiet", "--out", str(a),
+                 "--set", "duration=1.5", "--set", "plant.parameters.M_L=0.25"]) in (0, 1)  # fmt: skip
+    assert main(["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--quiet", "--out", str(b),
+                 "--set", "duration=1.5"]) in (0, 1)  # fmt: skip
+    return a, b
+
+
+def _outside(fig) -> list[str]:
+    import matplotlib.text
+
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box = fig.bbox
+    bad = []
+    # tick labels of locations outside an axis' view are kept but not drawn: leave them out
+    hidden = set()
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            lo, hi = sorted(axis.get_view_interval())
+            for tick in axis.get_major_ticks() + axis.get_minor_ticks():
+                if not lo - 1e-9 * abs(hi - lo) <= tick.get_loc() <= hi + 1e-9 * abs(hi - lo):
+                    hidden.update({id(tick.label1), id(tick.label2)})
+    for t in fig.findobj(matplotlib.text.Text):
+        if not t.get_visible() or not t.get_text().strip() or id(t) in hidden:
+            continue
+        e = t.get_window_extent(renderer)
+        if e.x0 < box.x0 - 1 or e.y0 < box.y0 - 1 or e.x1 > box.x1 + 1 or e.y1 > box.y1 + 1:
+            bad.append(f"{t.get_text()!r} at {e.bounds}")
+    return bad
+
+
+def test_every_text_of_every_figure_lies_inside_the_figure(two_runs):
+    a, b = two_runs
+    one = [_run_data(a)]
+    both = [_run_data(a, "mpc_ukf (plant.parameters.M_L=0.25, ...)"), _run_data(b, "lti_longer_directory_name")]
+    for runs in (one, both):
+        for name in figures.names_for(runs):
+            fig = figures.draw(name, runs)
+            try:
+                assert _outside(fig) == [], name
+            finally:
+                figures.plt_module().close(fig)
+
+
+def test_the_clipping_check_sees_a_clipped_label():
+    plt = figures.plt_module()
+    fig, ax = plt.subplots(figsize=(3, 2))
+    fig.subplots_adjust(left=0.0)  # no room for the y label
+    ax.set_ylabel("a long y label that cannot fit")
+    try:
+        assert _outside(fig)
+    finally:
+        plt.close(fig)
+
+
+def test_a_run_report_says_what_was_run_and_has_every_figure(two_runs):
+    a, _ = two_runs
+    md = (a / "report.md").read_text()
+    for text in ("| what was run | |", "MPC, N = 10, Ns = 3", "UKF (compiled), karnopp friction", "12 bit",
+                 "payload | 0.25 kg", "plant.parameters.M_L = 0.25", "one, shared by both motors", "GUID",
+                 "numpy"):  # fmt: skip
+        assert text in md, text
+    names = {p.stem for p in (a / "figures").glob("*.png")}
+    assert names == {"path", "joints", "abs_error", "line_error", "commands", "estimation", "step_times"}
+    page = (a / "report.html").read_text()
+    imgs = re.findall(r"<img alt=\"([^\"]+)\" src='data:image/png;base64,", page)
+    assert len(imgs) == 7 and all(len(x) > 20 for x in imgs)  # alt text on every figure, all inline
+    assert "http://" not in page and "https://" not in page  # nothing loaded from outside
+
+
+def test_a_comparison_labels_runs_by_directory_and_differences(two_runs, capsys):
+    a, b = two_runs
+    capsys.readouterr()
+    assert main(["report", str(a), str(b)]) == 0
+    md = capsys.readouterr().out
+    assert "| mpc_ukf |" in md and "lti_longer_directory_name (controller.kind=lti" in md
+    assert md.count("| what was run | |") == 2
+
+
+def test_markup_in_a_description_is_shown_as_text(tmp_path):
+    data = yaml.safe_load((SCENARIOS / "lti_switched_12bit.yaml").read_text())
+    data["duration"] = 0.2
+    data["description"] = "<script>alert(1)</script> <img src=x onerror=alert(2)> | a & b"
+    f = tmp_path / "markup.yaml"
+    f.write_text(yaml.safe_dump(data))
+    out = tmp_path / "out"
+    assert main(["run", str(f), "--quiet", "--out", str(out)]) == 0
+    page = (out / "report.html").read_text()
+    assert "<script" not in page and "<img src=x" not in page and "onerror=alert(2)>" not in page
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in page and "a &amp; b" in page
+    md = (out / "report.md").read_text()
+    assert "<script>" not in md and "&lt;script&gt;" in md
+    assert json.loads((out / "summary.json").read_text())["run"]["description"] == data["description"]
