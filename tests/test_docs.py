@@ -1,11 +1,13 @@
 """The documentation runs: every shell and Python block of the README and the docs, the site builds strictly,
 the generated reference pages match the code, and no user-facing text talks about how the project was made.
 
-Blocks run page by page in a fresh folder (the repository's scenarios, docs and benchmarks linked in), in
-order, so a page's later commands see what its earlier ones wrote. In the default set, sweeps and studies
-run shortened (0.3 s runs, one trial) and blocks marked ``<!-- docs-test: slow -->`` are left to
-``python -m pytest -m slow``, which runs everything as written. ``<!-- docs-test: skip (why) -->`` marks
-a block that cannot run here (installing the package itself).
+Blocks run page by page in a fresh folder (the repository's scenarios and benchmarks linked in, the docs
+copied), in order, so a page's later commands see what its earlier ones wrote. In the default set, sweeps
+and studies run shortened (0.3 s runs, one trial), and so do the runs of blocks marked
+``<!-- docs-test: slow -->``; ``python -m pytest -m slow`` runs everything as written.
+``<!-- docs-test: slow-only (why) -->`` marks a block whose shortened form another test runs (a benchmark),
+``<!-- docs-test: skip (why) -->`` one that cannot run here (the test suite itself). ``pip install`` steps
+are left out: the suite runs in the installed package.
 """
 
 from __future__ import annotations
@@ -41,15 +43,24 @@ def _commands(body: str) -> list[str]:
         if line.endswith("\\"):
             cont += line[:-1] + " "
             continue
-        out.append(cont + line)
+        for part in (cont + line).split("&&"):  # `pip install -e . && cosim run ...`: the run
+            if part.strip() and not part.strip().startswith("pip install"):
+                out.append(part.strip())
         cont = ""
     return out
 
 
 def _shorten_file(src: Path, work: Path, trials: bool) -> Path:
-    """A copy of a sweep or tune file whose runs last SHORT_S (base made absolute)."""
+    """A copy of a sweep or tune file whose runs last SHORT_S, fewer of them (base made absolute)."""
     data = yaml.safe_load(src.read_text())
     data["set"] = {**(data.get("set") or {}), "duration": SHORT_S}
+    # two values of each swept key and two draws: every kind of run the file makes, few of them
+    target = data.get("evaluate") if trials else data
+    if target is not None:
+        for key, values in (target.get("grid") or {}).items():
+            target["grid"][key] = values[:2]
+        if target.get("montecarlo"):
+            target["montecarlo"]["draws"] = min(2, target["montecarlo"].get("draws", 1))
     here = src.resolve().parent
     if data.get("base"):
         data["base"] = str(here / data["base"])
@@ -61,9 +72,12 @@ def _shorten_file(src: Path, work: Path, trials: bool) -> Path:
     return dst
 
 
-def _shortened(cmd: str, work: Path) -> str:
-    """The default set's form of a command: sweeps and studies on 0.3 s runs, a study of one trial."""
+def _shortened(cmd: str, work: Path, slow: bool = False) -> str:
+    """The default set's form of a command: sweeps and studies on 0.3 s runs, a study of one trial; the runs
+    of a slow block 0.3 s long."""
     parts = shlex.split(cmd)
+    if slow and parts[:2] == ["cosim", "run"]:
+        return shlex.join([*parts, "--set", f"duration={SHORT_S}"])
     if parts[:2] in (["cosim", "sweep"], ["cosim", "tune"]):
         parts[2] = str(_shorten_file(work / parts[2], work, parts[1] == "tune"))
         if parts[1] == "tune":
@@ -89,14 +103,14 @@ def _run_page(page: Path, tmp: Path, slow: bool) -> None:
     work = _workdir(tmp)
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     for lang, body, mark in blocks(page):
-        if mark.startswith("skip") or (mark == "slow" and not slow):
+        if mark.startswith("skip") or (mark.startswith("slow-only") and not slow):
             continue
         if lang == "python":
             r = subprocess.run([sys.executable, "-c", body], cwd=work, env=env, capture_output=True, text=True)
             assert r.returncode == 0, f"{page.name}: python block failed:\n{body}\n{r.stderr[-3000:]}"
             continue
         for cmd in _commands(body):
-            run = cmd if slow else _shortened(cmd, work)
+            run = cmd if slow else _shortened(cmd, work, slow=mark == "slow")
             r = subprocess.run(run, shell=True, cwd=work, env=env, capture_output=True, text=True)
             assert r.returncode in (0, 1), f"{page.name}: `{cmd}` exited {r.returncode}:\n{r.stderr[-3000:]}"
 
@@ -122,7 +136,7 @@ def test_every_report_example_names_a_directory_its_page_makes():
         made: set[str] = set()
         for lang, body, mark in blocks(page):
             if lang != "bash" or mark.startswith("skip"):
-                continue
+                continue  # (a slow-only block's directories count: the slow set makes them)
             for cmd in _commands(body):
                 parts = shlex.split(cmd)
                 if "--out" in parts:
