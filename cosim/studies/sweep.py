@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import ast
 import itertools
+import json
 import math
 import os
 import sys
@@ -348,7 +349,28 @@ def run_sweep(
     if workers is not None and workers < 1:
         raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
     with ResultsLock(out, f"cosim sweep {path}"):
+        _claim(out, Path(path))
         return _run_sweep(path, runs, opts, out, workers, progress, scheduler, figures), out
+
+
+def _claim(out: Path, path: Path) -> None:
+    """``out`` belongs to this sweep file: a folder of another sweep's runs, or of a single run, is refused
+    (their tables and runs would mix); the same file again resumes."""
+    ident = out / "sweep.json"
+    mine = str(path.resolve())
+    if ident.is_file():
+        try:
+            other = json.loads(ident.read_text()).get("file")
+        except (OSError, ValueError):
+            other = None
+        if other and other != mine:
+            raise InputError(
+                f"holds the runs of another sweep ({other}); choose another --out", file=str(out), key="--out"
+            )
+    elif (out / "summary.json").is_file() or (out / "trials.csv").is_file():
+        what = "a run" if (out / "summary.json").is_file() else "a tuning study"
+        raise InputError(f"holds the results of {what}, not of a sweep; choose another --out", file=str(out))
+    ident.write_text(json.dumps({"file": mine}, indent=2))
 
 
 def _run_sweep(

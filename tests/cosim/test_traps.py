@@ -305,3 +305,19 @@ def test_check_fmu_checks_the_scenarios_parameters_without_stepping(tmp_path, ca
     out = capsys.readouterr().out
     line = next(x for x in out.splitlines() if x.startswith("plant.parameters"))
     assert "FAIL" in line and "no variable 'M_Load'" in line
+
+
+def test_a_sweep_never_mixes_into_another_sweeps_or_a_runs_folder(tmp_path, capsys):
+    s = scenario(tmp_path)
+    one, two = tmp_path / "one.yaml", tmp_path / "two.yaml"
+    one.write_text(f"base: {s}\ngrid: {{controller.lti.gain_scale: [1.0]}}\n")
+    two.write_text(f"base: {s}\ngrid: {{controller.lti.gain_scale: [0.9]}}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(one), "--quiet", "--out", str(out), "--workers", "1"]) == 0
+    before = snapshot(out)
+    refused(capsys, ["sweep", str(two), "--quiet", "--out", str(out)], "holds the runs of another sweep")
+    assert snapshot(out) == before
+    assert main(["sweep", str(one), "--quiet", "--out", str(out), "--workers", "1"]) == 0  # the same file resumes
+    run_dir = tmp_path / "run"
+    assert main(["run", str(s), "--quiet", "--out", str(run_dir)]) == 0
+    refused(capsys, ["sweep", str(one), "--quiet", "--out", str(run_dir)], "holds the results of a run")
