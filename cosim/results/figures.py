@@ -34,6 +34,8 @@ ALT = {
     "commands": "Both amplifier commands with the amplifier limits, and which motor the amplifier served",
     "estimation": "Estimation error of the estimated angles and velocities, and the estimated disturbance states",
     "step_times": "Distribution of the controller's step times against the sample period",
+    "history": "Objective of every trial against the trial number, with the best so far and the pass line",
+    "importances": "Importance of each searched parameter for the objective",
 }
 
 

@@ -201,9 +201,10 @@ def check_may_write(path: Path, summary: dict, overwrite: bool = False) -> None:
         old = json.loads(old_file.read_text())
     except (OSError, ValueError):
         return  # a broken summary: nothing readable to protect
-    same = old.get("name") == summary.get("name") and (old.get("source") or {}).get("overrides") == (
-        summary.get("source") or {}
-    ).get("overrides")
+    def overrides(s: dict) -> dict:  # a summary written before overrides were recorded had none
+        return (s.get("source") or {}).get("overrides") or {}
+
+    same = old.get("name") == summary.get("name") and overrides(old) == overrides(summary)
     if not same:
         raise InputError(
             f"holds the results of another run ({old.get('name')!r}"
