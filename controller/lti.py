@@ -121,6 +121,9 @@ class LtiController:
         Periodic switching: the served motor gets twice its command.
     u_limits : (float, float)
         Amplifier limits the command is clipped to.
+    impl : {"c", "python"}
+        ``c``: the controller's C library (``controller/csrc/lti.c``, what an exported controller runs);
+        ``python``: the reference it is tested against, bit for bit.
     """
 
     def __init__(
@@ -129,23 +132,51 @@ class LtiController:
         tuning: LtiTuning | None = None,
         sharing: bool = False,
         u_limits: tuple[float, float] = (-10.0, 10.0),
+        impl: str = "c",
     ) -> None:
+        if impl not in ("c", "python"):
+            raise ValueError(f"impl: expected c or python, got {impl!r}")
         self.ref = ref
         self.rate_hz = 1.0 / ref.dt
         self.tuning = tuning or LtiTuning()
         self.sharing = sharing
         self.u_limits = u_limits
+        self.impl = impl
         self.loops = [_Cascade(controller_sections(self.tuning, kp, ref.dt)) for kp in self.tuning.kp]
         self._theta_m = ref.theta_m.tolist()
         self._u_star = ref.u_star.tolist()
         self._last = len(self._theta_m) - 1
+        if impl == "c":
+            self._c_init()
+
+    def _c_init(self) -> None:
+        import ctypes
+
+        from .clib import library
+
+        lib = self._lib = library()
+        n, k = len(self.loops), len(self.loops[0].bl)
+        b = np.array([loop.bl for loop in self.loops], dtype=float).ravel()
+        a = np.array([loop.al for loop in self.loops], dtype=float).ravel()
+        self._work = ctypes.create_string_buffer(lib.lti_size(n, k))  # the workspace, for the controller's life
+        dp = ctypes.POINTER(ctypes.c_double)
+        if lib.lti_init(self._work, n, k, b.ctypes.data_as(dp), a.ctypes.data_as(dp), *self.u_limits, self.sharing):
+            raise ValueError(f"the C LTI takes 1-64 motors and sections, got {n} and {k}")
+        arr = ctypes.c_double * n
+        self._tm, self._us, self._y, self._u = arr(), arr(), arr(), arr()
+        self._served = ctypes.c_int()
+        self._served_ref = ctypes.byref(self._served)
 
     def reset(self) -> None:
         for loop in self.loops:
             loop.reset()
+        if self.impl == "c":
+            self._lib.lti_reset(self._work)
 
     def step(self, j: int, meas: Measurement) -> Command:
         t0 = time.perf_counter()
+        if self.impl == "c":
+            return self._c_step(j, meas, t0)
         r = min(j, self._last)
         tm, us = self._theta_m[r], self._u_star[r]
         y = meas.y
@@ -158,4 +189,15 @@ class LtiController:
         else:
             sigma = None
             u = np.array([min(max(v1, lo), hi), min(max(v2, lo), hi)])
+        return Command(u=u, sigma=sigma, info={"solve_time_s": time.perf_counter() - t0})
+
+    def _c_step(self, j: int, meas: Measurement, t0: float) -> Command:
+        r = min(j, self._last)
+        tm, us, y = self._theta_m[r], self._u_star[r], meas.y
+        for i in range(len(tm)):
+            self._tm[i], self._us[i], self._y[i] = tm[i], us[i], float(y[i])
+        self._lib.lti_step(self._work, j, self._tm, self._us, self._y, self._u, self._served_ref)
+        u = np.array(self._u[:])
+        # sigma: 1 when the amplifier serves motor 1 (index 0), 0 for motor 2
+        sigma = None if self._served.value < 0 else (1 if self._served.value == 0 else 0)
         return Command(u=u, sigma=sigma, info={"solve_time_s": time.perf_counter() - t0})

@@ -101,3 +101,45 @@ def test_command_clipped_to_the_amplifier(ref):
     c = LtiController(ref, u_limits=(-1.5, 1.5))
     cmd = c.step(0, Measurement(0.0, ref.theta_m[0] + 10.0))
     assert np.all(np.abs(cmd.u) <= 1.5)
+
+
+@pytest.mark.parametrize("sharing", [True, False])
+@pytest.mark.parametrize("limits", [(-10.0, 10.0), (-0.005, 0.005)])  # the second: the amplifier bound active
+def test_the_c_library_equals_the_python_reference_bit_for_bit(ref, sharing, limits):
+    """Start-up, a noisy move and the bound-active case; after a reset the same again."""
+    c = LtiController(ref, LtiTuning(), sharing=sharing, u_limits=limits, impl="c")
+    py = LtiController(ref, LtiTuning(), sharing=sharing, u_limits=limits, impl="python")
+    rng = np.random.default_rng(3)
+    ys = ref.theta_m[:200] + rng.normal(0.0, 2e-3, (200, 2))
+    for _ in range(2):
+        at_bound = 0
+        for j in range(200):
+            a, b = c.step(j, Measurement(j * T, ys[j])), py.step(j, Measurement(j * T, ys[j]))
+            assert a.sigma == b.sigma and np.array_equal(a.u, b.u), j
+            at_bound += bool(np.any(np.abs(a.u) == limits[1]))
+        assert (at_bound > 0) == (limits[1] < 1)
+        c.reset()
+        py.reset()
+
+
+def test_the_c_library_takes_any_number_of_motors():
+    """Three motors on one amplifier: served in turn, each at three times its command, the others exactly 0 V."""
+    import ctypes
+
+    from controller.clib import library
+
+    lib = library()
+    n, k = 3, 1
+    b = np.array([[2.0, 0.0, 0.0]] * n).ravel()  # a pure gain of 2 per loop
+    a = np.array([[1.0, 0.0, 0.0]] * n).ravel()
+    work = ctypes.create_string_buffer(lib.lti_size(n, k))
+    dp = ctypes.POINTER(ctypes.c_double)
+    assert lib.lti_init(work, n, k, b.ctypes.data_as(dp), a.ctypes.data_as(dp), -10.0, 10.0, 1) == 0
+    arr = ctypes.c_double * n
+    ref, ustar, y, u, served = arr(0.1, 0.2, 0.3), arr(0.01, 0.02, 0.03), arr(0.0, 0.0, 0.0), arr(), ctypes.c_int()
+    for j in range(6):
+        lib.lti_step(work, j, ref, ustar, y, u, ctypes.byref(served))
+        assert served.value == j % 3
+        expect = [3 * (ustar[i] + 2 * ref[i]) if i == j % 3 else 0.0 for i in range(n)]
+        assert list(u) == pytest.approx(expect, abs=0) and list(u).count(0.0) == n - 1
+    assert lib.lti_size(0, 1) == 0 and lib.lti_size(65, 1) == 0

@@ -1,0 +1,77 @@
+"""The controller's C library (``controller/csrc``): built on first use with the system C compiler, cached by
+a hash of its sources and flags, loaded with ctypes.
+
+The same flags build it wherever it runs (no ``-ffast-math``, ``-ffp-contract=off``), so its arithmetic is
+the C of the sources, operation for operation.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+__all__ = ["library", "ClibError", "FLAGS"]
+
+HERE = Path(__file__).resolve().parent / "csrc"
+FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+
+
+class ClibError(RuntimeError):
+    """The controller's C library could not be built or loaded."""
+
+
+def _cache_root() -> Path:
+    root = os.environ.get("SCARA_COSIM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "scara-cosim")
+    return Path(root) / "clib"
+
+
+def _compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if not cc:
+        raise ClibError("no C compiler (install gcc, or set CC): the controller's C library is built at first use")
+    return cc
+
+
+def sources() -> list[Path]:
+    return sorted(HERE.glob("*.[ch]"))
+
+
+@functools.lru_cache(maxsize=1)
+def library() -> ctypes.CDLL:
+    """The loaded library, built first if this version of its sources is not in the cache."""
+    cc = _compiler()
+    h = hashlib.sha256(" ".join((cc, *FLAGS)).encode())
+    for p in sources():
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    target = _cache_root() / f"libscara_ctrl-{h.hexdigest()[:16]}.so"
+    if not target.is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
+        os.close(fd)
+        cmd = [cc, *FLAGS, "-o", tmp, *[str(p) for p in sources() if p.suffix == ".c"], "-lm"]
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            os.unlink(tmp)
+            first = (r.stderr.strip().splitlines() or ["(no output)"])[0]
+            raise ClibError(f"building the controller's C library failed: {first}")
+        os.replace(tmp, target)  # atomic: a concurrent first use finds a whole library or none
+    lib = ctypes.CDLL(str(target))
+    _declare(lib)
+    return lib
+
+
+def _declare(lib: ctypes.CDLL) -> None:
+    d, i, p = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib.lti_size.argtypes, lib.lti_size.restype = [i, i], ctypes.c_size_t
+    lib.lti_init.argtypes, lib.lti_init.restype = [p, i, i, dp, dp, d, d, i], i
+    lib.lti_reset.argtypes, lib.lti_reset.restype = [p], None
+    lib.lti_step.argtypes = [p, ctypes.c_long, dp, dp, dp, dp, ctypes.POINTER(i)]
+    lib.lti_step.restype = None
