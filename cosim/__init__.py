@@ -19,7 +19,8 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
    handed what it needs (how to instantiate the plant, the loop's options) by the runner.
 7. ``master``: the co-simulation loop.
 8. ``fmu`` (plant, preflight, units, supervise) and ``sensors``.
-9. ``scenario``, ``versions``, ``errors``.
+9. ``scenario_files`` (overrides, overlays, loading) over ``scenario`` (the model) over ``validation`` (the
+   words of every bad-input error), and ``versions``, ``errors``.
 
 Below ``cosim`` lie ``controller`` (the real-time controller, no FMI in it) and ``fmu_plant``.
 """

@@ -21,7 +21,8 @@ import pandas as pd
 from . import API_NAMES
 from .errors import InputError
 from .results.run import Run
-from .scenario import Scenario, overrides_tag
+from .scenario import Scenario
+from .scenario_files import overrides_tag
 
 __all__ = list(API_NAMES)  # the names cosim re-exports: one list, in cosim/__init__.py
 
@@ -51,8 +52,8 @@ def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None
     InputError
         The first problem, naming the file, the key and the value.
     """
-    from .scenario import derive
-    from .scenario import load_scenario as load_file
+    from .scenario_files import derive
+    from .scenario_files import load_scenario as load_file
 
     if isinstance(source, (str, Path)):
         scn, _ = load_file(source, set, overlay)

@@ -1,8 +1,8 @@
-"""Scenario files: load, override, validate, resolve (docs/reference/scenario.md).
+"""The scenario file's model: every key, its type, default, bounds and meaning, and the checks across keys.
 
-Validation happens before anything runs. Every error is one line naming the
-file, the key, the value and what was expected. Keys with a unit suffix
-(``_deg``, ``_hz``, ``_rad``, ``_s``) take that unit; everything else is SI.
+Validation happens before anything runs (:mod:`cosim.validation` words the errors); reading a file with
+its overrides is :mod:`cosim.scenario_files`. Keys with a unit suffix (``_deg``, ``_hz``, ``_rad``,
+``_s``) take that unit; everything else is SI (docs/reference/scenario.md).
 """
 
 from __future__ import annotations
@@ -10,47 +10,38 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import re
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
+from pydantic import Field, PrivateAttr, model_validator
 
-from .errors import InputError
+from .validation import (
+    KeyedError,
+    Strict,
+    check_kind,
+    did_you_mean,
+    file_kind,
+    read_yaml,
+    register_union_tags,
+    validate_model,
+)
 
 __all__ = [
     "Scenario",
-    "load_scenario",
-    "load_overlay",
     "parse_scenario",
-    "apply_overrides",
     "scenario_hash",
     "file_kind",
-    "overrides_tag",
     "validate_model",
     "Strict",
+    "KeyedError",
     "register_union_tags",
-    "derive",
+    "read_yaml",
+    "check_kind",
+    "did_you_mean",
 ]
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-
-
-class KeyedError(ValueError):
-    """A cross-field error that knows which key (relative to its model) is wrong."""
-
-    def __init__(self, key: str, message: str) -> None:
-        super().__init__(message)
-        self.key = key
-
-
-class Strict(BaseModel):
-    """A block of a file: unknown keys are errors."""
-
-    model_config = ConfigDict(extra="forbid", validate_assignment=False)
 
 
 class PlantCfg(Strict):
@@ -467,7 +458,7 @@ def _check_params(params: dict, key: str) -> None:
     for name, value in params.items():
         if name not in names or (key == "plant.parameters" and name == "v_s"):
             known = [n for n in names if not (key == "plant.parameters" and n == "v_s")]
-            raise KeyedError(f"{key}.{name}", f"unknown parameter{_did_you_mean(name, known)}")
+            raise KeyedError(f"{key}.{name}", f"unknown parameter{did_you_mean(name, known)}")
         if isinstance(value, str) or isinstance(value, bool):
             raise KeyedError(f"{key}.{name}", f"expected a number [{ScaraParams.unit(name)}], got {value!r}")
     try:
@@ -480,340 +471,12 @@ def _check_params(params: dict, key: str) -> None:
         raise KeyedError(f"{key}.{bad}", msg.split(": ", 1)[1] + f" [{ScaraParams.unit(bad)}]") from None
 
 
-def _did_you_mean(word: str, choices) -> str:
-    import difflib
-
-    close = difflib.get_close_matches(str(word), [str(c) for c in choices], n=3, cutoff=0.6)
-    if close:
-        return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
-    return ""
-
-
-def file_kind(data: Any) -> str | None:
-    """``scenario``, ``sweep`` or ``tune``, judged by a file's top-level keys (None: none of these)."""
-    if not isinstance(data, dict):
-        return None
-    keys = set(data)
-    if keys & {"space", "evaluate", "objective", "sampler"}:
-        return "tune"
-    if keys & {"grid", "variants", "montecarlo", "pivot", "where"} and not keys & {"controller", "trajectory"}:
-        return "sweep"
-    if keys & {"controller", "trajectory", "duration", "name", "plant", "specs"}:
-        return "scenario"
-    return None
-
-
-COMMAND_OF = {"scenario": "cosim run", "sweep": "cosim sweep", "tune": "cosim tune"}
-
-
-def check_kind(data: Any, expected: str, file: str) -> None:
-    """Refuse a file of another kind, naming the command that takes it."""
-    kind = file_kind(data)
-    if kind is not None and kind != expected:
-        raise InputError(f"this is a {kind} file, not a {expected} file: use {COMMAND_OF[kind]}", file=file)
-
-
-# -- loading and errors ---------------------------------------------------
-def _key(loc: tuple) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        elif isinstance(part, str) and part.startswith("["):
-            out += part
-        elif not part or part in ("extend_retract", "waypoints") + _UNION_TAGS:
-            continue  # pydantic's union/discriminator tags are not keys of the file
-        else:
-            out += ("." if out else "") + str(part)
-    return out
-
-
-# pydantic names a union's alternative in an error's location; such a name is no key of the file.
-# Files of other kinds add theirs (cosim.studies.schema).
-_UNION_TAGS: tuple[str, ...] = ("JointPoint", "PolarPoint")
-
-
-def register_union_tags(*names: str) -> None:
-    """Alternatives of unions in another file kind's models, left out of error keys."""
-    global _UNION_TAGS
-    _UNION_TAGS = tuple(dict.fromkeys(_UNION_TAGS + names))
-
-
-def _fields_at(model: Any, loc: tuple) -> list[str]:
-    """The keys the schema allows at ``loc`` (a pydantic error location) below ``model``."""
-    import typing
-
-    for part in loc:
-        if isinstance(part, int) or part in _UNION_TAGS or part in ("extend_retract", "waypoints"):
-            continue
-        field = getattr(model, "model_fields", {}).get(part)
-        if field is None:
-            continue  # a key of a mapping of blocks (a searched key, a variant's name)
-        ann = field.annotation
-        stack, subs = [ann], []
-        while stack:  # through Optional, Annotated, list[...] and unions
-            a = stack.pop()
-            if isinstance(a, type) and issubclass(a, BaseModel):
-                subs.append(a)
-            else:
-                stack.extend(typing.get_args(a))
-        if not subs:
-            return []
-        model = subs[0]  # unions of blocks: the first alternative's keys
-    return list(getattr(model, "model_fields", {}))
-
-
-def _point_input(errors: list) -> list:
-    for e in errors:
-        if e["type"] == "extra_forbidden":
-            continue
-        if isinstance(e.get("input"), dict):
-            return list(e["input"])
-    keys = []
-    for e in errors:
-        if e["type"] == "extra_forbidden" and e["loc"][-1] not in keys:
-            keys.append(e["loc"][-1])
-    return keys
-
-
-def _format(exc: ValidationError, root: Any = None) -> tuple[str, str]:
-    errors = exc.errors()
-    root = root or Scenario
-
-    # A union reports one error list per alternative: keep the alternative
-    # that came closest (fewest errors), then the deepest error in it.
-    def member(e):
-        loc = tuple(e["loc"])
-        for i, part in enumerate(loc):
-            if part in _UNION_TAGS:
-                return loc[:i], part
-        return None
-
-    counts: dict = {}
-    for e in errors:
-        counts[member(e)] = counts.get(member(e), 0) + 1
-
-    def mismatch(e) -> bool:  # an alternative of another shape altogether (a word where a block was given)
-        shaped = isinstance(e.get("input"), (dict, list))
-        return member(e) is not None and shaped and not e["type"].startswith("missing")
-
-    def rank(e):
-        # a misspelt key is both missing and unknown: name the unknown one, with the suggestion
-        misspelt = 0 if e["type"] == "extra_forbidden" else 1
-        other_shape = mismatch(e) and e["type"] != "extra_forbidden"
-        return (other_shape, counts[member(e)] if member(e) else 0, -len(e["loc"]), misspelt)
-
-    err = min(errors, key=rank)
-    if member(err) is not None:  # a waypoint with keys of neither form: say so, not "missing theta1_deg"
-        err = next((e for e in errors if member(e) == member(err) and e["type"] == "extra_forbidden"), err)
-    loc = tuple(err["loc"])
-    cause = (err.get("ctx") or {}).get("error")
-    if isinstance(cause, KeyedError):
-        return _key(loc + tuple(cause.key.replace("[", ".[").split("."))), str(cause)
-    key = _key(loc)
-    msg = err["msg"].removeprefix("Value error, ")
-    value = err.get("input")
-    if err["type"] == "extra_forbidden":
-        if any(part in ("JointPoint", "PolarPoint") for part in loc):  # a waypoint of neither form
-            return key, (
-                f"unknown key: a waypoint is {{t, theta1_deg, theta2_deg}} (joint angles) or {{t, R, phi_deg}} "
-                f"(polar), got {{{', '.join(map(str, _point_input(errors)))}}}"
-            )
-        allowed = _fields_at(root, loc[:-1])
-        hint = _did_you_mean(loc[-1], allowed)
-        if not hint:
-            hint = f" (expected one of {', '.join(allowed)})" if 0 < len(allowed) <= 10 else " (not allowed here)"
-        return key, "unknown key" + hint
-    if err["type"] == "missing":
-        return key, "required key is missing"
-    if isinstance(value, dict):
-        return key, msg
-    return key, f"{msg} (got {value!r})"
+register_union_tags("JointPoint", "PolarPoint")  # the two waypoint forms: alternatives, not keys of the file
 
 
 def parse_scenario(data: Any, file: str = "<scenario>") -> Scenario:
     """Validate plain data into a :class:`Scenario`; raise :class:`InputError` on the first problem."""
     return validate_model(Scenario, data, file, "scenario")
-
-
-def validate_model(model: type[BaseModel], data: Any, file: str, kind: str, key_prefix: str = "") -> Any:
-    """``data`` validated as ``model`` (a file of ``kind``); the first problem as one :class:`InputError`."""
-    if not isinstance(data, dict):
-        raise InputError(f"expected a mapping of keys at top level, got {type(data).__name__}", file=file)
-    check_kind(data, kind, file)
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        key, msg = _format(exc, model)
-        err = next(iter(exc.errors()), {})
-        value = err.get("input") if not isinstance(err.get("input"), dict) else None
-        raise InputError(msg, file=file, key=(key_prefix + key) if key else None, value=value) from None
-
-
-class _Loader(yaml.SafeLoader):
-    """YAML 1.1 reads ``2.2e4`` (no dot, no exponent sign) as a string; read it as the number it means."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
-    list("-+0123456789."),
-)
-
-
-def read_yaml(path: str | Path) -> Any:
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", file=str(path))
-    try:
-        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark else ""
-        raise InputError(f"{where}not valid YAML ({getattr(exc, 'problem', exc)})", file=str(path)) from None
-
-
-def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str = "--set") -> dict:
-    """Apply ``key.sub=value`` overrides (values parsed as YAML) to a copy of ``data``.
-
-    A part that is a whole number indexes a list (``controller.mpc.R.0=1e-4``);
-    a list the data does not have yet is first taken from the schema's default.
-    """
-    data = json.loads(json.dumps(data))
-    items = overrides.items() if isinstance(overrides, dict) else [_split(o, file) for o in overrides]
-    for key, value in items:
-        parts = key.split(".")
-        node: Any = data
-        for depth, part in enumerate(parts):
-            last = depth == len(parts) - 1
-            if isinstance(node, list):
-                if not part.isdigit() or int(part) >= len(node):
-                    raise InputError(
-                        f"expected a list index 0..{len(node) - 1} at {part!r} (got {value!r})", file=file, key=key
-                    )
-                part = int(part)
-            elif not isinstance(node, dict):
-                raise InputError(f"cannot set inside a {type(node).__name__}", file=file, key=key)
-            if last:
-                node[part] = value
-                break
-            child = node[part] if isinstance(node, list) else node.get(part)
-            if child is None and parts[depth + 1].isdigit():
-                child = _schema_default(parts[: depth + 1])
-                if child is None:
-                    raise InputError("cannot index: the schema has no default list here", file=file, key=key)
-                child = list(child)
-            elif child is None:
-                child = {}
-            node[part] = child
-            node = child
-    return data
-
-
-def _schema_default(parts: list[str]) -> Any:
-    """The schema's default value at a dotted path (through optional sub-blocks), or None."""
-    import typing
-
-    model: Any = Scenario
-    for i, part in enumerate(parts):
-        field = getattr(model, "model_fields", {}).get(part)
-        if field is None:
-            return None
-        if i == len(parts) - 1:
-            d = field.get_default(call_default_factory=True)
-            return list(d) if isinstance(d, tuple) else d
-        ann = field.annotation
-        subs = [a for a in typing.get_args(ann) or (ann,) if isinstance(a, type) and issubclass(a, BaseModel)]
-        if not subs:
-            return None
-        model = subs[0]
-    return None
-
-
-def _split(item: str, file: str) -> tuple[str, Any]:
-    if "=" not in item:
-        raise InputError(f"expected KEY=VALUE, got {item!r}", file=file)
-    key, raw = item.split("=", 1)
-    key = key.strip()
-    if not key or any(not p for p in key.split(".")):
-        raise InputError(f"expected a dotted key such as controller.mpc.Ns, got {key!r}", file=file)
-    try:
-        value = yaml.load(raw, Loader=_Loader) if raw.strip() else ""  # noqa: S506 (a SafeLoader)
-    except yaml.YAMLError:
-        value = raw
-    return key, value
-
-
-def load_scenario(
-    path: str | Path,
-    overrides: list[str] | dict[str, Any] | None = None,
-    overlay: str | Path | dict[str, Any] | None = None,
-) -> tuple[Scenario, Path]:
-    """Read, override and validate a scenario file. Returns the scenario and its folder.
-
-    ``overlay``: a YAML file (such as a tuning's ``best.yaml``) or a mapping of dotted-key
-    overrides, applied before ``overrides`` (``["key=value", ...]`` or ``{key: value}``).
-    The scenario remembers both (:meth:`Scenario.source`).
-    """
-    path = Path(path)
-    data = read_yaml(path)
-    if isinstance(data, dict):
-        check_kind(data, "scenario", str(path))
-    base = path.resolve().parent
-    src = {
-        "file": str(path),
-        "base_dir": str(base),
-        "overlay": str(overlay) if isinstance(overlay, (str, Path)) else None,
-        "set": list(overrides) if isinstance(overrides, list) else [],
-    }
-    return derive(data, src, overlay, overrides), base
-
-
-def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
-    """A scenario from plain ``data`` with ``overlay`` and then ``overrides`` applied; ``src`` says where
-    ``data`` came from (``file``, ``base_dir``, and ``overrides`` it already had)."""
-    file = src.get("file") or "<scenario>"
-    flat: dict[str, Any] = dict(src.get("overrides") or {})
-    for layer, where in ((overlay, "overlay"), (overrides, "--set")):
-        if layer is None:
-            continue
-        if isinstance(layer, (str, Path)):
-            where, layer = str(layer), load_overlay(layer)
-        if not isinstance(data, dict):
-            raise InputError("expected a mapping of keys at top level", file=file)
-        items = list(layer.items()) if isinstance(layer, dict) else [_split(o, where) for o in layer]
-        data = apply_overrides(data, layer, file=where)
-        for k, v in items:
-            flat.pop(k, None)  # a later layer's value of a key is the one in force, and comes last
-            flat[k] = v
-    scn = parse_scenario(data, file=file)
-    scn._source = {**src, "overrides": json.loads(json.dumps(flat, default=str))}
-    return scn
-
-
-def overrides_tag(overrides: dict[str, Any]) -> str:
-    """A short, stable name for a set of overrides: 8 hex digits of their canonical JSON."""
-    text = json.dumps(overrides, sort_keys=True, separators=(",", ":"), default=str)
-    return hashlib.sha256(text.encode()).hexdigest()[:8]
-
-
-def load_overlay(path: str | Path) -> dict[str, Any]:
-    """A file of ``dotted.key: value`` overrides; nested mappings are flattened to dotted keys."""
-    data = read_yaml(path)
-    if data is None:
-        return {}
-    if not isinstance(data, dict):
-        raise InputError(f"expected a mapping of dotted keys to values, got {type(data).__name__}", file=str(path))
-
-    def flat(d: dict, prefix: str = "") -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for k, v in d.items():
-            if not isinstance(k, (str, int)) or not str(k) or any(not p for p in str(k).split(".")):
-                raise InputError(f"expected a dotted key such as controller.mpc.Ns, got {k!r}", file=str(path))
-            out.update(flat(v, f"{prefix}{k}.") if isinstance(v, dict) and v else {f"{prefix}{k}": v})
-        return out
-
-    return flat(data)
 
 
 def scenario_hash(resolved: dict) -> str:

@@ -112,7 +112,7 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
 
     from ..results.run import Run
     from ..runner import run_scenario
-    from ..scenario import load_scenario
+    from ..scenario_files import load_scenario
 
     def run_file(scenario, overrides, out):
         """One run written to ``out``, timed as ``cosim run`` times it (figures included)."""
@@ -149,7 +149,7 @@ def bench_isolation(scen: Path, repeat: int = 3) -> dict:
 def _record_instances(scenario, seconds: float, overrides=()):
     """Run a scenario in-process and record every MPC backend call and the run's time series."""
     from ..runner import execute, prepare
-    from ..scenario import load_scenario
+    from ..scenario_files import load_scenario
 
     # in-process: the recorder patched in below must see the calls (an isolated loop runs in a child)
     scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false", *overrides])
@@ -302,7 +302,7 @@ def run_bench(
     import tempfile
 
     from ..runner import run_scenario
-    from ..scenario import load_scenario
+    from ..scenario_files import load_scenario
 
     with tempfile.TemporaryDirectory() as tmp:
         wall = time.perf_counter()

@@ -24,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
-from ..scenario import apply_overrides, parse_scenario, read_yaml, scenario_hash
+from ..scenario import parse_scenario, read_yaml, scenario_hash
+from ..scenario_files import apply_overrides
 from .worker import done_summary
 
 __all__ = ["SweepRun", "expand_sweep", "run_sweep"]
@@ -186,7 +187,7 @@ TABLE_METRICS = (
 
 def check_pivot(pivot: dict, runs: list[SweepRun], file: str) -> None:
     """A pivot's rows and columns must be swept keys, its value a column the table will have."""
-    from ..scenario import _did_you_mean
+    from ..scenario import did_you_mean
 
     labels = list(dict.fromkeys(k for r in runs for k in r.labels))
     specs = list(dict.fromkeys(s["name"] for r in runs for s in r.data.get("specs") or []))
@@ -194,14 +195,14 @@ def check_pivot(pivot: dict, runs: list[SweepRun], file: str) -> None:
     values += [f"motor_moving_fraction.{n}.m{i}" for n in specs for i in (1, 2)]
     for key in ("index", "columns"):
         if pivot[key] not in labels:
-            hint = _did_you_mean(pivot[key], labels)
+            hint = did_you_mean(pivot[key], labels)
             raise InputError(
                 f"{pivot[key]!r} is not a swept key (swept: {', '.join(labels) or 'none'}){hint}",
                 file=file,
                 key=f"pivot.{key}",
             )
     if pivot["value"] not in values and pivot["value"] not in labels:
-        hint = _did_you_mean(pivot["value"], values) or f" (expected one of {', '.join(values[:8])}, ...)"
+        hint = did_you_mean(pivot["value"], values) or f" (expected one of {', '.join(values[:8])}, ...)"
         raise InputError(f"{pivot['value']!r} is not a column of the sweep table{hint}", file=file, key="pivot.value")
 
 
@@ -342,7 +343,7 @@ def run_sweep(
     The file is validated whole first; ``out`` is locked while the sweep runs.
     """
     from ..results.lock import ResultsLock, check_out_dir
-    from ..scenario import load_overlay
+    from ..scenario_files import load_overlay
 
     runs, opts = expand_sweep(path, load_overlay(overlay) if overlay is not None else None)
     out = check_out_dir(out)

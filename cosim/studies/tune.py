@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
-from ..scenario import apply_overrides, parse_scenario, read_yaml
+from ..scenario import parse_scenario, read_yaml
+from ..scenario_files import apply_overrides
 
 __all__ = ["TuneSpec", "Dimension", "load_tune", "run_tune", "trial_objective"]
 

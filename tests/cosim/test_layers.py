@@ -23,7 +23,9 @@ LAYERS = [
     ("cosim.master", 3),
     ("cosim.fmu", 2),
     ("cosim.sensors", 2),
+    ("cosim.scenario_files", 1),
     ("cosim.scenario", 1),
+    ("cosim.validation", 1),
     ("cosim.versions", 1),
     ("cosim.errors", 1),
 ]

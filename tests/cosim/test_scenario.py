@@ -5,7 +5,8 @@ import json
 import pytest
 
 from cosim.errors import InputError
-from cosim.scenario import apply_overrides, load_scenario, parse_scenario, scenario_hash
+from cosim.scenario import parse_scenario, scenario_hash
+from cosim.scenario_files import apply_overrides, load_scenario
 
 BASE = {
     "name": "t",
