@@ -187,10 +187,12 @@ def _num(v) -> str:
 
 def check_may_write(path: Path, summary: dict, overwrite: bool = False) -> None:
     """Refuse to write ``summary``'s run over the results of another scenario (name or overrides)."""
+    if overwrite:
+        return
     old_file = path / "summary.json"
-    if overwrite or not old_file.is_file():
-        others = [p.name for p in path.iterdir() if p.name not in (LOCK_NAME,)] if path.is_dir() else []
-        if others and not overwrite and not old_file.is_file() and not any(n in _RUN_FILES for n in others):
+    if not old_file.is_file():
+        others = [p.name for p in path.iterdir() if p.name != LOCK_NAME] if path.is_dir() else []
+        if others and not any(n in _RUN_FILES for n in others):
             raise InputError(
                 f"the directory is not empty and holds no run ({', '.join(sorted(others)[:3])}, ...); "
                 "choose another --out, or pass --overwrite",
@@ -201,14 +203,14 @@ def check_may_write(path: Path, summary: dict, overwrite: bool = False) -> None:
         old = json.loads(old_file.read_text())
     except (OSError, ValueError):
         return  # a broken summary: nothing readable to protect
+
     def overrides(s: dict) -> dict:  # a summary written before overrides were recorded had none
         return (s.get("source") or {}).get("overrides") or {}
 
     same = old.get("name") == summary.get("name") and overrides(old) == overrides(summary)
     if not same:
         raise InputError(
-            f"holds the results of another run ({old.get('name')!r}"
-            f"{', with overrides' if (old.get('source') or {}).get('overrides') else ''}); "
+            f"holds the results of another run ({old.get('name')!r}{', with overrides' if overrides(old) else ''}); "
             "choose another --out, or pass --overwrite to replace them",
             file=str(path),
         )
