@@ -1,6 +1,6 @@
 """MPC backends. Each solves the same problem and returns a :class:`Solution`.
 
-- ``fast``: compiled exact enumeration over ``S`` with pruning (:mod:`controller.qp`);
+- ``fast``: the C library's exact enumeration over ``S`` with pruning, or branch and bound (:mod:`controller.qp`);
 - ``cvxpy_enum``: one CVXPY QP per sequence of ``S`` (the reference);
 - ``cvxpy``: one Boolean MIQP through CVXPY (``solver``: SCIP, GUROBI or
   CPLEX), scaled per instance, its ``sigma`` confirmed by re-solving that
@@ -17,8 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mpc_data import MpcData
-from .qp import reduce_sequence, solve_sequences, tie_band
-from .qp_bb import solve_full_bb
+from .qp import ExactQp, reduce_sequence, tie_band
 from .status import SolverStatus
 
 __all__ = ["Solution", "FastBackend", "CvxpyEnumBackend", "CvxpyMiqpBackend", "make_backend"]
@@ -34,14 +33,17 @@ class Solution:
 
 
 class FastBackend:
-    """Compiled exact solves (numba): enumeration with pruning over ``S``, or, for the
+    """Exact solves in the controller's C library: enumeration with pruning over ``S``, or, for the
     full set (``Ns = N``), branch and bound warm-started from the previous plan shifted."""
 
     def __init__(self, data: MpcData) -> None:
         self.data = data
+        opts = data.opts
         self.z = np.zeros(2 * data.N)
-        self.full = data.opts.sharing and data.opts.Ns == data.opts.N
-        self.last_code = -1
+        self.full = opts.sharing and opts.Ns == opts.N
+        n_seq = 2 ** (opts.Ns + 1) if opts.sharing else 1  # |S(N, Ns)| <= 2^(Ns + 1)
+        self.qp = ExactQp(data.N, opts.sharing, 1 if self.full else min(n_seq, 2**data.N), self.full)
+        self.last_row = -1
         self.n_nodes = 0
 
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
@@ -50,26 +52,23 @@ class FastBackend:
         if self.full and len(seqs) == 2**d.N:
             N = d.N
             hint = -1
-            if self.last_code >= 0:  # previous plan shifted: drop sigma_k, alternate at the end
-                hint = ((self.last_code << 1) & (2**N - 1)) | (1 - (self.last_code & 1))
-            code, cost, n_qp, n_nodes, st = solve_full_bb(d.H[k], f, const, d.lb[k], d.ub[k], zfix, N, hint, self.z)
+            if self.last_row >= 0:  # previous plan shifted: drop sigma_k, alternate at the end
+                hint = (self.last_row % 2 ** (N - 1)) * 2 + (1 - self.last_row % 2)
+            row, cost, n_qp, n_nodes, st = self.qp.solve_full(d.H[k], f, const, d.lb[k], d.ub[k], zfix, hint, self.z)
             self.n_nodes = int(n_nodes)
-            if st != 0 or code < 0:
+            if st != 0 or row < 0:
                 return Solution(self.z.copy(), -1, np.inf, int(n_qp), SolverStatus.FAILED)
-            self.last_code = int(code)
-            return Solution(self.z.copy(), 2**N - 1 - int(code), float(cost), int(n_qp), SolverStatus.OPTIMAL)
-        idx, cost, n_qp, st = solve_sequences(d.H[k], f, const, d.lb[k], d.ub[k], zfix, seqs, d.opts.sharing, self.z)
+            self.last_row = int(row)
+            return Solution(self.z.copy(), int(row), float(cost), int(n_qp), SolverStatus.OPTIMAL)
+        idx, cost, n_qp, st = self.qp.solve_sequences(d.H[k], f, const, d.lb[k], d.ub[k], zfix, seqs, self.z)
         status = SolverStatus.OPTIMAL if st == 0 and idx >= 0 else SolverStatus.FAILED
         return Solution(self.z.copy(), int(idx), float(cost), int(n_qp), status)
 
 
 def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):
-    n = 2 * d.N
-    Ha, ga = np.empty((n, n)), np.empty(n)
-    ia, ifx = np.empty(n, np.int64), np.empty(n, np.int64)
     zfix = -d.u_star_stack[k]
-    na, cs = reduce_sequence(d.H[k], f, const, zfix, seq, d.opts.sharing, Ha, ga, ia, ifx)
-    return Ha[:na, :na].copy(), ga[:na].copy(), ia[:na].copy(), cs, zfix
+    Ha, ga, ia, cs = reduce_sequence(d.H[k], f, const, zfix, seq, d.opts.sharing)
+    return Ha, ga, ia, cs, zfix
 
 
 def _solver_kwargs(name: str) -> dict:

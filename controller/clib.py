@@ -16,7 +16,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-__all__ = ["library", "ClibError", "FLAGS"]
+__all__ = ["library", "is_built", "sources", "ClibError", "FLAGS"]
 
 HERE = Path(__file__).resolve().parent / "csrc"
 FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
@@ -42,15 +42,33 @@ def sources() -> list[Path]:
     return sorted(HERE.glob("*.[ch]"))
 
 
+def source_hash() -> str:
+    """A hash of the library's sources (what a precompute cache keys on)."""
+    h = hashlib.sha256()
+    for p in sources():
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _target(cc: str) -> Path:
+    h = hashlib.sha256(" ".join((cc, *FLAGS, source_hash())).encode())
+    return _cache_root() / f"libscara_ctrl-{h.hexdigest()[:16]}.so"
+
+
+def is_built() -> bool:
+    """Whether this version of the sources is built and cached (else the first :func:`library` builds it)."""
+    try:
+        return _target(_compiler()).is_file()
+    except ClibError:
+        return False
+
+
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL:
     """The loaded library, built first if this version of its sources is not in the cache."""
     cc = _compiler()
-    h = hashlib.sha256(" ".join((cc, *FLAGS)).encode())
-    for p in sources():
-        h.update(p.name.encode())
-        h.update(p.read_bytes())
-    target = _cache_root() / f"libscara_ctrl-{h.hexdigest()[:16]}.so"
+    target = _target(cc)
     if not target.is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
@@ -75,3 +93,24 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.lti_reset.argtypes, lib.lti_reset.restype = [p], None
     lib.lti_step.argtypes = [p, ctypes.c_long, dp, dp, dp, dp, ctypes.POINTER(i)]
     lib.lti_step.restype = None
+    sz = ctypes.c_size_t
+    lib.qp_size.argtypes, lib.qp_size.restype = [i, i, i, i, i], sz
+    lib.qp_init.argtypes, lib.qp_init.restype = [p, i, i, i, p, i, i], i
+    lib.qp_solve_sequences.argtypes = [p, p, p, d, p, p, p, p, i, p, p]
+    lib.qp_solve_sequences.restype = None
+    lib.qp_solve_full.argtypes = [p, p, p, d, p, p, p, ctypes.c_long, p, p]
+    lib.qp_solve_full.restype = None
+    lib.qp_reduce.argtypes, lib.qp_reduce.restype = [p, p, p, d, p, p, p, p, p, p], d
+    lib.ukf_size.argtypes, lib.ukf_size.restype = [i], sz
+    lib.ukf_init.argtypes, lib.ukf_init.restype = [p, i, p, p, d, p], i
+    lib.ukf_predict.argtypes, lib.ukf_predict.restype = [p, p, p, p, p, p, p, p, d, i], i
+    lib.ukf_prime.argtypes, lib.ukf_prime.restype = [p, p, p], i
+    lib.ukf_update.argtypes, lib.ukf_update.restype = [p, p, p, p], i
+    lib.ukf_interval_pair.argtypes, lib.ukf_interval_pair.restype = [p, p, i, p, d], None
+    lib.ukf_encoder_steps.argtypes = [p, p, p, p, p, p, p, p, d, p, i, d, i]
+    lib.ukf_encoder_steps.restype = i
+    lib.ukf_propagate.argtypes, lib.ukf_propagate.restype = [p, p, i, p, p, p, d, i, p], None
+    lib.ukf_propagate_batch.argtypes = [p, p, i, i, p, p, p, d, i, p]
+    lib.ukf_propagate_batch.restype = None
+    lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
+    lib.ref_first_order.restype = None

@@ -1,330 +1,168 @@
-"""Exact small dense QPs for the single-amplifier MPC, compiled with numba.
+"""Exact small dense QPs for the single-amplifier MPC, in the controller's C library (``csrc/qp.c``).
 
-For a fixed switching sequence the MIQP is a QP in the active inputs only,
+For a fixed switching sequence the MIQP is a QP in the served inputs only,
 with box bounds (docs/controllers.md, One amplifier)::
 
     min_z  z' H z + 2 g' z + c     s.t.  lb <= z <= ub
 
 solved by a primal active-set method (finite, exact up to round-off). The
 enumeration over a set of sequences prunes by the unconstrained optimum of
-each candidate, a lower bound on its cost, so it stays exact.
+each candidate, a lower bound on its cost, so it stays exact; the full set
+is searched by branch and bound (:meth:`ExactQp.solve_full`).
 
-Status codes are those of :class:`controller.status.SolverStatus`.
+A sequence here is a row of ``sigma`` (1: motor 1 served) as in
+:func:`controller.switching.switching_set`; the C takes service patterns,
+generic in the number of motors. Status codes are those of
+:class:`controller.status.SolverStatus`.
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
+
 import numpy as np
-from numba import njit
 
-from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
+from .clib import library
 
-__all__ = ["box_qp", "solve_sequences", "reduce_sequence", "TIE_ABS"]
+__all__ = ["ExactQp", "solve_sequences", "solve_full", "reduce_sequence", "tie_band", "TIE_REL", "TIE_ABS"]
 
-TIE_REL = 1e-9  # exact costs within this relative distance of the minimum are ties
+TIE_REL = 1e-9  # exact costs within this relative distance of the minimum are ties (QP_TIE_REL in qp.h)
 TIE_ABS = 1e-300  # only so that a zero minimum still has a tie band
 
 
-@njit(cache=True)
-def tie_band(best):
+def tie_band(best: float) -> float:
     """Costs up to this value tie with the minimum ``best``; the lowest sequence index among them wins."""
     return best + TIE_REL * abs(best) + TIE_ABS
 
 
-@njit(cache=True)
-def chol_factor(H, idx, nf, L):
-    """Lower Cholesky factor of ``H[idx, idx]`` (first ``nf`` entries of ``idx``) into ``L``; False if not PD."""
-    for i in range(nf):
-        for j in range(i + 1):
-            s = H[idx[i], idx[j]]
-            for k in range(j):
-                s -= L[i, k] * L[j, k]
-            if i == j:
-                if s <= 0.0:
-                    return False
-                L[i, i] = np.sqrt(s)
-            else:
-                L[i, j] = s / L[j, j]
-    return True
+class QpResult(ctypes.Structure):
+    _fields_ = [
+        ("index", ctypes.c_long),
+        ("cost", ctypes.c_double),
+        ("n_qp", ctypes.c_int),
+        ("n_nodes", ctypes.c_int),
+        ("status", ctypes.c_int),
+    ]
 
 
-@njit(cache=True)
-def _chol_solve(H, idx, nf, rhs, out, L):
-    """Solve H[idx, idx] x = rhs (first nf entries of idx) by Cholesky; returns False if not PD."""
-    if not chol_factor(H, idx, nf, L):
-        return False
-    chol_substitute(L, nf, rhs, out)
-    return True
+def _ptr(a: np.ndarray) -> int:
+    return a.ctypes.data
 
 
-@njit(cache=True)
-def chol_substitute(L, nf, rhs, out):
-    """``out = (L L')^-1 rhs``: forward then backward substitution with the factor of :func:`chol_factor`."""
-    for i in range(nf):
-        s = rhs[i]
-        for k in range(i):
-            s -= L[i, k] * out[k]
-        out[i] = s / L[i, i]
-    for i in range(nf - 1, -1, -1):
-        s = out[i]
-        for k in range(i + 1, nf):
-            s -= L[k, i] * out[k]
-        out[i] = s / L[i, i]
+def _f64(a) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
-@njit(cache=True)
-def box_qp(H, g, lb, ub, z, work_idx, work_L, work_v, max_iter=200):
-    """Minimise ``z'Hz + 2g'z`` on ``lb <= z <= ub`` (primal active set, feasible start).
+class ExactQp:
+    """One workspace of the C solver for horizon ``N`` with two motors.
 
-    ``z`` holds the solution on return. Returns ``(status, iterations)``:
-    0 optimal, 4 iteration limit, 3 failure (``H`` not positive definite).
+    Parameters
+    ----------
+    N : int
+        Horizon (steps); the input vector is ``2N`` long, ``u~1, u~2`` per step.
+    sharing : bool
+        One amplifier: a step serves motor 1 (``sigma = 1``) or motor 2; otherwise every input is free.
+    n_seq_max : int
+        The largest set :meth:`solve_sequences` is given.
+    full : bool
+        Also allocate the branch and bound over all ``2^N`` sequences (:meth:`solve_full`).
     """
-    n = H.shape[0]
-    # state: 0 free, -1 at lower bound, +1 at upper bound
-    state = np.zeros(n, np.int64)
-    # feasible start: the unconstrained optimum, clipped
-    for i in range(n):
-        work_idx[i] = i
-        work_v[i] = -g[i]
-    if not _chol_solve(H, work_idx, n, work_v, z, work_L):
-        return 3, 0
-    for i in range(n):
-        if z[i] <= lb[i]:
-            z[i] = lb[i]
-            state[i] = -1
-        elif z[i] >= ub[i]:
-            z[i] = ub[i]
-            state[i] = 1
-    it = 0
-    rhs = np.empty(n)
-    zf = np.empty(n)
-    while it < max_iter:
-        it += 1
-        nf = 0
-        for i in range(n):
-            if state[i] == 0:
-                work_idx[nf] = i
-                nf += 1
-        # equality-constrained optimum on the free set
-        for a in range(nf):
-            i = work_idx[a]
-            s = -g[i]
-            for j in range(n):
-                if state[j] != 0:
-                    s -= H[i, j] * z[j]
-            rhs[a] = s
-        if nf > 0:
-            if not _chol_solve(H, work_idx, nf, rhs, zf, work_L):
-                return 3, it
-        # step towards it, stopping at the first bound that blocks
-        alpha = 1.0
-        block = -1
-        block_side = 0
-        for a in range(nf):
-            i = work_idx[a]
-            p = zf[a] - z[i]
-            if p < 0.0 and zf[a] < lb[i]:
-                t = (lb[i] - z[i]) / p
-                if t < alpha:
-                    alpha, block, block_side = t, i, -1
-            elif p > 0.0 and zf[a] > ub[i]:
-                t = (ub[i] - z[i]) / p
-                if t < alpha:
-                    alpha, block, block_side = t, i, 1
-        for a in range(nf):
-            i = work_idx[a]
-            z[i] += alpha * (zf[a] - z[i])
-        if block >= 0:
-            # pin the blocking variable exactly on its bound (no drift from round-off)
-            z[block] = lb[block] if block_side < 0 else ub[block]
-            state[block] = block_side
-            continue
-        # at the free-set optimum: release the bound with the most negative multiplier
-        worst = 0.0
-        release = -1
-        for i in range(n):
-            if state[i] == 0:
-                continue
-            grad = g[i]
-            for j in range(n):
-                grad += H[i, j] * z[j]
-            # at a lower bound optimality needs grad >= 0, at an upper bound grad <= 0
-            viol = -grad if state[i] == -1 else grad
-            if viol > 1e-14 * (1.0 + abs(grad)) and viol > worst:
-                worst, release = viol, i
-        if release < 0:
-            return 0, it
-        state[release] = 0
-    return 4, it
+
+    def __init__(self, N: int, sharing: bool = True, n_seq_max: int = 1, full: bool = False) -> None:
+        self.lib = library()
+        self.N, self.sharing, self.n_seq_max = N, bool(sharing), max(int(n_seq_max), 1)
+        self.full = bool(full) and self.sharing
+        patterns = np.array([[1, 0], [0, 1]] if self.sharing else [[1, 1]], np.int8)
+        size = self.lib.qp_size(2, N, len(patterns), self.n_seq_max, int(self.full))
+        if size == 0:
+            raise ValueError(f"exact QP: dimensions out of range (N = {N}, {self.n_seq_max} sequences)")
+        self._work = ctypes.create_string_buffer(size + 8)
+        self.work = (ctypes.addressof(self._work) + 7) & ~7  # aligned for doubles
+        if self.lib.qp_init(self.work, 2, N, len(patterns), _ptr(patterns), self.n_seq_max, int(self.full)) != 0:
+            raise ValueError(f"exact QP: could not set up N = {N}")
+        self.res = QpResult()
+        self._res = ctypes.byref(self.res)
+        self._seq_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+    def patterns_of(self, seqs: np.ndarray) -> np.ndarray:
+        """Rows of ``sigma`` as the C's pattern indices (pattern 0 serves motor 1), cached per array."""
+        hit = self._seq_cache.get(id(seqs))
+        if hit is not None and hit[0] is seqs:
+            return hit[1]
+        s = np.asarray(seqs)
+        p = np.ascontiguousarray((1 - s) if self.sharing else np.zeros_like(s), dtype=np.int32)
+        if len(self._seq_cache) > 8:
+            self._seq_cache.clear()
+        self._seq_cache[id(seqs)] = (seqs, p)
+        return p
+
+    def solve_sequences(self, H, f, const, lb, ub, zfix, seqs, z_out) -> tuple[int, float, int, int]:
+        """Exact minimum over the rows of ``seqs``: ``(row, cost, n_qp, status)``; the plan in ``z_out``."""
+        p = self.patterns_of(seqs)
+        if len(p) > self.n_seq_max:
+            raise ValueError(f"exact QP: {len(p)} sequences, set up for at most {self.n_seq_max}")
+        H, f, lb, ub, zfix = _f64(H), _f64(f), _f64(lb), _f64(ub), _f64(zfix)
+        self.lib.qp_solve_sequences(
+            self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), _ptr(p), len(p), _ptr(z_out),
+            self._res,
+        )  # fmt: skip
+        r = self.res
+        return int(r.index), float(r.cost), int(r.n_qp), int(r.status)
+
+    def solve_full(self, H, f, const, lb, ub, zfix, hint_row, z_out) -> tuple[int, float, int, int, int]:
+        """Exact minimum over all ``2^N`` sequences: ``(row, cost, n_qp, n_nodes, status)``.
+
+        ``row`` is the optimum's row in ``switching_set(N, N)``; ``hint_row`` a row solved first (the
+        previous plan shifted), or -1.
+        """
+        if not self.full:
+            raise ValueError("exact QP: set up without the full set (full=False)")
+        H, f, lb, ub, zfix = _f64(H), _f64(f), _f64(lb), _f64(ub), _f64(zfix)
+        self.lib.qp_solve_full(
+            self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), int(hint_row), _ptr(z_out),
+            self._res,
+        )  # fmt: skip
+        r = self.res
+        return int(r.index), float(r.cost), int(r.n_qp), int(r.n_nodes), int(r.status)
+
+    def reduce(self, H, f, const, zfix, seq) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """The reduced problem of one sequence: ``(Ha, ga, served indices, constant)``."""
+        n = 2 * self.N
+        Ha, ga, idx = np.empty(n * n), np.empty(n), np.empty(n, np.int32)
+        na = ctypes.c_int()
+        p = self.patterns_of(np.asarray(seq).reshape(1, -1))
+        H, f, zfix = _f64(H), _f64(f), _f64(zfix)
+        cs = self.lib.qp_reduce(
+            self.work, _ptr(H), _ptr(f), float(const), _ptr(zfix), _ptr(p), _ptr(Ha), _ptr(ga), _ptr(idx),
+            ctypes.byref(na),
+        )  # fmt: skip
+        m = na.value
+        return Ha[: m * m].reshape(m, m).copy(), ga[:m].copy(), idx[:m].astype(np.int64), float(cs)
 
 
-@njit(cache=True)
-def workspace(n):
-    """Scratch arrays of the kernels: Ha, ga, free and fixed indices, Cholesky factor, solver work, z, bounds."""
-    return (
-        np.empty((n, n)),
-        np.empty(n),
-        np.empty(n, np.int64),
-        np.empty(n, np.int64),
-        np.empty((n, n)),
-        np.empty(n, np.int64),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
-        np.empty(n),
+@functools.lru_cache(maxsize=16)
+def _solver(N: int, sharing: bool, n_seq_max: int, full: bool) -> ExactQp:
+    return ExactQp(N, sharing, n_seq_max, full)
+
+
+def _pow2(n: int) -> int:
+    return 1 << max(n - 1, 0).bit_length()
+
+
+def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out) -> tuple[int, float, int, int]:
+    """:meth:`ExactQp.solve_sequences` on a shared workspace (for tests and reference paths, not a loop)."""
+    seqs = np.asarray(seqs)
+    return _solver(seqs.shape[1], bool(sharing), _pow2(len(seqs)), False).solve_sequences(
+        H, f, const, lb, ub, zfix, seqs, z_out
     )
 
 
-@njit(cache=True)
-def gather(H, f, const, zfix, idx_a, na, idx_f, nfx, Ha, ga):
-    """Fill ``Ha``, ``ga`` for the free inputs ``idx_a`` with ``idx_f`` fixed at ``zfix``; return the constant."""
-    c = const
-    for a in range(nfx):
-        i = idx_f[a]
-        c += 2.0 * f[i] * zfix[i]
-        for b in range(nfx):
-            c += zfix[i] * H[i, idx_f[b]] * zfix[idx_f[b]]
-    for a in range(na):
-        i = idx_a[a]
-        s = f[i]
-        for b in range(nfx):
-            s += H[i, idx_f[b]] * zfix[idx_f[b]]
-        ga[a] = s
-        for b in range(na):
-            Ha[a, b] = H[i, idx_a[b]]
-    return c
+def solve_full(H, f, const, lb, ub, zfix, N, hint_row, z_out) -> tuple[int, float, int, int, int]:
+    """:meth:`ExactQp.solve_full` on a shared workspace."""
+    return _solver(int(N), True, 1, True).solve_full(H, f, const, lb, ub, zfix, hint_row, z_out)
 
 
-@njit(cache=True)
-def reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f):
-    """Reduced problem of one sequence: active inputs free, the others fixed at ``zfix``.
-
-    Fills ``Ha`` (na x na), ``ga`` and the index arrays; returns ``(na, const_s)``.
-    """
-    N = seq.shape[0]
-    na = 0
-    nfx = 0
-    for i in range(N):
-        if not sharing:
-            idx_a[na] = 2 * i
-            idx_a[na + 1] = 2 * i + 1
-            na += 2
-        elif seq[i] == 1:
-            idx_a[na] = 2 * i
-            idx_f[nfx] = 2 * i + 1
-            na += 1
-            nfx += 1
-        else:
-            idx_a[na] = 2 * i + 1
-            idx_f[nfx] = 2 * i
-            na += 1
-            nfx += 1
-    c = gather(H, f, const, zfix, idx_a, na, idx_f, nfx, Ha, ga)
-    return na, c
-
-
-@njit(cache=True)
-def _na(seq, sharing):
-    return seq.shape[0] if sharing else 2 * seq.shape[0]
-
-
-@njit(cache=True)
-def _store(zfix, idx_a, na, za, z_out):
-    for i in range(z_out.shape[0]):
-        z_out[i] = zfix[i]
-    for a in range(na):
-        z_out[idx_a[a]] = za[a]
-
-
-@njit(cache=True)
-def _solve_one(H, f, const, lb, ub, zfix, seq, sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba):
-    """Exact cost of one sequence; its active inputs are left in ``za`` (indices in ``idx_a``)."""
-    na, cs = reduce_sequence(H, f, const, zfix, seq, sharing, Ha, ga, idx_a, idx_f)
-    return boxed_cost(Ha, ga, cs, na, lb, ub, idx_a, lba, uba, za, work_idx, L, work_v)
-
-
-@njit(cache=True)
-def boxed_cost(Ha, ga, cs, na, lb, ub, idx_a, lba, uba, za, work_idx, L, work_v):
-    """Exact cost of a reduced problem (``na`` free inputs ``idx_a``) under the box; plan in ``za``."""
-    for a in range(na):
-        lba[a] = lb[idx_a[a]]
-        uba[a] = ub[idx_a[a]]
-    st, _it = box_qp(Ha[:na, :na], ga[:na], lba[:na], uba[:na], za[:na], work_idx, L, work_v)
-    if st != 0:
-        return np.inf
-    cost = cs
-    for a in range(na):
-        hz = 0.0
-        for b in range(na):
-            hz += Ha[a, b] * za[b]
-        cost += za[a] * hz + 2.0 * ga[a] * za[a]
-    return cost
-
-
-@njit(cache=True)
-def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out):
-    """Exact minimum of ``z'Hz + 2f'z + const`` over the sequences ``seqs`` (rows, in S's order).
-
-    ``z`` is the full input-deviation vector (``2N``: ``u~1, u~2`` per step);
-    an unserved input is fixed at ``zfix`` (``-u*``: 0 V in total), the served
-    ones are boxed by ``lb``, ``ub``. Candidates are visited by increasing
-    lower bound and pruned once the bound exceeds the tie band of the best
-    cost; among the costs tied with the minimum (``tie_band``) the earliest
-    row wins. Without sharing every input is active
-    and only the first row matters.
-
-    Returns ``(best_index, best_cost, n_qp, status)``; ``z_out`` holds the optimum.
-    """
-    n_seq, N = seqs.shape
-    n = H.shape[0]
-    Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba = workspace(n)
-    lower = np.empty(n_seq)
-    # pass 1: unconstrained optimum of each candidate = a lower bound on its cost
-    for s in range(n_seq):
-        na, cs = reduce_sequence(H, f, const, zfix, seqs[s], sharing, Ha, ga, idx_a, idx_f)
-        for a in range(na):
-            work_idx[a] = a
-            work_v[a] = -ga[a]
-        if not _chol_solve(Ha, work_idx, na, work_v, za, L):
-            lower[s] = np.inf
-            continue
-        v = cs
-        for a in range(na):
-            v += ga[a] * za[a]
-        lower[s] = v
-    order = np.argsort(lower, kind="mergesort")
-    best = np.inf
-    costs = np.full(n_seq, np.inf)
-    held = -1  # the candidate whose plan is in z_out
-    n_qp = 0
-    for r in range(n_seq):
-        s = order[r]
-        if lower[s] > tie_band(best):
-            break  # every later candidate is bounded below by more than the tie band of the best
-        cost = _solve_one(
-            H, f, const, lb, ub, zfix, seqs[s], sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba
-        )
-        n_qp += 1
-        costs[s] = cost
-        if cost < best:
-            best = cost
-        if held < 0 or cost < costs[held] - TIE_REL * abs(costs[held]) or (cost <= tie_band(costs[held]) and s < held):
-            held = s
-            _store(zfix, idx_a, _na(seqs[s], sharing), za, z_out)
-    if best == np.inf:
-        return -1, best, n_qp, 3
-    # the lowest index among the costs tied with the minimum: the rule every solver path follows
-    band = tie_band(best)
-    best_idx = -1
-    for s in range(n_seq):
-        if costs[s] <= band:
-            best_idx = s
-            break
-    if best_idx != held:  # rare: re-solve the chosen one for its plan
-        costs[best_idx] = _solve_one(
-            H, f, const, lb, ub, zfix, seqs[best_idx], sharing, Ha, ga, idx_a, idx_f, L, work_idx, work_v, za, lba, uba
-        )
-        n_qp += 1
-        _store(zfix, idx_a, _na(seqs[best_idx], sharing), za, z_out)
-    best, status = costs[best_idx], 0
-    return best_idx, best, n_qp, status
+def reduce_sequence(H, f, const, zfix, seq, sharing) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """:meth:`ExactQp.reduce` on a shared workspace."""
+    return _solver(len(seq), bool(sharing), 1, False).reduce(H, f, const, zfix, seq)

@@ -18,9 +18,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
+from .clib import library
 from .model import ScaraModel, ScaraParams
 
 __all__ = ["Pose", "Segment", "Trajectory", "ReferenceTable", "build_reference", "s9", "polar_to_joint"]
@@ -179,16 +178,13 @@ def _arm_torque(model: ScaraModel, th, w, a, jerk):
 TINY = 1e-200
 
 
-@njit(cache=True)
 def _first_order(b0, b1, phi, x, z0):
     """``y[n] = b0 x[n] + b1 x[n-1] + phi y[n-1]`` from state ``z0``, in the operation order of
-    ``scipy.signal.lfilter([b0, b1], [1, -phi], x, zi=[z0])`` (transposed direct form II), so the
-    reference is bit-identical to the scipy version without importing ``scipy.signal`` (0.5-1 s)."""
+    ``scipy.signal.lfilter([b0, b1], [1, -phi], x, zi=[z0])`` (transposed direct form II, ``csrc/reference.c``),
+    so the reference is bit-identical to the scipy version without importing ``scipy.signal`` (0.5-1 s)."""
+    x = np.ascontiguousarray(x, dtype=np.float64)
     y = np.empty_like(x)
-    z = z0
-    for n in range(x.shape[0]):
-        y[n] = b0 * x[n] + z
-        z = b1 * x[n] - (-phi) * y[n]
+    library().ref_first_order(float(b0), float(b1), float(phi), x.ctypes.data, x.shape[0], float(z0), y.ctypes.data)
     return y
 
 

@@ -33,11 +33,13 @@ __all__ = ["cached_arrays", "code_version", "cache_enabled", "reference", "mpc_d
 
 @functools.cache
 def code_version() -> str:
-    """SHA-256 of the controller package's sources (the code every cached array comes from)."""
+    """SHA-256 of the controller package's sources, its C library's included (the code every cached array
+    comes from: the reference's deflection filter is C)."""
     import controller
 
+    root = Path(controller.__file__).parent
     h = hashlib.sha256()
-    for p in sorted(Path(controller.__file__).parent.glob("*.py")):
+    for p in sorted(root.glob("*.py")) + sorted((root / "csrc").glob("*.[ch]")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     return h.hexdigest()

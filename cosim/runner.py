@@ -170,19 +170,11 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
 
 
 def _announce_compilation(scn: Scenario, notify) -> None:
-    """Say so before the compiled kernels are built (a first run after an install or an edit of them)."""
-    from controller._jit import kernels_cached
+    """Say so before the controller's C library is built (a first run after an install or an edit of it)."""
+    from controller.clib import is_built
 
-    if not kernels_cached(("reference",)):
-        notify("compiling the reference kernels (first run after an install or an edit only: a few seconds)")
-    c = scn.controller
-    needed: tuple[str, ...] = ()
-    if c.kind == "mpc":
-        needed += ("qp",) if c.mpc.backend == "fast" else ()
-        if c.estimator.kind == "ukf" and c.estimator.ukf.impl == "compiled":
-            needed += ("ukf_fast", "ukf_model")
-    if needed and not kernels_cached(needed):
-        notify("compiling the controller's kernels (first run after an install or an edit only: 20-60 s)")
+    if not is_built():
+        notify("building the controller's C library (first run after an install or an edit only: a few seconds)")
 
 
 def instantiate(ctx: RunContext) -> None:

@@ -13,8 +13,7 @@ import numpy as np
 import pytest
 
 from controller.miqp import MIQP_SOLVERS, MiqpFormulation
-from controller.qp import TIE_REL, solve_sequences, tie_band
-from controller.qp_bb import solve_full_bb
+from controller.qp import TIE_REL, solve_full, solve_sequences, tie_band
 from controller.switching import switching_set
 
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "miqp_corpus.npz"
@@ -69,16 +68,19 @@ def test_corpus_covers_what_it_claims(corpus):
 
 
 def test_compiled_paths_reproduce_the_corpus(corpus):
-    """The recorded answers are today's exact answer (enumeration and branch and bound)."""
+    """The recorded answers (the numba kernels' enumeration, checked against CVXPY when recorded) are the C
+    library's exact answer, by enumeration and by branch and bound, from every warm start."""
     for i in range(len(corpus["row"])):
         Ns, last = int(corpus["Ns"][i]), int(corpus["last_sigma"][i])
         args = (corpus["H"][i], corpus["f"][i], float(corpus["const"][i]), corpus["lb"][i], corpus["ub"][i])
         z = np.empty(20)
         row, cost, _, st = solve_sequences(*args, corpus["zfix"][i], switching_set(10, Ns, last), True, z)
         assert st == 0 and row == corpus["row"][i], corpus["source"][i]
+        assert abs(cost - corpus["cost"][i]) <= 1e-12 * abs(corpus["cost"][i]) + 1e-300, corpus["source"][i]
         if Ns == 10:
-            code, cost_bb, *_ = solve_full_bb(*args, corpus["zfix"][i], 10, -1, z)
-            assert 1023 - code == row and abs(cost_bb - cost) <= TIE_REL * abs(cost) + 1e-300
+            for hint in (-1, 5, row):
+                row_bb, cost_bb, *_ = solve_full(*args, corpus["zfix"][i], 10, hint, z)
+                assert row_bb == row and abs(cost_bb - cost) <= TIE_REL * abs(cost) + 1e-300
 
 
 def test_miqp_on_scip_equals_the_enumeration_on_a_subset(corpus):
@@ -131,8 +133,8 @@ def test_ties_go_to_the_lowest_row():
         m = MiqpFormulation(10, Ns, True, "SCIP")
         r2, c2, _, st2 = m.solve(H, f, const, lb, ub, zfix, seqs, 0, z)
         assert (st2, r2) == (0, row) and c2 == pytest.approx(cost, rel=1e-12)
-    code, cost_bb, *_ = solve_full_bb(H, f, const, lb, ub, zfix, 10, 5, z)  # a warm start that is not the answer
-    assert 1023 - code == solve_sequences(H, f, const, lb, ub, zfix, switching_set(10, 10), True, z)[0]
+    row_bb, cost_bb, *_ = solve_full(H, f, const, lb, ub, zfix, 10, 1018, z)  # a warm start that is not the answer
+    assert row_bb == solve_sequences(H, f, const, lb, ub, zfix, switching_set(10, 10), True, z)[0]
 
 
 def test_symmetric_ties_between_different_plans():

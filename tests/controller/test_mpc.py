@@ -171,8 +171,7 @@ def test_solver_failure_falls_back_and_is_recorded(standstill):
 
 
 def test_branch_and_bound_equals_enumeration_of_all_1024():
-    from controller.qp import solve_sequences
-    from controller.qp_bb import solve_full_bb
+    from controller.qp import solve_full, solve_sequences
 
     params = ScaraParams(u_m=-1.5, u_M=1.5)
     data = MpcData(reference(params), params, MpcOptions(N=10, Ns=10), 600)
@@ -183,10 +182,8 @@ def test_branch_and_bound_equals_enumeration_of_all_1024():
             zfix = -data.u_star_stack[k]
             idx, cost, _, st = solve_sequences(data.H[k], f, const, data.lb[k], data.ub[k], zfix, seqs, True, z1)
             for hint in (-1, 5, 1000):  # the warm start must not change the answer
-                code, cost_bb, _, _, st_bb = solve_full_bb(
-                    data.H[k], f, const, data.lb[k], data.ub[k], zfix, 10, hint, z2
-                )
-                assert st == st_bb == 0 and 1023 - code == idx
+                row, cost_bb, _, _, st_bb = solve_full(data.H[k], f, const, data.lb[k], data.ub[k], zfix, 10, hint, z2)
+                assert st == st_bb == 0 and row == idx
                 assert abs(cost_bb - cost) <= max(1e-9 * abs(cost), 1e-12)
                 assert np.allclose(z1, z2, atol=1e-12)
 

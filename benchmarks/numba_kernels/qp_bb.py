@@ -18,7 +18,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from . import _jit  # noqa: F401  (the kernel cache folder, before any @njit)
 from .qp import TIE_REL, _chol_solve, boxed_cost, chol_factor, chol_substitute, gather, tie_band, workspace
 
 __all__ = ["solve_full_bb"]

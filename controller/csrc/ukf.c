@@ -1,0 +1,228 @@
+/* The unscented Kalman filter's steps (see ukf.h). */
+#include "ukf.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "ukf_model.h"
+
+typedef struct {
+    int nz, m;
+    double scale;
+    double R[4];
+    double *Wm, *Wc; /* m */
+    double *sig, *sig_f; /* m x nz */
+    double *L;       /* nz x nz */
+} UkfWork;
+
+static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
+
+size_t ukf_size(int nz) {
+    size_t m;
+    if (nz < UKF_NZ0 || nz > UKF_MAX_NZ) return 0;
+    m = (size_t)(2 * nz + 1);
+    return round8(sizeof(UkfWork)) + sizeof(double) * (2 * m + 2 * m * (size_t)nz + (size_t)(nz * nz));
+}
+
+int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R) {
+    UkfWork *w = (UkfWork *)work;
+    double *base;
+    int m = 2 * nz + 1;
+    if (ukf_size(nz) == 0) return -1;
+    w->nz = nz;
+    w->m = m;
+    w->scale = scale;
+    memcpy(w->R, R, sizeof(w->R));
+    base = (double *)(void *)((char *)work + round8(sizeof(UkfWork)));
+    w->Wm = base;
+    w->Wc = w->Wm + m;
+    w->sig = w->Wc + m;
+    w->sig_f = w->sig + m * nz;
+    w->L = w->sig_f + m * nz;
+    memcpy(w->Wm, Wm, sizeof(double) * (size_t)m);
+    memcpy(w->Wc, Wc, sizeof(double) * (size_t)m);
+    return 0;
+}
+
+/* Lower Cholesky factor of scale * P into L (n x n); 0 if not positive definite. */
+static int cholesky(const double *P, double scale, int n, double *L) {
+    int i, j, k;
+    double s;
+    for (i = 0; i < n; i++) {
+        for (j = 0; j <= i; j++) {
+            s = scale * P[i * n + j];
+            for (k = 0; k < j; k++) s -= L[i * n + k] * L[j * n + k];
+            if (i == j) {
+                if (!(s > 0.0)) return 0;
+                L[i * n + i] = sqrt(s);
+            } else {
+                L[i * n + j] = s / L[j * n + j];
+            }
+        }
+        for (j = i + 1; j < n; j++) L[i * n + j] = 0.0;
+    }
+    return 1;
+}
+
+/* out (2n + 1 rows): x, then x + column k of L, then x - column k (scipy's upper factor's rows). */
+static int sigma_points(UkfWork *w, const double *x, const double *P, double *out) {
+    int n = w->nz, i, k;
+    if (!cholesky(P, w->scale, n, w->L)) return UKF_NOT_PD;
+    for (i = 0; i < n; i++) out[i] = x[i];
+    for (k = 0; k < n; k++) {
+        for (i = 0; i < n; i++) {
+            out[(k + 1) * n + i] = x[i] + w->L[i * n + k];
+            out[(n + k + 1) * n + i] = x[i] - w->L[i * n + k];
+        }
+    }
+    return 0;
+}
+
+/* The unscented transform of rows (m x n, leading dimension ld, columns col0..col0+n): mean, and the
+ * covariance plus noise (n x n). */
+static void transform(const UkfWork *w, const double *sig, int ld, int col0, int n, const double *noise,
+                      double *mean, double *cov) {
+    int i, j, r;
+    double s;
+    for (i = 0; i < n; i++) {
+        s = 0.0;
+        for (r = 0; r < w->m; r++) s += w->Wm[r] * sig[r * ld + col0 + i];
+        mean[i] = s;
+    }
+    for (i = 0; i < n; i++) {
+        for (j = 0; j < n; j++) {
+            s = 0.0;
+            for (r = 0; r < w->m; r++)
+                s += (sig[r * ld + col0 + i] - mean[i]) * w->Wc[r] * (sig[r * ld + col0 + j] - mean[j]);
+            cov[i * n + j] = s + noise[i * n + j];
+        }
+    }
+}
+
+int ukf_predict(void *work, double *x, double *P, const double *Q, const double *p, const double *xs0,
+                const double *xs1, const double *u, double h, int n_sub) {
+    UkfWork *w = (UkfWork *)work;
+    if (sigma_points(w, x, P, w->sig)) return UKF_NOT_PD;
+    ukf_propagate_batch(p, w->sig, w->m, w->nz, xs0, xs1, u, h, n_sub, w->sig_f);
+    transform(w, w->sig_f, w->nz, 0, w->nz, Q, x, P);
+    return sigma_points(w, x, P, w->sig_f); /* filterpy redraws the sigma points from the prior */
+}
+
+int ukf_prime(void *work, const double *x, const double *P) {
+    UkfWork *w = (UkfWork *)work;
+    return sigma_points(w, x, P, w->sig_f);
+}
+
+int ukf_update(void *work, double *x, double *P, const double *z) {
+    UkfWork *w = (UkfWork *)work;
+    int n = w->nz, r, i, j, c;
+    double zp[2], S[4], SI[4], det, dx, y0, y1;
+    double Pxz[UKF_MAX_NZ * 2], K[UKF_MAX_NZ * 2], SK[2 * UKF_MAX_NZ];
+    transform(w, w->sig_f, n, 2, 2, w->R, zp, S);
+    det = S[0] * S[3] - S[1] * S[2];
+    if (!(det > 0.0) || !(S[0] > 0.0)) return UKF_NOT_PD;
+    SI[0] = S[3] / det;
+    SI[1] = -S[1] / det;
+    SI[2] = -S[2] / det;
+    SI[3] = S[0] / det;
+    for (i = 0; i < 2 * n; i++) Pxz[i] = 0.0;
+    for (r = 0; r < w->m; r++) {
+        for (i = 0; i < n; i++) {
+            dx = w->sig_f[r * n + i] - x[i];
+            for (c = 0; c < 2; c++) Pxz[i * 2 + c] += w->Wc[r] * dx * (w->sig_f[r * n + 2 + c] - zp[c]);
+        }
+    }
+    for (i = 0; i < n; i++)
+        for (c = 0; c < 2; c++) K[i * 2 + c] = Pxz[i * 2] * SI[c] + Pxz[i * 2 + 1] * SI[2 + c];
+    y0 = z[0] - zp[0];
+    y1 = z[1] - zp[1];
+    for (i = 0; i < n; i++) x[i] += K[i * 2] * y0 + K[i * 2 + 1] * y1;
+    for (c = 0; c < 2; c++) /* S K' */
+        for (j = 0; j < n; j++) SK[c * n + j] = S[c * 2] * K[j * 2] + S[c * 2 + 1] * K[j * 2 + 1];
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) P[i * n + j] -= K[i * 2] * SK[j] + K[i * 2 + 1] * SK[n + j];
+    return 0;
+}
+
+static double clip(double v, double lo, double hi) {
+    double t = lo > v ? lo : v;
+    return hi < t ? hi : t;
+}
+
+/* The motor angle x[i] lies in [lo, hi] (its code): moment matching. The measurement selects a state
+ * component, so the predicted measurement moments are x[i] and P[i, i] exactly. The prior's marginal
+ * truncated to the code has mean m and variance v; the state follows linearly:
+ * x += P[:, i] (m - x[i]) / s2, P -= P[:, i] P[i, :] (s2 - v) / s2^2. */
+static void interval_update(double *x, double *P, int n, int i, double lo, double hi) {
+    double col[UKF_MAX_NZ], s2 = P[i * n + i], s, mu = x[i], a, b, Z, g, dm, pa, pb, ratio, m, va, vb, v, c;
+    const double rt2 = sqrt(2.0), rt2pi = sqrt(2.0 * 3.141592653589793);
+    int k, l;
+    for (k = 0; k < n; k++) col[k] = P[k * n + i];
+    s = sqrt(s2);
+    a = (lo - mu) / s;
+    b = (hi - mu) / s;
+    Z = 0.5 * (erf(b / rt2) - erf(a / rt2));
+    if (Z < 1e-12 || !(s2 > 0.0)) {
+        /* the prior puts (almost) nothing in the code: a point update at its centre, variance q^2/12 */
+        g = 1.0 / (s2 + (hi - lo) * (hi - lo) / 12.0);
+        dm = 0.5 * (lo + hi) - mu;
+        for (k = 0; k < n; k++) x[k] += col[k] * g * dm;
+        for (k = 0; k < n; k++)
+            for (l = 0; l < n; l++) P[k * n + l] -= col[k] * col[l] * g;
+        return;
+    }
+    pa = exp(-0.5 * a * a) / rt2pi;
+    pb = exp(-0.5 * b * b) / rt2pi;
+    ratio = (pa - pb) / Z;
+    m = mu + s * ratio;
+    va = isfinite(a) ? a * pa : 0.0;
+    vb = isfinite(b) ? b * pb : 0.0;
+    v = s2 * (1.0 + (va - vb) / Z - ratio * ratio);
+    if (v < 0.0) v = 0.0;
+    for (k = 0; k < n; k++) x[k] += col[k] * (m - mu) / s2;
+    x[i] = clip(x[i], lo, hi); /* round-off only: the truncated mean is inside the code */
+    c = (s2 - v) / (s2 * s2);
+    for (k = 0; k < n; k++)
+        for (l = 0; l < n; l++) P[k * n + l] -= col[k] * col[l] * c;
+}
+
+void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q) {
+    int m;
+    interval_update(x, P, nz, 2, z[0] - 0.5 * q, z[0] + 0.5 * q);
+    interval_update(x, P, nz, 3, z[1] - 0.5 * q, z[1] + 0.5 * q);
+    /* the second update moves the first angle through their correlation; the encoder is right */
+    for (m = 0; m < 2; m++) x[2 + m] = clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
+}
+
+static void symmetrise(double *P, int n) {
+    int i, k;
+    double s;
+    for (i = 0; i < n; i++) {
+        for (k = i + 1; k < n; k++) {
+            s = 0.5 * (P[i * n + k] + P[k * n + i]);
+            P[i * n + k] = s;
+            P[k * n + i] = s;
+        }
+    }
+}
+
+int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const double *p, const double *xs,
+                      const double *thm, const double *u, double h, const double *ys, int n_samples, double q,
+                      int interval) {
+    UkfWork *w = (UkfWork *)work;
+    int m, st;
+    double z[2];
+    for (m = 0; m < n_samples; m++) {
+        st = ukf_predict(work, x, P, Q, p, xs + m * UKF_NX, xs + (m + 1) * UKF_NX, u, h, 1);
+        if (st) return st;
+        z[0] = ys[m * 2] - thm[m * 2];
+        z[1] = ys[m * 2 + 1] - thm[m * 2 + 1];
+        if (interval) {
+            ukf_interval_pair(x, P, w->nz, z, q);
+        } else if ((st = ukf_update(work, x, P, z)) != 0) {
+            return st;
+        }
+        symmetrise(P, w->nz);
+    }
+    return 0;
+}

@@ -1,0 +1,48 @@
+/* The unscented Kalman filter's steps: filterpy 2.0's UnscentedKalmanFilter with MerweScaledSigmaPoints,
+ * in its order (sigma points x +- columns of chol((lambda + n) P), propagation, unscented transform plus
+ * Q, sigma points redrawn from the prior, the measurement transform, the gain Pxz S^-1, P - K S K'),
+ * and the interval measurement of an encoder code (moment matching of the truncated Gaussian).
+ *
+ * The measurement is the motor angles, state entries 2 and 3. The caller owns the state x (nz) and
+ * covariance P (nz x nz, row-major); the workspace (ukf_size bytes) holds the weights, Q, R and the
+ * sigma points. Plain C99, no allocation, no global state. Functions return 0, or UKF_NOT_PD when a
+ * covariance lost positive definiteness.
+ */
+#ifndef SCARA_UKF_H
+#define SCARA_UKF_H
+
+#include <stddef.h>
+
+#define UKF_MAX_NZ 32
+#define UKF_NOT_PD 1
+
+size_t ukf_size(int nz);
+
+/* Wm, Wc: the 2 nz + 1 weights; scale: lambda + nz; R: 2 x 2 measurement covariance. */
+int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R);
+
+/* Predict over one sample: sigma points of (x, P), each propagated (ukf_propagate with the parameters p,
+ * the reference before and after xs0, xs1, the input u, n_sub sub-steps of h), the transform plus Q,
+ * and the sigma points redrawn from the prior for the update. */
+int ukf_predict(void *work, double *x, double *P, const double *Q, const double *p, const double *xs0,
+                const double *xs1, const double *u, double h, int n_sub);
+
+/* The sigma points of (x, P), for an update without a predict before it. */
+int ukf_prime(void *work, const double *x, const double *P);
+
+/* The point update with the measured motor-angle deviations z (2). */
+int ukf_update(void *work, double *x, double *P, const double *z);
+
+/* Both motors' codes as intervals [z_m - q/2, z_m + q/2], one after the other; then each measured angle
+ * is kept inside its code. */
+void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q);
+
+/* One predict (one sub-step of h, the covariance Q) and update per latched encoder sample m < n_samples:
+ * xs holds the reference before and at each sample ((n_samples + 1) x 8), thm the motor angle reference
+ * at each (n_samples x 2), ys the measured angles (n_samples x 2); interval: the code update, else the
+ * point update. P is symmetrised after every update. */
+int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const double *p, const double *xs,
+                      const double *thm, const double *u, double h, const double *ys, int n_samples, double q,
+                      int interval);
+
+#endif
