@@ -81,27 +81,21 @@ def _mpc_instances(seconds: float):
 
 
 def _mpc_solvers(d, full: bool):
-    """``(c_solve, numba_solve)``: each ``(k, f, c0, seqs) -> (row, cost, z)``, keeping its own warm start."""
+    """``(c_solve, numba_solve)``: each ``(k, f, c0, seqs) -> (row, cost, z)``, keeping its own warm start.
+    The C is called as the product calls it per instance (:class:`controller.backends.FastBackend`)."""
     from numba_kernels import qp as nq
     from numba_kernels import qp_bb as nb
 
-    from controller.qp import ExactQp
+    from controller.backends import FastBackend
 
     N = d.N
-    z_c, z_n = np.zeros(2 * N), np.zeros(2 * N)
-    qp = ExactQp(N, True, 1 if full else 16, full)
-    last = {"c": -1, "n": -1}
+    z_n = np.zeros(2 * N)
+    fast = FastBackend(d)
+    last = {"n": -1}
 
     def c_solve(k, f, c0, seqs):
-        zfix = -d.u_star_stack[k]
-        if full:
-            r = last["c"]
-            hint = -1 if r < 0 else (r % 2 ** (N - 1)) * 2 + (1 - r % 2)
-            row, cost, *_ = qp.solve_full(d.H[k], f, c0, d.lb[k], d.ub[k], zfix, hint, z_c)
-            last["c"] = row
-            return row, cost, z_c
-        row, cost, *_ = qp.solve_sequences(d.H[k], f, c0, d.lb[k], d.ub[k], zfix, seqs, z_c)
-        return row, cost, z_c
+        sol = fast.solve(k, f, c0, None, None, seqs, None)
+        return sol.seq_index, sol.cost, sol.z
 
     def n_solve(k, f, c0, seqs):
         zfix = -d.u_star_stack[k]
@@ -110,9 +104,9 @@ def _mpc_solvers(d, full: bool):
             hint = -1 if b < 0 else ((b << 1) & (2**N - 1)) | (1 - (b & 1))
             code, cost, *_ = nb.solve_full_bb(d.H[k], f, c0, d.lb[k], d.ub[k], zfix, N, hint, z_n)
             last["n"] = int(code)
-            return 2**N - 1 - int(code), cost, z_n
+            return 2**N - 1 - int(code), cost, z_n.copy()
         row, cost, *_ = nq.solve_sequences(d.H[k], f, c0, d.lb[k], d.ub[k], zfix, seqs, True, z_n)
-        return row, cost, z_n
+        return row, cost, z_n.copy()
 
     return c_solve, n_solve
 

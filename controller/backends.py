@@ -45,24 +45,36 @@ class FastBackend:
         self.qp = ExactQp(data.N, opts.sharing, 1 if self.full else min(n_seq, 2**data.N), self.full)
         self.last_row = -1
         self.n_nodes = 0
+        self._ptrs = None
 
     def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
-        d = self.data
-        zfix = -d.u_star_stack[k]
+        d, qp, lib = self.data, self.qp, self.qp.lib
+        # the arrays' addresses once, the instance's by offset: numpy's .ctypes costs microseconds a call
+        if self._ptrs is None:
+            zfix = -d.u_star_stack  # the unserved inputs' deviations: 0 V in total
+            self._arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (d.H, d.lb, d.ub, zfix)]
+            self._f = np.zeros(2 * d.N)
+            self._ptrs = [a.ctypes.data for a in (*self._arrays, self._f, self.z)]
+        H, lb, ub, zf, fp, zo = self._ptrs
+        n = 2 * d.N
+        self._f[:] = f
+        Hk, lbk, ubk, zp = H + 8 * n * n * k, lb + 8 * n * k, ub + 8 * n * k, zf + 8 * n * k
+        r = qp.res
         if self.full and len(seqs) == 2**d.N:
             N = d.N
             hint = -1
             if self.last_row >= 0:  # previous plan shifted: drop sigma_k, alternate at the end
                 hint = (self.last_row % 2 ** (N - 1)) * 2 + (1 - self.last_row % 2)
-            row, cost, n_qp, n_nodes, st = self.qp.solve_full(d.H[k], f, const, d.lb[k], d.ub[k], zfix, hint, self.z)
-            self.n_nodes = int(n_nodes)
-            if st != 0 or row < 0:
-                return Solution(self.z.copy(), -1, np.inf, int(n_qp), SolverStatus.FAILED)
-            self.last_row = int(row)
-            return Solution(self.z.copy(), int(row), float(cost), int(n_qp), SolverStatus.OPTIMAL)
-        idx, cost, n_qp, st = self.qp.solve_sequences(d.H[k], f, const, d.lb[k], d.ub[k], zfix, seqs, self.z)
-        status = SolverStatus.OPTIMAL if st == 0 and idx >= 0 else SolverStatus.FAILED
-        return Solution(self.z.copy(), int(idx), float(cost), int(n_qp), status)
+            lib.qp_solve_full(qp.work, Hk, fp, float(const), lbk, ubk, zp, hint, zo, qp._res)
+            self.n_nodes = int(r.n_nodes)
+            if r.status != 0 or r.index < 0:
+                return Solution(self.z.copy(), -1, np.inf, int(r.n_qp), SolverStatus.FAILED)
+            self.last_row = int(r.index)
+            return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), SolverStatus.OPTIMAL)
+        p, pp = qp.patterns_ptr(seqs)
+        lib.qp_solve_sequences(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), zo, qp._res)
+        status = SolverStatus.OPTIMAL if r.status == 0 and r.index >= 0 else SolverStatus.FAILED
+        return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), status)
 
 
 def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):

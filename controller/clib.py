@@ -19,7 +19,7 @@ from pathlib import Path
 __all__ = ["library", "is_built", "sources", "ClibError", "FLAGS"]
 
 HERE = Path(__file__).resolve().parent / "csrc"
-FLAGS = ("-O2", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
 
 
 class ClibError(RuntimeError):
@@ -112,5 +112,12 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.ukf_propagate.argtypes, lib.ukf_propagate.restype = [p, p, i, p, p, p, d, i, p], None
     lib.ukf_propagate_batch.argtypes = [p, p, i, i, p, p, p, d, i, p]
     lib.ukf_propagate_batch.restype = None
+    lib.mpc_size.argtypes, lib.mpc_size.restype = [p], sz
+    lib.mpc_init.argtypes, lib.mpc_init.restype = [p, p], i
+    lib.mpc_reset.argtypes, lib.mpc_reset.restype = [p], None
+    lib.mpc_step.argtypes, lib.mpc_step.restype = [p, ctypes.c_long, p, p, p], None
+    lib.mpc_plan.argtypes, lib.mpc_plan.restype = [p, p, p], i
+    lib.mpc_last_instance.argtypes, lib.mpc_last_instance.restype = [p, p, p, p], ctypes.c_long
+    lib.mpc_inject_failures.argtypes, lib.mpc_inject_failures.restype = [p, i], None
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None

@@ -60,10 +60,20 @@ class MpcController:
         ``update(j, meas, u_prev) -> x_hat`` and ``info() -> dict``.
     data : MpcData, optional
         Precomputed data for exactly these arguments (e.g. from a cache); built here otherwise.
+    compiled : bool, optional
+        Run the whole sample in the C library (:mod:`controller.cmpc`; the default with ``backend: fast``), or
+        the bookkeeping here in numpy around the backend's solve (the reference it is tested against).
     """
 
     def __init__(
-        self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int, estimator=None, data=None
+        self,
+        ref: ReferenceTable,
+        params: ScaraParams,
+        opts: MpcOptions,
+        n_samples: int,
+        estimator=None,
+        data=None,
+        compiled: bool | None = None,
     ) -> None:
         self.opts = opts
         self.rate_hz = 1.0 / ref.dt
@@ -76,6 +86,15 @@ class MpcController:
         self.n_samples = n_samples
         N = opts.N
         self.quiet = self._quiet_samples(ref, opts, n_samples)
+        self.compiled = None
+        if compiled is None:
+            compiled = opts.backend == "fast"
+        if compiled and opts.backend != "fast":
+            raise ValueError(f"compiled: only backend fast runs in the C library, not {opts.backend!r}")
+        if compiled:  # the whole sample in the C library, as the exported FMU runs it
+            from .cmpc import CompiledMpc
+
+            self.compiled = CompiledMpc(self.data, self.quiet)
         if opts.sharing:
             self.sets = {last: switching_set(N, opts.Ns, last) for last in (0, 1)}
         else:
@@ -102,15 +121,24 @@ class MpcController:
         return quiet
 
     def _warm_up(self) -> None:
-        """Load the compiled kernels now (precompute phase), not in the first timed step."""
-        if self.opts.backend != "fast":
-            return
-        N = self.opts.N
-        seqs = switching_set(N, self.opts.Ns, 0) if self.opts.sharing else np.ones((1, N), np.int8)
-        f = np.zeros(2 * N)
-        self.backend.solve(0, f, 0.0, f, np.zeros(2), seqs, 0)
+        """Load the C library now (precompute phase), not in the first timed step."""
+        if self.opts.backend == "fast":
+            from .clib import library
+
+            library()
+
+    @property
+    def plan(self) -> np.ndarray | None:
+        """The input deviations over the horizon planned at the last sample (``None`` before any or at rest)."""
+        return self.compiled.plan()[0] if self.compiled is not None else self._plan
+
+    @plan.setter
+    def plan(self, z) -> None:
+        self._plan = z
 
     def reset(self) -> None:
+        if self.compiled is not None:
+            self.compiled.reset()
         self.xt_prev = None
         self.ut_prev = np.zeros(2)
         self.u_prev = np.zeros(2)
@@ -121,6 +149,8 @@ class MpcController:
 
     def step(self, j: int, meas: Measurement) -> Command:
         t0 = time.perf_counter()
+        if self.compiled is not None:
+            return self._compiled_step(j, meas, t0)
         d = self.data
         k = min(j, self.n_samples - 1)
         x = self.estimator.update(j, meas, self.u_prev)
@@ -165,6 +195,23 @@ class MpcController:
             "n_qp": sol.n_qp,
             "fallback": sol.status != SolverStatus.OPTIMAL,
             "seq": sol.seq_index,
+        }
+        info.update(self.estimator.info())
+        return Command(u=u, sigma=sigma, info=info)
+
+    def _compiled_step(self, j: int, meas: Measurement, t0: float) -> Command:
+        x = self.estimator.update(j, meas, self.u_prev)
+        u, ci = self.compiled.step(j, x)
+        self.u_prev = u
+        sigma = (1 - ci.pattern) if self.opts.sharing else None
+        info = {
+            "solve_time_s": time.perf_counter() - t0,
+            "cost": ci.cost,
+            "status": ci.status,
+            "solver_status": ci.solver_status,
+            "n_qp": ci.n_qp,
+            "fallback": ci.status != SolverStatus.OPTIMAL,
+            "seq": ci.seq_index,
         }
         info.update(self.estimator.info())
         return Command(u=u, sigma=sigma, info=info)

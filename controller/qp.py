@@ -83,25 +83,29 @@ class ExactQp:
             raise ValueError(f"exact QP: could not set up N = {N}")
         self.res = QpResult()
         self._res = ctypes.byref(self.res)
-        self._seq_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._seq_cache: dict[int, tuple[np.ndarray, np.ndarray, int]] = {}
 
     def patterns_of(self, seqs: np.ndarray) -> np.ndarray:
         """Rows of ``sigma`` as the C's pattern indices (pattern 0 serves motor 1), cached per array."""
+        return self.patterns_ptr(seqs)[0]
+
+    def patterns_ptr(self, seqs: np.ndarray) -> tuple[np.ndarray, int]:
+        """:meth:`patterns_of` and the address of its data."""
         hit = self._seq_cache.get(id(seqs))
         if hit is not None and hit[0] is seqs:
-            return hit[1]
+            return hit[1], hit[2]
         s = np.asarray(seqs)
         p = np.ascontiguousarray((1 - s) if self.sharing else np.zeros_like(s), dtype=np.int32)
+        if len(p) > self.n_seq_max:
+            raise ValueError(f"exact QP: {len(p)} sequences, set up for at most {self.n_seq_max}")
         if len(self._seq_cache) > 8:
             self._seq_cache.clear()
-        self._seq_cache[id(seqs)] = (seqs, p)
-        return p
+        self._seq_cache[id(seqs)] = (seqs, p, p.ctypes.data)
+        return p, p.ctypes.data
 
     def solve_sequences(self, H, f, const, lb, ub, zfix, seqs, z_out) -> tuple[int, float, int, int]:
         """Exact minimum over the rows of ``seqs``: ``(row, cost, n_qp, status)``; the plan in ``z_out``."""
         p = self.patterns_of(seqs)
-        if len(p) > self.n_seq_max:
-            raise ValueError(f"exact QP: {len(p)} sequences, set up for at most {self.n_seq_max}")
         H, f, lb, ub, zfix = _f64(H), _f64(f), _f64(lb), _f64(ub), _f64(zfix)
         self.lib.qp_solve_sequences(
             self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), _ptr(p), len(p), _ptr(z_out),

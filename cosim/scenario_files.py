@@ -159,5 +159,3 @@ def load_overlay(path: str | Path) -> dict[str, Any]:
         return out
 
     return flat(data)
-
-

@@ -229,6 +229,4 @@ def read_yaml(path: str | Path) -> Any:
         raise InputError(f"{where}not valid YAML ({getattr(exc, 'problem', exc)})", file=str(path)) from None
 
 
-
-
 yaml_loader = _Loader  # the loader --set values are read with too

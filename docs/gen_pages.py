@@ -113,8 +113,7 @@ def model_table(model: type[BaseModel], prefix: str = "") -> list[str]:
         desc = (field.description or "").replace("|", "\\|").replace("<", "&lt;").replace(">", "&gt;")
         unit = _unit(name, desc)
         rows.append(
-            f"| `{key}` | {_type_name(field.annotation)} | {_default(field)} | {_bounds(field)} "
-            f"| {unit} | {desc} |"
+            f"| `{key}` | {_type_name(field.annotation)} | {_default(field)} | {_bounds(field)} | {unit} | {desc} |"
         )
         for sub in _submodels(field.annotation):
             is_map = typing.get_origin(field.annotation) is dict or any(

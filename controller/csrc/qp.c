@@ -435,13 +435,17 @@ static void digits(const QpWork *w, long code, int *seq) {
  * J = Jmin + (z - z*)' H (z - z*): fixing z_j = v and minimising over the rest gives
  * z* + Hinv[:, j] (v - z*_j) / Hinv[j, j] and adds (v - z*_j)^2 / Hinv[j, j] to the minimum; the inverse
  * of the remaining block is the rank-one downdate of Hinv. O(n^2), no factorisation. */
-static double fix_input(const double *Hp, const double *zp, double Jp, double *Hc, double *zc, int j, double v,
-                        int n) {
-    double hjj = Hp[j * n + j], dv = v - zp[j];
+static double fix_input(const double *restrict Hp, const double *restrict zp, double Jp, double *restrict Hc,
+                        double *restrict zc, int j, double v, int n) {
+    double hjj = Hp[j * n + j], dv = v - zp[j], t;
+    const double *restrict row_j = Hp + j * n;
     int a, b;
     for (a = 0; a < n; a++) {
-        zc[a] = zp[a] + Hp[a * n + j] * dv / hjj;
-        for (b = 0; b < n; b++) Hc[a * n + b] = Hp[a * n + b] - Hp[a * n + j] * Hp[j * n + b] / hjj;
+        /* one division per row, not per entry: the bounds differ from the per-entry form in the last bit
+         * only, and a leaf's cost is its own QP's, not the bound */
+        t = Hp[a * n + j] / hjj;
+        zc[a] = zp[a] + t * dv;
+        for (b = 0; b < n; b++) Hc[a * n + b] = Hp[a * n + b] - t * row_j[b];
     }
     for (a = 0; a < n; a++) {
         Hc[a * n + j] = 0.0;

@@ -155,13 +155,26 @@ def _record_instances(scenario, seconds: float, overrides=()):
     scn, base = load_scenario(scenario, [f"duration={seconds}", "options.isolate=false", *overrides])
     ctx = prepare(scn, base, str(scenario))
     calls = []
-    orig = ctx.controller.backend.solve
+    ctrl = ctx.controller
+    if getattr(ctrl, "compiled", None) is not None:  # the sample runs in C: read back each QP it solved
+        orig_step = ctrl.step
 
-    def record(*args):
-        calls.append(tuple(a.copy() if hasattr(a, "copy") else a for a in args))
-        return orig(*args)
+        def step(j, meas):
+            cmd = orig_step(j, meas)
+            if cmd.info["seq"] >= 0 or cmd.info["solver_status"] != 0:
+                k, f, const, last = ctrl.compiled.last_instance()
+                calls.append((k, f, const, None, None, ctrl.sets[last], last))
+            return cmd
 
-    ctx.controller.backend.solve = record
+        ctrl.step = step
+    else:
+        orig = ctrl.backend.solve
+
+        def record(*args):
+            calls.append(tuple(a.copy() if hasattr(a, "copy") else a for a in args))
+            return orig(*args)
+
+        ctrl.backend.solve = record
     rec = execute(ctx)
     return ctx, calls, rec
 

@@ -338,5 +338,3 @@ def _how(status: int, killed: str | None) -> str:
     if killed:
         return killed
     return signame(os.WTERMSIG(status))
-
-

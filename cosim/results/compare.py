@@ -92,7 +92,7 @@ def scenario_differences(new: Path, base: Path) -> tuple[list[tuple[str, object,
     diffs = [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
     overridden: set[str] = set()
     for d in (new, base):
-        for k in ((_load(d).get("source") or {}).get("overrides") or {}):
+        for k in (_load(d).get("source") or {}).get("overrides") or {}:
             overridden.add(k)
     beyond = [
         k

@@ -31,7 +31,6 @@ from .worker import done_summary
 __all__ = ["SweepRun", "expand_sweep", "run_sweep"]
 
 
-
 @dataclass
 class SweepRun:
     index: int

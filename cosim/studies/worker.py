@@ -58,8 +58,6 @@ def done_summary(run_dir: Path, h: str) -> dict | None:
     return None
 
 
-
-
 def failed(message: str) -> dict:
     return {"status": "error", "passed": False, "error": message, "specs": [], "metrics": {}, "timing": {}}
 

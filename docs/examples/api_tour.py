@@ -1,6 +1,6 @@
 """A tour of the Python API: run a scenario, change it, compare, save, and step the controller alone.
 
-    python docs/examples/api_tour.py [OUT_DIR]     (from the repository's root; OUT_DIR defaults to results/tour)
+python docs/examples/api_tour.py [OUT_DIR]     (from the repository's root; OUT_DIR defaults to results/tour)
 """
 
 import sys

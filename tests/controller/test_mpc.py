@@ -147,9 +147,10 @@ def test_options_validated_when_built():
         MpcOptions(R=(0.0, 1.0))
 
 
-def test_solver_failure_falls_back_and_is_recorded(standstill):
+@pytest.mark.parametrize("compiled", [True, False])
+def test_solver_failure_falls_back_and_is_recorded(standstill, compiled):
     params, ref = standstill
-    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3), 50)
+    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3), 50, compiled=compiled)
     x = ref.x_star[0].copy()
     x[2] += 1e-3
     ok = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
@@ -158,7 +159,10 @@ def test_solver_failure_falls_back_and_is_recorded(standstill):
     def broken(*args):
         raise RuntimeError("solver crashed")
 
-    ctrl.backend.solve = broken
+    if compiled:
+        ctrl.compiled.inject_failures(10**6)
+    else:
+        ctrl.backend.solve = broken
     shifted = ctrl.step(1, Measurement(1e-3, x[2:4], x_true=x))
     assert shifted.info["fallback"] and shifted.info["status"] == 1  # previous plan shifted
     assert shifted.info["solver_status"] == 3
@@ -168,6 +172,46 @@ def test_solver_failure_falls_back_and_is_recorded(standstill):
     ctrl.reset()
     first = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
     assert first.info["status"] == 2 and first.u[first.sigma] == 0.0  # no plan yet: feed-forward candidate
+
+
+@pytest.mark.parametrize(
+    "opts",
+    [
+        MpcOptions(N=10, Ns=3, Q_arm=(50.0, 50.0)),
+        MpcOptions(N=10, Ns=10),
+        MpcOptions(N=6, Ns=2, form="standard"),
+        MpcOptions(N=8, Ns=3, sharing=False),
+        MpcOptions(N=10, Ns=1, quiet_after_s=0.02),
+    ],
+    ids=["ns3_arm", "full_bb", "standard", "no_sharing", "quiet"],
+)
+def test_the_sample_in_c_equals_the_numpy_bookkeeping(opts):
+    """The C sample (features, linear term, solve, command, fallbacks, standstill) against the numpy one around
+    the same exact solver, in closed loop on the nominal model: the same sequences at every sample, commands
+    equal to round-off (the linear term's sums run in another order than BLAS's)."""
+    params = ScaraParams(u_m=-1.5, u_M=1.5)  # the voltage bound active during the move
+    er = Trajectory.extend_retract(math.radians(70), 0.0).poses
+    traj = Trajectory([Pose(0.0, er[0].theta1, er[0].theta2), Pose(0.4, er[1].theta1, er[1].theta2)])  # then still
+    ref = build_reference(traj, params, TS, 800)
+    n = 700
+    plant = ScaraModel(params, "none")
+    runs = []
+    for compiled in (True, False):
+        ctrl = MpcController(ref, params, opts, n, compiled=compiled)
+        x = ref.x_star[0].copy()
+        x[2] += 2e-3  # start off the reference
+        us, seqs = [], []
+        for j in range(n):
+            cmd = ctrl.step(j, Measurement(j * TS, x[2:4], x_true=x))
+            us.append(cmd.u)
+            seqs.append((cmd.sigma, cmd.info["seq"], cmd.info["status"]))
+            x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=np.array([2e-3, -1e-3]))
+        runs.append((np.array(us), seqs))
+    (u_c, s_c), (u_p, s_p) = runs
+    assert s_c == s_p
+    assert np.max(np.abs(u_c - u_p)) <= 1e-9
+    if opts.quiet_after_s:
+        assert any(s[1] == -1 for s in s_c)  # standstill samples were met
 
 
 def test_branch_and_bound_equals_enumeration_of_all_1024():

@@ -202,12 +202,26 @@ def test_the_interval_update_keeps_the_estimate_inside_the_measured_code():
 
 @pytest.mark.parametrize("impl", ["filterpy", "compiled"])
 def test_interval_measurement_paths_agree(recorded_fine, impl):
+    """Sample by sample from the same state: a whole replay amplifies round-off through the non-smooth
+    interval and stick-slip decisions (1e-15 at start-up, 1e-6 rad/s some 40 samples later on one recording),
+    which would test the recording, not the implementations."""
     ts, ref_fine, params = recorded_fine
     ref = ref_fine.every(5)
     base = {"update_rate": "encoder", "measurement": "interval"}
-    plain, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, UkfOptions(impl="filterpy", **base), False)
-    other, _ = replay_encoder_rate(ts.iloc[:2500], ref, ref_fine, params, UkfOptions(impl=impl, **base))
-    assert np.max(np.abs(other - plain)) < 1e-9
+    plain = UkfEstimator(ref, params, UkfOptions(impl="filterpy", **base), batched=False, ref_fine=ref_fine)
+    other = UkfEstimator(ref, params, UkfOptions(impl=impl, **base), ref_fine=ref_fine)
+    th = ts[["theta_m1", "theta_m2"]].to_numpy()[:2500]
+    ys, u = Q12 * np.round(th / Q12), ts[["u1", "u2"]].to_numpy()
+    u_prev, worst = np.zeros(2), 0.0
+    for j in range(len(th) // 5):
+        ticks = np.arange(max((j - 1) * 5 + 1, 0), j * 5 + 1)
+        meas = Measurement(j * 1e-3, ys[j * 5], None, ticks * 2e-4, ys[ticks])
+        if j > 0:  # the same state before the step
+            other.kf.x, other.kf.P = plain.kf.x.copy(), plain.kf.P.copy()
+        a, b = plain.update(j, meas, u_prev), other.update(j, meas, u_prev)
+        worst = max(worst, float(np.max(np.abs(a - b) / (1.0 + np.abs(a - ref.x_star[j])))))
+        u_prev = u[j * 5]
+    assert worst < 1e-9
     with pytest.raises(ValueError, match="measurement"):
         UkfOptions(measurement="fuzzy")
 
