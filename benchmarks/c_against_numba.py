@@ -139,123 +139,144 @@ def bench_mpc(sets, repeat: int) -> dict:
     return out
 
 
-# ---- UKF -------------------------------------------------------------------------------------------------
+# ---- UKF ----------------------------------------------------------------------------------------------
 
 
 class _Recorder:
-    """Patches :class:`controller.ukf_fast.CompiledUKF` to record every call with the state before and after."""
-
-    METHODS = ("predict", "prime", "update", "interval", "encoder_steps")
+    """Patches :class:`controller.cest.CompiledEstimator` to record every sample with the state before and after."""
 
     def __init__(self):
-        self.calls = []
-        self.sample = -1
+        self.samples = []
 
     def __enter__(self):
-        from controller import ukf, ukf_fast
+        from controller import cest
 
-        self.cls = ukf_fast.CompiledUKF
-        self.orig = {m: getattr(self.cls, m) for m in self.METHODS}
+        self.cls = cest.CompiledEstimator
+        self.orig = self.cls.update
         rec = self
 
-        def wrap(name):
-            fn = rec.orig[name]
+        def update(est, j, y, u_prev, ys=None, tick0=0):
+            before = (est.x.copy(), est.P.copy())
+            out = rec.orig(est, j, y, u_prev, ys, tick0)
+            rec.samples.append(
+                {
+                    "est": est,
+                    "j": j,
+                    "prev_j": getattr(est, "_last_j", -1),
+                    "y": np.array(y, float),
+                    "u": np.array(u_prev, float),
+                    "ys": None if ys is None else np.array(ys, float),
+                    "tick0": int(tick0),
+                    "before": before,
+                    "after": (est.x.copy(), est.P.copy()),
+                }
+            )
+            est._last_j = j
+            return out
 
-            def call(kf, *args, **kw):
-                before = (kf.x.copy(), kf.P.copy())
-                fn(kf, *args, **kw)
-                rec.calls.append(
-                    {
-                        "sample": rec.sample,
-                        "method": name,
-                        "consts": (kf.Wm.copy(), kf.Wc.copy(), float(kf.scale), kf.Q.copy(), kf.R.copy()),
-                        "args": [np.array(a, copy=True) if isinstance(a, np.ndarray) else a for a in args],
-                        "kw": {k: (np.array(v, copy=True) if isinstance(v, np.ndarray) else v) for k, v in kw.items()},
-                        "before": before,
-                        "after": (kf.x.copy(), kf.P.copy()),
-                    }
-                )
+        self.cls.update = update
+        self.reset = self.cls.reset
 
-            return call
+        def reset(est):
+            est._last_j = -1
+            return rec.reset(est)
 
-        for m in self.METHODS:
-            setattr(self.cls, m, wrap(m))
-        self.est_update = ukf.UkfEstimator.update
-
-        def est_update(est, j, meas, u_prev):
-            rec.sample = j
-            return rec.est_update(est, j, meas, u_prev)
-
-        ukf.UkfEstimator.update = est_update
+        self.cls.reset = reset
         return self
 
     def __exit__(self, *exc):
-        from controller import ukf
-
-        for m, fn in self.orig.items():
-            setattr(self.cls, m, fn)
-        ukf.UkfEstimator.update = self.est_update
+        self.cls.update = self.orig
+        self.cls.reset = self.reset
 
 
-def record_ukf_calls(scenario: str, overrides, seconds: float) -> list[dict]:
+def record_ukf_samples(scenario: str, overrides, seconds: float) -> list[dict]:
     from cosim.runner import execute, prepare
     from cosim.scenario_files import load_scenario
 
     scn, base = load_scenario(
         ROOT / "scenarios" / f"{scenario}.yaml", [f"duration={seconds}", "options.isolate=false", *overrides]
     )
-    ctx = prepare(scn, base, scenario)
     with _Recorder() as rec:
+        ctx = prepare(scn, base, scenario)
+        rec.samples.clear()  # the estimator's warm-up
         execute(ctx)
-    return [c for c in rec.calls if c["sample"] >= 0]
+    return rec.samples
 
 
-def _numba_call(call, x, P):
-    """The numba kernels' answer to one recorded call, on copies of its state before."""
+def kernel_ops(sample) -> list[tuple[str, tuple]]:
+    """The UKF kernel calls one sample makes (the estimator's logic, as ``csrc/est.c`` runs it)."""
+    est, j, prev_j = sample["est"], sample["j"], sample["prev_j"]
+    s, a = est.setup, est.arrays
+    last = s.n_ref - 1
+    ops: list[tuple[str, tuple]] = []
+    if s.encoder_rate and prev_j >= 0 and sample["ys"] is not None:
+        lastf = s.n_fine - 1
+        ticks = np.minimum(sample["tick0"] + np.arange(len(sample["ys"])), lastf)
+        prev = np.concatenate([[max(ticks[0] - 1, 0)], ticks])
+        args = (a["Q_fine"], a["p"], a["x_star_fine"][prev], a["theta_m_fine"][ticks], sample["u"], s.dt_fine)
+        return [("encoder_steps", (*args, sample["ys"], s.q, bool(s.interval)))]
+    k = min(j, last)
+    if prev_j >= 0:
+        xs0, xs1 = a["x_star"][min(prev_j, last)], a["x_star"][k]
+        ops.append(("predict", (a["p"], xs0, xs1, sample["u"], s.Ts / s.n_sub, s.n_sub)))
+    else:
+        ops.append(("prime", ()))
+    z = sample["y"] - a["theta_m"][k]
+    ops.append(("interval", (z, s.q)) if s.interval else ("update", (z,)))
+    ops.append(("symmetrise", ()))
+    return ops
+
+
+def run_c(kf, ops, x, P):
+    """The ops on :class:`controller.ukf_fast.CompiledUKF` (the C kernels), from ``x, P``."""
+    kf.x, kf.P = x.copy(), P.copy()
+    for name, args in ops:
+        if name == "symmetrise":
+            kf.P = 0.5 * (kf.P + kf.P.T)
+        else:
+            getattr(kf, name)(*args)
+    return kf.x, kf.P
+
+
+def run_numba(consts, ops, x, P):
+    """The ops on the numba kernels, from ``x, P``."""
     from numba_kernels import ukf_fast as nf
 
-    Wm, Wc, scale, Q, R = call["consts"]
-    a, kw = call["args"], call["kw"]
-    m = call["method"]
+    Wm, Wc, scale, Q, R = consts
+    x, P = x.copy(), P.copy()
     sig = np.empty((2 * len(x) + 1, len(x)))
     sig_f = np.empty_like(sig)
-    if m == "predict":
-        p, xs0, xs1, u, h, n_sub = (kw[k] for k in ("p", "xs0", "xs1", "u", "h", "n_sub")) if kw else a
-        nf._predict(x, P, Q, Wm, Wc, scale, p, xs0, xs1, np.asarray(u, float), h, n_sub, sig, sig_f)
-    elif m == "prime":
-        pass  # sigma points only: the state does not change
-    elif m == "update":
-        raise RuntimeError("update needs the sigma points of the call before it: replayed in sequence")
-    elif m == "interval":
-        nf.interval_pair(x, P, np.asarray(a[0], float), a[1])
-    elif m == "encoder_steps":
-        Qf, p, xs, thm, u, h, ys = a[:7]
-        q = a[7] if len(a) > 7 else kw.get("q", 0.0)
-        interval = a[8] if len(a) > 8 else kw.get("interval", False)
-        nf._encoder_steps(x, P, Qf, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f, q, interval)
-    return x, P, sig_f
+    for name, args in ops:
+        if name == "encoder_steps":
+            Qf, p, xs, thm, u, h, ys, q, interval = args
+            nf._encoder_steps(x, P, Qf, R, Wm, Wc, scale, p, xs, thm, u, h, ys, sig, sig_f, q, interval)
+        elif name == "predict":
+            nf._predict(x, P, Q, Wm, Wc, scale, *args[:4], args[4], args[5], sig, sig_f)
+        elif name == "prime":
+            nf._sigma_points(x, P, scale, sig_f)
+        elif name == "interval":
+            nf.interval_pair(x, P, np.asarray(args[0], float), args[1])
+        elif name == "update":
+            nf._update(x, P, R, Wm, Wc, sig_f, np.asarray(args[0], float))
+        elif name == "symmetrise":
+            P = 0.5 * (P + P.T)
+    return x, P
 
 
-def replay_numba(calls) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Every call replayed on the numba kernels from the recorded state before it (a point update uses
-    the sigma points its predict or prime left, as the filter does)."""
-    from numba_kernels import ukf_fast as nf
+def _consts(est):
+    a = est.arrays
+    return a["Wm"], a["Wc"], float(est.setup.scale), a["Q"], a["R"]
 
-    out, sig_f = [], None
-    for call in calls:
-        x, P = call["before"][0].copy(), call["before"][1].copy()
-        if call["method"] == "update":
-            Wm, Wc, _scale, _Q, R = call["consts"]
-            nf._update(x, P, R, Wm, Wc, sig_f, np.asarray(call["args"][0], float))
-        else:
-            x, P, s = _numba_call(call, x, P)
-            if call["method"] == "prime":
-                s = np.empty((2 * len(x) + 1, len(x)))
-                nf._sigma_points(x, P, call["consts"][2], s)
-            if call["method"] in ("predict", "prime"):
-                sig_f = s
-        out.append((x, P))
-    return out
+
+def _kf(est):
+    from controller.ukf_fast import CompiledUKF, MerwePoints
+
+    a = est.arrays
+    pts = MerwePoints(est.setup.nz, 0.5, 2.0, 0.0)
+    kf = CompiledUKF(pts, a["Q"], a["R"])
+    kf.Wm, kf.Wc, kf.scale = a["Wm"], a["Wc"], float(est.setup.scale)
+    kf.lib.ukf_init(kf.work, est.setup.nz, kf.Wm.ctypes.data, kf.Wc.ctypes.data, kf.scale, kf.R.ctypes.data)
+    return kf
 
 
 def _rel(a, b) -> float:
@@ -263,54 +284,38 @@ def _rel(a, b) -> float:
 
 
 def bench_ukf(seconds: float, repeat: int) -> dict:
-    from controller.ukf_fast import CompiledUKF, MerwePoints
+    """Per 1 ms sample of the bundled estimator: the C sample (``est.c``, as the controller calls it) against
+    the numba kernels doing the same sample, each from the recorded state before it."""
+    samples = record_ukf_samples("mpc_ukf_switched_12bit", [], seconds)
+    est = samples[0]["est"]
+    consts = _consts(est)
+    ops = [kernel_ops(sm) for sm in samples]
+    worst = 0.0
+    for sm, op in zip(samples, ops, strict=True):
+        xn, Pn = run_numba(consts, op, *sm["before"])
+        worst = max(worst, _rel(sm["after"][0], xn), _rel(sm["after"][1], Pn))
 
-    calls = record_ukf_calls("mpc_ukf_switched_12bit", [], seconds)
-    ref = replay_numba(calls)
-    worst = max(max(_rel(c["after"][0], r[0]), _rel(c["after"][1], r[1])) for c, r in zip(calls, ref, strict=True))
-    # timing: per 1 ms sample, the calls it made, each implementation from the recorded state
-    from numba_kernels import ukf_fast as nf
+    def time_c(sm, _op):
+        if sm["prev_j"] < 0:
+            est.reset()  # the C's own last sample: the first of a pass starts from none
+        est.x, est.P = sm["before"]
+        est._last_j = sm["prev_j"]
+        est.update(sm["j"], sm["y"], sm["u"], sm["ys"], sm["tick0"])
 
-    Wm, Wc, scale, Q, R = calls[0]["consts"]
-    nz = len(calls[0]["before"][0])
-    pts = MerwePoints(nz, 0.5, 2.0, 0.0)
-    kf = CompiledUKF(pts, Q, R)
-    sig = np.empty((2 * nz + 1, nz))
-    sig_f = np.empty_like(sig)
-    samples = sorted({c["sample"] for c in calls})
-    by_sample = {j: [c for c in calls if c["sample"] == j] for j in samples}
-
-    def run_c(cs):
-        for c in cs:
-            kf.x, kf.P = c["before"][0].copy(), c["before"][1].copy()
-            getattr(kf, c["method"])(*c["args"], **c["kw"])
-
-    def run_n(cs):
-        for c in cs:
-            x, P = c["before"][0].copy(), c["before"][1].copy()
-            m, a = c["method"], c["args"]
-            if m == "encoder_steps":
-                nf._encoder_steps(x, P, a[0], R, Wm, Wc, scale, *a[1:7], sig, sig_f, a[7], a[8])
-            elif m == "prime":
-                nf._sigma_points(x, P, scale, sig_f)
-            elif m == "interval":
-                nf.interval_pair(x, P, np.asarray(a[0], float), a[1])
-            elif m == "update":
-                nf._update(x, P, R, Wm, Wc, sig_f, np.asarray(a[0], float))
+    def time_n(sm, op):
+        run_numba(consts, op, *sm["before"])
 
     passes = {"c": [], "numba": []}
     for _ in range(repeat):
-        for impl, fn in (("c", run_c), ("numba", run_n)):
+        for impl, fn in (("c", time_c), ("numba", time_n)):
             t = np.empty(len(samples))
-            for i, j in enumerate(samples):
-                cs = by_sample[j]
+            for i, (sm, op) in enumerate(zip(samples, ops, strict=True)):
                 t0 = time.perf_counter()
-                fn(cs)
+                fn(sm, op)
                 t[i] = time.perf_counter() - t0
             passes[impl].append(_stats(t))
     return {
         "n_samples": len(samples),
-        "n_calls": len(calls),
         "max_rel_diff": worst,
         "c": _median_passes(passes["c"]),
         "numba": _median_passes(passes["numba"]),
@@ -318,35 +323,30 @@ def bench_ukf(seconds: float, repeat: int) -> dict:
 
 
 def record_golden(path: Path, seconds: float = 0.6, per_variant: int = 40) -> None:
-    """A stratified subset of UKF calls per configuration, with the numba kernels' state after each."""
-    rows: dict[str, list] = {}
+    """A stratified subset of UKF samples per configuration: the kernel calls, the state before, and the numba
+    kernels' state after (``tests/controller/test_clib.py`` runs the C kernels on them)."""
+    out: dict[str, np.ndarray] = {}
+    n = 0
     for variant, (scenario, overrides) in UKF_VARIANTS.items():
-        calls = record_ukf_calls(scenario, overrides, seconds)
-        ref = replay_numba(calls)
-        # start-up (the first samples), then spread over the run; a point update keeps its predict
-        pick = sorted(set(range(6)) | set(np.linspace(6, len(calls) - 1, per_variant).astype(int).tolist()))
-        keep = set()
-        for i in pick:
-            keep.add(i)
-            if calls[i]["method"] == "update":
-                keep.add(i - 1)
-        for i in sorted(keep):
-            c = calls[i]
-            rows.setdefault("variant", []).append(variant)
-            rows.setdefault("index", []).append(i)
-            rows.setdefault("call", []).append(json.dumps({"method": c["method"], "kw": sorted(c["kw"])}))
-            payload = {"x0": c["before"][0], "P0": c["before"][1], "x1": ref[i][0], "P1": ref[i][1]}
-            Wm, Wc, scale, Q, R = c["consts"]
-            payload.update(Wm=Wm, Wc=Wc, scale=np.array(scale), Q=Q, R=R)
-            for k, a in enumerate(c["args"]):
-                payload[f"a{k}"] = np.asarray(a, float)
-            for k, v in c["kw"].items():
-                payload[f"k_{k}"] = np.asarray(v, float)
-            for k, v in payload.items():
-                rows.setdefault(f"{len(rows['variant']) - 1}/{k}", []).append(v)
-    flat = {k: (np.array(v) if k in ("variant", "index", "call") else v[0]) for k, v in rows.items()}
-    np.savez_compressed(path, **flat)
-    print(f"wrote {path}: {len(rows['variant'])} calls")
+        samples = record_ukf_samples(scenario, overrides, seconds)
+        pick = sorted(set(range(4)) | set(np.linspace(4, len(samples) - 1, per_variant).astype(int).tolist()))
+        for i in pick:  # start-up, then spread over the run (moves and standstill)
+            sm = samples[i]
+            op = kernel_ops(sm)
+            xn, Pn = run_numba(_consts(sm["est"]), op, *sm["before"])
+            Wm, Wc, scale, Q, R = _consts(sm["est"])
+            rec = {"variant": np.array(variant), "sample": np.array(i), "x0": sm["before"][0], "P0": sm["before"][1]}
+            rec.update(x1=xn, P1=Pn, Wm=Wm, Wc=Wc, scale=np.array(scale), Q=Q, R=R)
+            rec["ops"] = np.array(json.dumps([name for name, _ in op]))
+            for k, (_name, args) in enumerate(op):
+                for m, v in enumerate(args):
+                    rec[f"op{k}_{m}"] = np.asarray(v, float)
+            for key, v in rec.items():
+                out[f"{n}/{key}"] = v
+            n += 1
+    out["n"] = np.array(n)
+    np.savez_compressed(path, **out)
+    print(f"wrote {path}: {n} samples")
 
 
 def main(argv=None) -> int:

@@ -119,5 +119,11 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.mpc_plan.argtypes, lib.mpc_plan.restype = [p, p, p], i
     lib.mpc_last_instance.argtypes, lib.mpc_last_instance.restype = [p, p, p, p], ctypes.c_long
     lib.mpc_inject_failures.argtypes, lib.mpc_inject_failures.restype = [p, i], None
+    lib.est_size.argtypes, lib.est_size.restype = [p], sz
+    lib.est_init.argtypes, lib.est_init.restype = [p, p], i
+    lib.est_reset.argtypes, lib.est_reset.restype = [p], None
+    lib.est_update.argtypes, lib.est_update.restype = [p, ctypes.c_long, p, p, p, i, ctypes.c_long, p], i
+    lib.est_x.argtypes, lib.est_x.restype = [p], p
+    lib.est_P.argtypes, lib.est_P.restype = [p], p
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None

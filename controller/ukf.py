@@ -238,12 +238,30 @@ class UkfEstimator:
         ticks = np.arange(max((j - 1) * r + 1, 0), j * r + 1)
         return Measurement(j * self.Ts, self.ref.theta_m[j], None, ticks * self.fine.dt, self.fine.theta_m[ticks])
 
+    def _compiled(self):
+        """The whole sample in the C library (:mod:`controller.cest`), as the exported FMU runs it."""
+        from .cest import CompiledEstimator
+        from .ukf_fast import MerwePoints
+
+        o = self.opts
+        pts = MerwePoints(o.nz, o.alpha, o.beta, o.kappa)
+        lam = o.alpha**2 * (o.nz + o.kappa) - o.nz  # filterpy's lambda; the sigma points spread by lambda + n
+        return CompiledEstimator(
+            Wm=pts.Wm, Wc=pts.Wc, scale=lam + o.nz, Q=self.Q,
+            Q_fine=self.Q_fine if o.update_rate == "encoder" else None, R=self.R, P0=self.P0, p=self.p, ref=self.ref,
+            ref_fine=self.fine, n_sub=o.n_sub, encoder_rate=o.update_rate == "encoder",
+            interval=o.measurement == "interval", q=o.resolution_rad,
+        )  # fmt: skip
+
     def reset(self) -> None:
         o = self.opts
         if o.impl == "compiled":
-            from .ukf_fast import CompiledUKF, MerwePoints
-
-            self.kf = CompiledUKF(MerwePoints(o.nz, o.alpha, o.beta, o.kappa), self.Q, self.R)
+            if getattr(self, "kf", None) is None or not hasattr(self.kf, "setup"):
+                self.kf = self._compiled()
+            self.kf.reset()
+            self.j = -1
+            self._xhat = self.ref.x_star[0].copy()
+            return
         else:
             from filterpy.kalman import MerweScaledSigmaPoints
 
@@ -257,6 +275,13 @@ class UkfEstimator:
         self._xhat = self.ref.x_star[0].copy()
 
     def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
+        if self.opts.impl == "compiled":
+            ys, tick0 = None, 0
+            if self.opts.update_rate == "encoder" and meas.samples_y is not None:
+                ys, tick0 = meas.samples_y, int(round(meas.samples_t[0] / self.fine.dt))
+            self._xhat = self.kf.update(j, meas.y, u_prev, ys, tick0)
+            self.j = j
+            return self._xhat
         ref = self.ref
         last = len(ref.t) - 1
         if self.opts.update_rate == "encoder" and self.j >= 0 and meas.samples_y is not None:

@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
 def entry() -> None:  # pragma: no cover - the console script
     """``cosim``: :func:`main`, then exit without tearing the interpreter down.
 
-    A run leaves pandas, pyarrow, matplotlib and numba's compiler loaded; freeing them module by
+    A run leaves pandas, pyarrow and matplotlib loaded; freeing them module by
     module took 0.5 s after the work was done. Every result file is closed by then; the exit
     handlers (``atexit``, ``weakref.finalize``: temporary files, pools) still run.
     """

@@ -95,7 +95,7 @@ def test_a_controller_stepped_by_hand_follows_its_reference():
 def test_import_cosim_stays_light():
     code = (
         "import sys, cosim, cosim.scenario; "
-        "print(any(m in sys.modules for m in ('pandas', 'numba', 'fmpy', 'cosim.api', 'matplotlib')))"
+        "print(any(m in sys.modules for m in ('pandas', 'fmpy', 'cosim.api', 'matplotlib')))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"

@@ -1,0 +1,116 @@
+/* One controller sample of the state estimator (see est.h). */
+#include "est.h"
+
+#include <string.h>
+
+#include "ukf.h"
+#include "ukf_model.h"
+
+#define EST_MAX_LATCH 64 /* encoder samples per controller sample */
+
+typedef struct {
+    EstSetup s;
+    void *ukf;
+    double *x, *P;
+    double xs[(EST_MAX_LATCH + 1) * UKF_NX], thm[EST_MAX_LATCH * 2];
+    long j; /* the last sample, -1 before any */
+} EstWork;
+
+static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
+
+size_t est_size(const EstSetup *s) {
+    size_t u = ukf_size(s->nz);
+    if (u == 0 || s->n_ref < 1 || (s->encoder_rate && (s->n_fine < 1 || s->Q_fine == NULL))) return 0;
+    return round8(sizeof(EstWork)) + round8(u) + sizeof(double) * (size_t)(s->nz + s->nz * s->nz);
+}
+
+int est_init(void *work, const EstSetup *s) {
+    EstWork *w = (EstWork *)work;
+    if (est_size(s) == 0) return -1;
+    memset(w, 0, sizeof(EstWork));
+    w->s = *s;
+    w->ukf = (char *)work + round8(sizeof(EstWork));
+    if (ukf_init(w->ukf, s->nz, s->Wm, s->Wc, s->scale, s->R) != 0) return -1;
+    w->x = (double *)(void *)((char *)w->ukf + round8(ukf_size(s->nz)));
+    w->P = w->x + s->nz;
+    est_reset(work);
+    return 0;
+}
+
+void est_reset(void *work) {
+    EstWork *w = (EstWork *)work;
+    int n = w->s.nz;
+    memset(w->x, 0, sizeof(double) * (size_t)n);
+    memcpy(w->P, w->s.P0, sizeof(double) * (size_t)(n * n));
+    w->j = -1;
+}
+
+/* 0.5 (P + P'): symmetric by construction, kept so against round-off. */
+static void symmetrise(double *P, int n) {
+    int i, k;
+    double s;
+    for (i = 0; i < n; i++) {
+        for (k = i + 1; k < n; k++) {
+            s = 0.5 * (P[i * n + k] + P[k * n + i]);
+            P[i * n + k] = s;
+            P[k * n + i] = s;
+        }
+    }
+}
+
+static int correct(EstWork *w, const double *z) {
+    if (w->s.interval) {
+        ukf_interval_pair(w->x, w->P, w->s.nz, z, w->s.q);
+        return 0;
+    }
+    return ukf_update(w->ukf, w->x, w->P, z);
+}
+
+static long at_most(long a, long b) { return a < b ? a : b; }
+
+int est_update(void *work, long j, const double *y, const double *u_prev, const double *ys, int n_samples,
+               long tick0, double *xhat) {
+    EstWork *w = (EstWork *)work;
+    const EstSetup *s = &w->s;
+    long last = s->n_ref - 1, k = at_most(j, last), t, prev;
+    double z[2];
+    int i, m, st;
+    if (s->encoder_rate && w->j >= 0 && ys != NULL && n_samples > 0) {
+        long lastf = s->n_fine - 1;
+        if (n_samples > EST_MAX_LATCH) return -1;
+        /* the reference before and at each latched sample */
+        prev = at_most(tick0, lastf) - 1;
+        if (prev < 0) prev = 0;
+        memcpy(w->xs, s->x_star_fine + prev * UKF_NX, sizeof(double) * UKF_NX);
+        for (m = 0; m < n_samples; m++) {
+            t = at_most(tick0 + m, lastf);
+            memcpy(w->xs + (m + 1) * UKF_NX, s->x_star_fine + t * UKF_NX, sizeof(double) * UKF_NX);
+            w->thm[2 * m] = s->theta_m_fine[2 * t];
+            w->thm[2 * m + 1] = s->theta_m_fine[2 * t + 1];
+        }
+        st = ukf_encoder_steps(w->ukf, w->x, w->P, s->Q_fine, s->p, w->xs, w->thm, u_prev, s->dt_fine, ys,
+                               n_samples, s->q, s->interval);
+        if (st) return st;
+        w->j = j;
+        t = at_most(tick0 + n_samples - 1, lastf);
+        for (i = 0; i < UKF_NX; i++) xhat[i] = s->x_star_fine[t * UKF_NX + i] + w->x[i];
+        return 0;
+    }
+    if (w->j >= 0) {
+        st = ukf_predict(w->ukf, w->x, w->P, s->Q, s->p, s->x_star + at_most(w->j, last) * UKF_NX,
+                         s->x_star + k * UKF_NX, u_prev, s->Ts / s->n_sub, s->n_sub);
+    } else { /* the first sample: correct the initial guess, from sigma points of (x0, P0) */
+        st = ukf_prime(w->ukf, w->x, w->P);
+    }
+    if (st) return st;
+    z[0] = y[0] - s->theta_m[2 * k];
+    z[1] = y[1] - s->theta_m[2 * k + 1];
+    if ((st = correct(w, z)) != 0) return st;
+    symmetrise(w->P, s->nz);
+    w->j = j;
+    for (i = 0; i < UKF_NX; i++) xhat[i] = s->x_star[k * UKF_NX + i] + w->x[i];
+    return 0;
+}
+
+double *est_x(void *work) { return ((EstWork *)work)->x; }
+double *est_P(void *work) { return ((EstWork *)work)->P; }

@@ -1,0 +1,48 @@
+/* One controller sample of the MPC's state estimator: the UKF on the deviations from the reference
+ * (ukf.h), predicting with the command applied since the last sample and correcting with the encoders,
+ * either once per controller sample or once per latched encoder sample (the plant rate).
+ *
+ * The reference tables are the caller's (kept alive, unchanged): x*, theta_m* at the controller rate and,
+ * for updates at the encoder rate, at the plant rate. Plain C99, no allocation, no global state.
+ */
+#ifndef SCARA_EST_H
+#define SCARA_EST_H
+
+#include <stddef.h>
+
+typedef struct {
+    int nz;               /* the filter's state dimension (10, 12 with friction levels, 13 with the payload) */
+    const double *Wm, *Wc; /* 2 nz + 1 weights */
+    double scale;         /* lambda + nz */
+    const double *Q;      /* nz x nz: process noise over one controller sample */
+    const double *Q_fine; /* nz x nz: over one plant step (encoder rate), or NULL */
+    const double *R;      /* 2 x 2 */
+    const double *P0;     /* nz x nz: the initial covariance */
+    const double *p;      /* the process model's parameters (ukf_model.h) */
+    long n_ref;           /* rows of the controller-rate tables */
+    const double *x_star; /* n_ref x 8 */
+    const double *theta_m; /* n_ref x 2 */
+    long n_fine;          /* rows of the plant-rate tables (0 without) */
+    const double *x_star_fine, *theta_m_fine;
+    int n_sub;            /* RK4 sub-steps per controller sample */
+    double Ts, dt_fine;   /* controller sample and plant step [s] */
+    int encoder_rate;     /* 1: predict and update at every latched encoder sample */
+    int interval;         /* 1: the codes as intervals, else point measurements */
+    double q;             /* the encoder resolution [rad] */
+} EstSetup;
+
+size_t est_size(const EstSetup *s);
+int est_init(void *work, const EstSetup *s);
+void est_reset(void *work);
+
+/* Sample j: y (2), the command applied since the last sample u_prev (2), and at the encoder rate the
+ * latched samples ys (n_samples x 2) of the plant ticks tick0, tick0 + 1, ... Writes the estimate of the
+ * plant state (8) into xhat. Returns 0, or UKF_NOT_PD (ukf.h). */
+int est_update(void *work, long j, const double *y, const double *u_prev, const double *ys, int n_samples,
+               long tick0, double *xhat);
+
+/* The filter's state (nz) and covariance (nz x nz), for reading and for tests. */
+double *est_x(void *work);
+double *est_P(void *work);
+
+#endif
