@@ -14,12 +14,14 @@ import os
 import shutil
 import subprocess
 import tempfile
+import threading
 from pathlib import Path
 
-__all__ = ["library", "is_built", "sources", "ClibError", "FLAGS"]
+__all__ = ["library", "is_built", "build_in_background", "sources", "source_hash", "ClibError", "FLAGS"]
 
 HERE = Path(__file__).resolve().parent / "csrc"
-FLAGS = ("-O3", "-std=c99", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")
+FLAGS = ("-O3", "-std=c99", "-fPIC", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")  # every object file
+_LOCK = threading.Lock()
 
 
 class ClibError(RuntimeError):
@@ -66,23 +68,60 @@ def is_built() -> bool:
 
 @functools.lru_cache(maxsize=1)
 def library() -> ctypes.CDLL:
-    """The loaded library, built first if this version of its sources is not in the cache."""
-    cc = _compiler()
-    target = _target(cc)
-    if not target.is_file():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(suffix=".so", dir=target.parent)
-        os.close(fd)
-        cmd = [cc, *FLAGS, "-o", tmp, *[str(p) for p in sources() if p.suffix == ".c"], "-lm"]
-        r = subprocess.run(cmd, capture_output=True, text=True)
-        if r.returncode != 0:
-            os.unlink(tmp)
-            first = (r.stderr.strip().splitlines() or ["(no output)"])[0]
+    """The loaded library, built first if this version of its sources is not in the cache (thread-safe: a
+    build started in the background is waited for)."""
+    with _LOCK:
+        cc = _compiler()
+        target = _target(cc)
+        if not target.is_file():
+            _build(cc, target)
+        lib = ctypes.CDLL(str(target))
+        _declare(lib)
+        return lib
+
+
+def _build(cc: str, target: Path) -> None:
+    """One compiler process per source file, in parallel, then the link; renamed into place at the end."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
+        jobs = []
+        for src in (p for p in sources() if p.suffix == ".c"):
+            obj = Path(tmp) / (src.stem + ".o")
+            cmd = [cc, *FLAGS, "-c", "-o", str(obj), str(src)]
+            jobs.append((obj, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
+        errors = []
+        for _obj, job in jobs:
+            _out, err = job.communicate()
+            if job.returncode != 0:
+                errors.append(err)
+        if errors:
+            first = (errors[0].strip().splitlines() or ["(no output)"])[0]
             raise ClibError(f"building the controller's C library failed: {first}")
-        os.replace(tmp, target)  # atomic: a concurrent first use finds a whole library or none
-    lib = ctypes.CDLL(str(target))
-    _declare(lib)
-    return lib
+        so = Path(tmp) / target.name
+        r = subprocess.run(
+            [cc, "-shared", "-o", str(so), *[str(o) for o, _ in jobs], "-lm"], capture_output=True, text=True
+        )
+        if r.returncode != 0:
+            first = (r.stderr.strip().splitlines() or ["(no output)"])[0]
+            raise ClibError(f"linking the controller's C library failed: {first}")
+        os.replace(so, target)  # atomic: a concurrent first use finds a whole library or none
+
+
+def build_in_background() -> threading.Thread | None:
+    """Start building the library in a thread (the compiler runs in child processes) if it is not cached;
+    :func:`library` waits for it. Returns the thread, or ``None`` when there is nothing to build."""
+    if is_built():
+        return None
+
+    def build():
+        try:
+            library()
+        except ClibError:
+            pass  # the caller's own library() call raises it again, where it can be reported
+
+    t = threading.Thread(target=build, name="clib-build", daemon=True)
+    t.start()
+    return t
 
 
 def _declare(lib: ctypes.CDLL) -> None:
@@ -125,5 +164,12 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_update.argtypes, lib.est_update.restype = [p, ctypes.c_long, p, p, p, i, ctypes.c_long, p], i
     lib.est_x.argtypes, lib.est_x.restype = [p], p
     lib.est_P.argtypes, lib.est_P.restype = [p], p
+    lib.ctrl_open.argtypes, lib.ctrl_open.restype = [ctypes.c_char_p, ctypes.c_char_p, sz], p
+    lib.ctrl_close.argtypes, lib.ctrl_close.restype = [p], None
+    lib.ctrl_reset.argtypes, lib.ctrl_reset.restype = [p], None
+    lib.ctrl_step.argtypes, lib.ctrl_step.restype = [p, p, p], i
+    lib.ctrl_command.argtypes, lib.ctrl_command.restype = [p], p
+    for name in ("ctrl_served", "ctrl_past_end", "ctrl_status", "ctrl_motors", "ctrl_kind"):
+        getattr(lib, name).argtypes, getattr(lib, name).restype = [p], i
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None

@@ -41,6 +41,7 @@ API_NAMES = (
     "sweep",
     "tune",
     "check_fmu",
+    "export_controller",
     "validate",
     "schema",
     "controller_from_scenario",

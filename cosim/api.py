@@ -366,6 +366,50 @@ def bench(repeat: int = 3, miqp_instances: int = 30, progress=None) -> dict:
     return run_bench(repeat=repeat, miqp_instances=miqp_instances, progress=progress or (lambda m: None))
 
 
+def export_controller(
+    scenario: str | Path | dict | Scenario,
+    out: str | Path,
+    *,
+    fmi: int = 2,
+    set: Overrides = None,  # noqa: A002 - the CLI's word
+    overlay=None,
+    overwrite: bool = False,
+    quiet: bool = True,
+) -> Path:
+    """Export a scenario's controller as a Co-Simulation FMU that other masters run.
+
+    The FMU holds the controller's C sources and their build description, its binary for this platform
+    and everything precomputed (reference, LTV and MPC data) in its resources. Its communication step is
+    the plant's; inputs are the encoder counts (or, with ``use_angles``, the motor angles, quantised
+    inside by the scenario's encoder), outputs the commands, the served motor and the solver status.
+
+    Raises
+    ------
+    InputError
+        A controller that cannot run in C (full-state estimator, a CVXPY backend, filterpy), an
+        ``out`` that exists (without ``overwrite``) or is a directory, ``fmi`` other than 2.
+    """
+    from fmu_plant.build import BuildError
+
+    from .export import export_controller as _export
+
+    scn = load_scenario(scenario, set=set, overlay=overlay)
+    out = Path(out)
+    if out.is_dir():
+        raise InputError("a directory: give the path of the .fmu file to write", file=str(out), key="--out")
+    if out.exists() and not overwrite:
+        raise InputError("exists: give --overwrite to replace it", file=str(out), key="--out")
+    if out.suffix != ".fmu":
+        raise InputError("expected a path ending in .fmu", file=str(out), key="--out")
+    from .results.lock import check_out_dir
+
+    check_out_dir(out.parent, key="--out")
+    try:
+        return _export(scn, out, fmi=fmi, quiet=quiet)
+    except BuildError as exc:
+        raise InputError(str(exc), file=str(out), key="--out") from None
+
+
 def build_fmu(
     out: str | Path | None = None, fmi: int = 2, variant: str = "builtin", force: bool = False, quiet: bool = True
 ) -> Path:

@@ -26,6 +26,8 @@ _CODES = {
     "check-fmu": "0  no check failed (warnings allowed)\n  2  a check failed, or bad input",
     "bench": "0  measured\n  2  bad input",
     "build-fmu": "0  built (or found in the cache)\n  2  bad input, or the build failed",
+    "export-controller": "0  exported (the FMU validates)\n  2  bad input, a controller that cannot run in C, or "
+    "the build failed",
     "validate": "0  the file is valid (the resolved form is printed)\n  2  bad input",
     "schema": "0  printed\n  2  bad input",
 }
@@ -237,6 +239,19 @@ def _cmd_build_fmu(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_export_controller(args: argparse.Namespace) -> int:
+    from . import api
+
+    if not args.quiet:
+        print(f"cosim export-controller: precomputing and building {args.out} ...", file=sys.stderr)
+    path = api.export_controller(
+        args.scenario, args.out, fmi=args.fmi, set=args.set, overlay=args.overlay, overwrite=args.overwrite,
+        quiet=not args.verbose,
+    )  # fmt: skip
+    print(path)
+    return EXIT_OK
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     import yaml
 
@@ -436,3 +451,27 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--force", action="store_true", help="rebuild even if cached")
     f.add_argument("--verbose", action="store_true", help="show cmake's output")
     f.set_defaults(func=_cmd_build_fmu)
+
+    x = _add(
+        sub,
+        "export-controller",
+        "export a scenario's controller as an FMU other masters run",
+        "Export the scenario's controller (the MPC + UKF or the switched LTI) as an FMI 2.0 Co-Simulation FMU: "
+        "its C sources and build description, the binary for this platform, and everything precomputed in its "
+        "resources. Its communication step is the plant's; inputs count1, count2 (encoder counts) or, with "
+        "use_angles, theta_m1, theta_m2 [rad]; outputs u1, u2 [V], served, status, past_end. Run it beside the "
+        "plant with controller: {kind: fmu, fmu: CTRL.fmu}.",
+        [
+            "cosim export-controller scenarios/mpc_ukf_switched_12bit.yaml --out ctrl.fmu",
+            "cosim export-controller scenarios/lti_switched_12bit.yaml --out lti.fmu --set duration=5",
+        ],
+    )
+    x.add_argument("scenario", metavar="SCENARIO.yaml")
+    x.add_argument("--out", metavar="CTRL.fmu", required=True, help="the FMU to write")
+    x.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (2; 3 is not built yet)")
+    x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
+    x.add_argument("--overlay", metavar="FILE", help="a file of dotted-key overrides, applied before --set")
+    x.add_argument("--overwrite", action="store_true", help="replace an existing FMU at --out")
+    x.add_argument("--verbose", action="store_true", help="show cmake's output")
+    x.add_argument("--quiet", action="store_true", help="no progress messages")
+    x.set_defaults(func=_cmd_export_controller)

@@ -21,6 +21,16 @@ def make_controller(
 ):
     """The scenario's controller on the controller-rate reference ``ref`` (``ref_fine``: at the plant rate)."""
     c = scn.controller
+    if c.kind == "fmu":
+        from pathlib import Path
+
+        from .fmu.controller import FmuController
+
+        base = Path(scn.source().get("base_dir") or ".")
+        path = Path(c.fmu) if Path(c.fmu).is_absolute() else base / c.fmu
+        if not path.is_file():
+            raise InputError("no such file", file=file, key="controller.fmu", value=c.fmu)
+        return FmuController(path, scn, file)
     if c.kind == "lti":
         cfg = c.lti.model_dump()
         tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"])})

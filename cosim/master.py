@@ -88,7 +88,7 @@ def simulate(
     full_state: bool = False,
     sharing: bool = False,
     fatal_sharing_violation: bool = False,
-    command_delay: bool = False,
+    command_delay: bool | str = False,
     hold_on_overrun: bool = False,
     progress: bool = False,
     label: str = "",
@@ -104,6 +104,10 @@ def simulate(
     when a controller step takes longer than its period. It reacts to
     wall-clock time, so a run with it is not reproducible bit for bit.
 
+    ``command_delay``: ``True`` or ``"sample"`` applies each command one controller sample late; ``"step"``
+    one plant step late, as a master does that exchanges values once per communication step with every
+    FMU stepping from the values of the step before (libcosim's fixed-step algorithm).
+
     ``rec`` and ``counters`` (rows recorded, controller steps done) may live in
     memory shared with a supervising process, which then sees every row up to
     a crash; ``rec.ctrl_info`` may be any object with ``append``.
@@ -115,8 +119,12 @@ def simulate(
     C = counters if counters is not None else np.zeros(2, dtype=np.int64)
     trace = plant.trace
     bar = _progress(progress, rows, label)
-    u1 = u2 = 0.0
+    u1 = u2 = 0.0  # the command applied over the coming step
     pending = None  # command waiting one sample (command_delay)
+    sample_delay = command_delay is True or command_delay == "sample"
+    step_delay = command_delay == "step"
+    k1 = k2 = p1 = p2 = 0.0  # the command as it stands, and as it stood at the previous tick
+    k_sigma = p_sigma = np.nan
     sigma = np.nan
     y = np.full(2, np.nan)
     X, Y, U, S = rec.x, rec.y, rec.u, rec.sigma
@@ -154,11 +162,17 @@ def simulate(
                 if hold_on_overrun and elapsed > period:
                     rec.overrun_holds += 1
                     cmd = None  # the target would still be computing: the previous command stays
-                if command_delay:
+                if sample_delay:
                     cmd, pending = pending, cmd  # apply the previous sample's command now
                 if cmd is not None:
-                    u1, u2 = float(cmd.u[0]), float(cmd.u[1])
-                    sigma = np.nan if cmd.sigma is None else float(cmd.sigma)
+                    k1, k2 = float(cmd.u[0]), float(cmd.u[1])
+                    k_sigma = np.nan if cmd.sigma is None else float(cmd.sigma)
+            if step_delay:  # over this step, the command as it stood at the previous tick
+                u1, u2, sigma = p1, p2, p_sigma
+                p1, p2, p_sigma = k1, k2, k_sigma
+            else:
+                u1, u2, sigma = k1, k2, k_sigma
+            if i % ratio == 0 or step_delay:
                 if sharing and u1 != 0.0 and u2 != 0.0:
                     rec.sharing_violations += 1
                     if fatal_sharing_violation:

@@ -129,6 +129,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
 
     t0 = time.perf_counter()
     check_memory(scn, file)
+    _start_library_build(notify)  # compiles while the plant FMU builds and the reference is computed
     fmu_path = resolve_fmu(scn, base_dir, file)
     for contract in list(scn.plant.variables) + list(scn.plant.scale):
         if contract not in INPUT_NAMES + OUTPUT_NAMES:
@@ -140,8 +141,6 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
             )
     _preflight(fmu_path, scn, file)
     params = nominal_params(scn, file)
-    if notify is not None:
-        _announce_compilation(scn, notify)
     ref_plant, ref_ctrl = references(scn, params, file)
     full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
     plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
@@ -169,12 +168,15 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
     )
 
 
-def _announce_compilation(scn: Scenario, notify) -> None:
-    """Say so before the controller's C library is built (a first run after an install or an edit of it)."""
-    from controller.clib import is_built
+def _start_library_build(notify) -> None:
+    """Build the controller's C library in the background if it is not cached (a first run after an install or
+    an edit of it), and say so first."""
+    from controller.clib import build_in_background, is_built
 
     if not is_built():
-        notify("building the controller's C library (first run after an install or an edit only: a few seconds)")
+        if notify is not None:
+            notify("building the controller's C library (first run after an install or an edit only: a few seconds)")
+        build_in_background()
 
 
 def instantiate(ctx: RunContext) -> None:

@@ -282,7 +282,14 @@ class ModelCfg(Strict):
 class ControllerCfg(Strict):
     """The controller: kind, rate, amplifier sharing, and its block."""
 
-    kind: Literal["lti", "mpc"] = Field(description="lti: the industrial baseline; mpc: the offset-free MPC")
+    kind: Literal["lti", "mpc", "fmu"] = Field(
+        description="lti: the industrial baseline; mpc: the offset-free MPC; fmu: an exported controller FMU"
+    )
+    fmu: str | None = Field(
+        None,
+        description="kind: fmu: the controller FMU (`cosim export-controller`), relative to this file; its "
+        "embedded scenario must match this one's trajectory, duration, rates, encoder and sharing",
+    )
     rate_hz: PosFloat | None = Field(
         None, description="controller rate; divides the plant rate (default: 5000 for lti, 1000 for mpc)"
     )
@@ -291,13 +298,25 @@ class ControllerCfg(Strict):
     mpc: MpcCfg | None = Field(None, description="the MPC's options (kind: mpc)")
     estimator: EstimatorCfg | None = Field(None, description="where the MPC's state comes from (kind: mpc)")
     model: ModelCfg = Field(ModelCfg(), description="the controller's nominal model")
-    command_delay: bool = Field(
+    command_delay: bool | Literal["sample", "step"] = Field(
         False,
-        description="apply each command one controller sample late, as a real target computing during the sample would",
+        description="apply each command late: true or sample: one controller sample, as a real target computing "
+        "during the sample would; step: one plant step, as a master exchanging values once per communication step "
+        "(libcosim's) does",
     )
 
     @model_validator(mode="after")
     def _blocks(self):
+        if self.kind != "fmu" and self.fmu is not None:
+            raise KeyedError("fmu", "applies to kind: fmu only")
+        if self.kind == "fmu":
+            for block in ("lti", "mpc", "estimator"):
+                if getattr(self, block) is not None:
+                    raise KeyedError(block, "this block does not apply to kind: fmu (the FMU holds its controller)")
+            if not self.fmu:
+                raise KeyedError("fmu", "kind: fmu needs the path of the controller FMU")
+            self.rate_hz = self.rate_hz or 1000.0
+            return self
         if self.kind == "lti":
             for block in ("mpc", "estimator"):
                 if getattr(self, block) is not None:

@@ -177,10 +177,11 @@ def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, vari
         os.replace(part, target)  # atomic: parallel sweeps never see half a file
 
 
-def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink) -> None:
+def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink, cmake_options=None) -> None:
     """Run fmpy's build with cmake's stdout/stderr sent to ``sink``."""
+    cmake_options = cmake_options or CMAKE_OPTIONS
     if sink is None:
-        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=CMAKE_OPTIONS)
+        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=cmake_options)
         return
     real_check_call = subprocess.check_call
 
@@ -191,7 +192,7 @@ def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink) -> No
 
     subprocess.check_call = check_call
     try:
-        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=CMAKE_OPTIONS)
+        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=cmake_options)
     finally:
         subprocess.check_call = real_check_call
 

@@ -171,6 +171,8 @@ def what_was_run(ctx) -> dict:
                 estimate_payload=u.estimate_payload,
                 impl=u.impl,
             )
+    elif c.kind == "fmu":
+        out["controller_fmu"] = {"path": c.fmu, "guid": getattr(ctx.controller, "guid", None)}
     else:
         out["lti"] = {"kp": list(c.lti.kp), "gain_scale": c.lti.gain_scale, "integrator_hz": c.lti.integrator_hz}
     return out

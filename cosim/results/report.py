@@ -86,7 +86,10 @@ def _what_rows(s: dict) -> list[str]:
     else:
         lti = w.get("lti") or {}
         rows.append(("controller", f"switched LTI baseline, kp {lti.get('kp')}, gain scale {lti.get('gain_scale')}"))
-    rows.append(("rate", f"{w['rate_hz']:g} Hz" + (", each command one sample late" if w.get("command_delay") else "")))
+    delay = w.get("command_delay")
+    late = {True: ", each command one sample late", "sample": ", each command one sample late",
+            "step": ", each command one plant step late"}.get(delay, "")  # fmt: skip
+    rows.append(("rate", f"{w['rate_hz']:g} Hz" + late))
     rows.append(("amplifier", "one, shared by both motors" if w["sharing"] else "one per motor"))
     bits = w.get("encoder_bits")
     enc = f"{bits} bit" if bits else f"{w.get('encoder_resolution_rad'):.4g} rad resolution"

@@ -1,0 +1,326 @@
+/* A controller as a drive runs it (see ctrl.h). The only allocations are in ctrl_open. */
+#include "ctrl.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "est.h"
+#include "lti.h"
+#include "mpc.h"
+#include "ukf_model.h"
+
+#define CTRL_MAX_MOTORS 16
+#define CTRL_MAX_LATCH 64
+
+typedef struct {
+    const char *name;
+    int type;
+    int64_t count;
+    const void *data;
+} Rec;
+
+struct Ctrl {
+    char *blob;
+    size_t size;
+    int kind, n_motors, ratio;
+    double q, zero_offset;
+    MpcSetup ms;
+    EstSetup es;
+    void *mpc, *est, *lti;
+    const double *lti_theta_m, *lti_u_star;
+    long n_ref; /* controller samples with a reference */
+    long tick;  /* plant steps so far */
+    double ys[CTRL_MAX_LATCH * CTRL_MAX_MOTORS], y[CTRL_MAX_MOTORS];
+    int n_latched;
+    long tick0;
+    double u[CTRL_MAX_MOTORS], u_prev[CTRL_MAX_MOTORS], xhat[UKF_NX];
+    int served, status, past_end;
+};
+
+static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
+
+static const size_t type_size[4] = {8, 4, 1, 1};
+
+/* The record called name, or one with data NULL. */
+static Rec find(const Ctrl *c, const char *name) {
+    Rec r = {NULL, -1, 0, NULL};
+    size_t off = 8;
+    while (off + 48 <= c->size) {
+        const char *nm = c->blob + off;
+        int32_t type;
+        int64_t count;
+        size_t bytes;
+        memcpy(&type, c->blob + off + 32, 4);
+        memcpy(&count, c->blob + off + 40, 8);
+        if (type < 0 || type > 3 || count < 0) break;
+        bytes = round8(type_size[type] * (size_t)count);
+        if (off + 48 + bytes > c->size) break;
+        if (strncmp(nm, name, 32) == 0) {
+            r.name = nm;
+            r.type = type;
+            r.count = count;
+            r.data = c->blob + off + 48;
+            return r;
+        }
+        off += 48 + bytes;
+    }
+    return r;
+}
+
+static const double *f64(const Ctrl *c, const char *name, int64_t need, char *err, size_t n) {
+    Rec r = find(c, name);
+    if (!r.data || r.type != 0 || (need >= 0 && r.count < need)) {
+        if (err && !err[0]) snprintf(err, n, "controller data: %s missing or too short", name);
+        return NULL;
+    }
+    return (const double *)r.data;
+}
+
+static const int32_t *i32(const Ctrl *c, const char *name, int64_t need, char *err, size_t n) {
+    Rec r = find(c, name);
+    if (!r.data || r.type != 1 || r.count < need) {
+        if (err && !err[0]) snprintf(err, n, "controller data: %s missing or too short", name);
+        return NULL;
+    }
+    return (const int32_t *)r.data;
+}
+
+double ctrl_scalar(const Ctrl *c, const char *name, double def) {
+    Rec r = find(c, name);
+    if (!r.data || r.count < 1) return def;
+    if (r.type == 0) return ((const double *)r.data)[0];
+    if (r.type == 1) return ((const int32_t *)r.data)[0];
+    return ((const unsigned char *)r.data)[0];
+}
+
+static int setup_mpc(Ctrl *c, char *err, size_t n) {
+    MpcSetup *s = &c->ms;
+    EstSetup *e = &c->es;
+    const int32_t *d = i32(c, "mpc.dims", 9, err, n), *ed = i32(c, "est.dims", 4, err, n);
+    const double *sc = f64(c, "est.scalars", 4, err, n), *ur = f64(c, "mpc.u_range", 2, err, n);
+    Rec pat = find(c, "mpc.patterns"), quiet = find(c, "mpc.quiet");
+    int p;
+    size_t bytes;
+    char key[32];
+    if (!d || !ed || !sc || !ur || !pat.data) return -1;
+    memset(s, 0, sizeof(*s));
+    s->nx = d[0];
+    s->nu = d[1];
+    s->ny = d[2];
+    s->N = d[3];
+    s->velocity = d[4];
+    s->sharing = d[5];
+    s->full = d[6];
+    s->n_pat = d[7];
+    s->first_pattern = d[8];
+    s->n_samples = (long)ctrl_scalar(c, "mpc.n_samples", 0);
+    s->patterns = (const signed char *)pat.data;
+    if (s->n_pat < 1 || s->n_pat > MPC_MAX_PAT || pat.count < (int64_t)s->n_pat * s->nu || s->nu != c->n_motors) {
+        snprintf(err, n, "controller data: bad service patterns");
+        return -1;
+    }
+    for (p = 0; p < s->n_pat; p++) {
+        Rec r;
+        snprintf(key, sizeof(key), "mpc.set%d", p);
+        r = find(c, key);
+        if (!r.data || r.type != 1 || r.count < s->N) {
+            snprintf(err, n, "controller data: %s missing", key);
+            return -1;
+        }
+        s->sets[p] = (const int *)r.data;
+        s->n_seq[p] = (int)(r.count / s->N);
+    }
+    s->u_min = ur[0];
+    s->u_max = ur[1];
+    s->G = f64(c, "mpc.G", -1, err, n);
+    s->SzQ = f64(c, "mpc.SzQ", -1, err, n);
+    s->H = f64(c, "mpc.H", -1, err, n);
+    s->DRE = f64(c, "mpc.DRE", -1, err, n);
+    s->Qbar = f64(c, "mpc.Qbar", -1, err, n);
+    s->R0 = f64(c, "mpc.R0", -1, err, n);
+    s->Q0 = f64(c, "mpc.Q0", -1, err, n);
+    s->C = f64(c, "mpc.C", -1, err, n);
+    s->lb = f64(c, "mpc.lb", -1, err, n);
+    s->ub = f64(c, "mpc.ub", -1, err, n);
+    s->u_star_stack = f64(c, "mpc.u_star_stack", -1, err, n);
+    s->x_star = f64(c, "mpc.x_star", -1, err, n);
+    s->u_star = f64(c, "mpc.u_star", -1, err, n);
+    s->quiet = quiet.data ? (const unsigned char *)quiet.data : NULL;
+    if (err[0]) return -1;
+    memset(e, 0, sizeof(*e));
+    e->nz = ed[0];
+    e->n_sub = ed[1];
+    e->encoder_rate = ed[2];
+    e->interval = ed[3];
+    e->scale = sc[0];
+    e->Ts = sc[1];
+    e->dt_fine = sc[2];
+    e->q = sc[3];
+    e->Wm = f64(c, "est.Wm", 2 * e->nz + 1, err, n);
+    e->Wc = f64(c, "est.Wc", 2 * e->nz + 1, err, n);
+    e->Q = f64(c, "est.Q", (int64_t)e->nz * e->nz, err, n);
+    e->R = f64(c, "est.R", 4, err, n);
+    e->P0 = f64(c, "est.P0", (int64_t)e->nz * e->nz, err, n);
+    e->p = f64(c, "est.p", UKF_NP, err, n);
+    e->x_star = f64(c, "est.x_star", -1, err, n);
+    e->theta_m = f64(c, "est.theta_m", -1, err, n);
+    e->n_ref = (long)(find(c, "est.theta_m").count / 2);
+    if (e->encoder_rate) {
+        e->Q_fine = f64(c, "est.Q_fine", (int64_t)e->nz * e->nz, err, n);
+        e->x_star_fine = f64(c, "est.x_star_fine", -1, err, n);
+        e->theta_m_fine = f64(c, "est.theta_m_fine", -1, err, n);
+        e->n_fine = (long)(find(c, "est.theta_m_fine").count / 2);
+    }
+    if (err[0]) return -1;
+    bytes = mpc_size(s);
+    if (bytes == 0 || est_size(e) == 0) {
+        snprintf(err, n, "controller data: dimensions out of range");
+        return -1;
+    }
+    c->mpc = malloc(bytes);
+    c->est = malloc(est_size(e));
+    if (!c->mpc || !c->est || mpc_init(c->mpc, s) != 0 || est_init(c->est, e) != 0) {
+        snprintf(err, n, "controller: could not set up the MPC and its estimator");
+        return -1;
+    }
+    c->n_ref = s->n_samples;
+    return 0;
+}
+
+static int setup_lti(Ctrl *c, char *err, size_t n) {
+    const int32_t *d = i32(c, "lti.dims", 3, err, n);
+    const double *ur = f64(c, "lti.u_range", 2, err, n);
+    const double *b, *a;
+    size_t bytes;
+    if (!d || !ur) return -1;
+    b = f64(c, "lti.b", (int64_t)d[0] * d[1] * 3, err, n);
+    a = f64(c, "lti.a", (int64_t)d[0] * d[1] * 3, err, n);
+    c->lti_theta_m = f64(c, "lti.theta_m", -1, err, n);
+    c->lti_u_star = f64(c, "lti.u_star", -1, err, n);
+    if (err[0]) return -1;
+    if (d[0] != c->n_motors || (bytes = lti_size(d[0], d[1])) == 0) {
+        snprintf(err, n, "controller data: LTI dimensions out of range");
+        return -1;
+    }
+    c->lti = malloc(bytes);
+    if (!c->lti || lti_init(c->lti, d[0], d[1], b, a, ur[0], ur[1], d[2]) != 0) {
+        snprintf(err, n, "controller: could not set up the LTI");
+        return -1;
+    }
+    c->n_ref = (long)(find(c, "lti.theta_m").count / c->n_motors);
+    return 0;
+}
+
+Ctrl *ctrl_open(const char *path, char *err, size_t err_size) {
+    Ctrl *c;
+    FILE *f;
+    long size;
+    err[0] = 0;
+    c = (Ctrl *)calloc(1, sizeof(Ctrl));
+    f = fopen(path, "rb");
+    if (!c || !f) {
+        snprintf(err, err_size, "controller data: cannot open %s", path);
+        if (f) fclose(f);
+        free(c);
+        return NULL;
+    }
+    fseek(f, 0, SEEK_END);
+    size = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    c->blob = size > 8 ? (char *)malloc((size_t)size) : NULL;
+    if (!c->blob || fread(c->blob, 1, (size_t)size, f) != (size_t)size || memcmp(c->blob, "SCTRL001", 8) != 0) {
+        snprintf(err, err_size, "controller data: %s is not a controller data file", path);
+        fclose(f);
+        ctrl_close(c);
+        return NULL;
+    }
+    fclose(f);
+    c->size = (size_t)size;
+    c->kind = (int)ctrl_scalar(c, "kind", -1);
+    c->n_motors = (int)ctrl_scalar(c, "n_motors", 0);
+    c->ratio = (int)ctrl_scalar(c, "ratio", 0);
+    c->q = ctrl_scalar(c, "encoder.q", 0.0);
+    c->zero_offset = ctrl_scalar(c, "encoder.zero_offset", 0.0);
+    if (c->n_motors < 1 || c->n_motors > CTRL_MAX_MOTORS || c->ratio < 1 || c->ratio > CTRL_MAX_LATCH ||
+        !(c->q > 0.0)) {
+        snprintf(err, err_size, "controller data: bad motors, rate ratio or encoder resolution");
+        ctrl_close(c);
+        return NULL;
+    }
+    if ((c->kind == CTRL_MPC ? setup_mpc(c, err, err_size) : c->kind == CTRL_LTI ? setup_lti(c, err, err_size) : -1)) {
+        if (!err[0]) snprintf(err, err_size, "controller data: unknown kind %d", c->kind);
+        ctrl_close(c);
+        return NULL;
+    }
+    ctrl_reset(c);
+    return c;
+}
+
+void ctrl_close(Ctrl *c) {
+    if (!c) return;
+    free(c->mpc);
+    free(c->est);
+    free(c->lti);
+    free(c->blob);
+    free(c);
+}
+
+void ctrl_reset(Ctrl *c) {
+    if (c->mpc) mpc_reset(c->mpc);
+    if (c->est) est_reset(c->est);
+    if (c->lti) lti_reset(c->lti);
+    c->tick = 0;
+    c->n_latched = 0;
+    c->tick0 = 0;
+    memset(c->u, 0, sizeof(c->u));
+    memset(c->u_prev, 0, sizeof(c->u_prev));
+    c->served = 0;
+    c->status = 0;
+    c->past_end = 0;
+}
+
+/* The encoder: y = q round((theta_m - z) / q) + z, as the master's (round half to even). */
+static double quantise(const Ctrl *c, double theta) { return c->q * nearbyint((theta - c->zero_offset) / c->q) + c->zero_offset; }
+
+int ctrl_step(Ctrl *c, const int *counts, const double *angles) {
+    int m, nm = c->n_motors;
+    long i = c->tick, j;
+    double *y = c->ys + c->n_latched * nm;
+    if (c->n_latched == 0) c->tick0 = i;
+    for (m = 0; m < nm; m++) y[m] = angles ? quantise(c, angles[m]) : c->q * (double)counts[m] + c->zero_offset;
+    c->n_latched++;
+    c->tick++;
+    if (i % c->ratio != 0) return c->status;
+    j = i / c->ratio;
+    memcpy(c->y, y, sizeof(double) * (size_t)nm);
+    c->past_end = j >= c->n_ref;
+    if (c->kind == CTRL_MPC) {
+        MpcInfo info;
+        if (est_update(c->est, j, c->y, c->u_prev, c->ys, c->n_latched, c->tick0, c->xhat) != 0) {
+            c->status = -1; /* the estimator failed: hold the command */
+        } else {
+            mpc_step(c->mpc, j, c->xhat, c->u, &info);
+            c->status = info.status;
+            c->served = c->ms.sharing ? info.pattern + 1 : 0; /* pattern p serves motor p + 1 */
+            memcpy(c->u_prev, c->u, sizeof(double) * (size_t)nm);
+        }
+    } else {
+        long r = j < c->n_ref ? j : c->n_ref - 1;
+        int who;
+        lti_step(c->lti, j, c->lti_theta_m + r * nm, c->lti_u_star + r * nm, c->y, c->u, &who);
+        c->served = who + 1;
+        c->status = 0;
+    }
+    c->n_latched = 0;
+    return c->status;
+}
+
+const double *ctrl_command(const Ctrl *c) { return c->u; }
+int ctrl_served(const Ctrl *c) { return c->served; }
+int ctrl_past_end(const Ctrl *c) { return c->past_end; }
+int ctrl_status(const Ctrl *c) { return c->status; }
+int ctrl_motors(const Ctrl *c) { return c->n_motors; }
+int ctrl_kind(const Ctrl *c) { return c->kind; }

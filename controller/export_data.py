@@ -1,0 +1,119 @@
+"""The data file of an exported controller (``csrc/ctrl.h``): every precomputed array of a controller object,
+by name, in the layout the C reads (``ctrl_open``), and the same C run from Python (:class:`DriveController`)."""
+
+from __future__ import annotations
+
+import ctypes
+import struct
+from pathlib import Path
+
+import numpy as np
+
+from .base import Command, Measurement
+
+__all__ = ["write_data", "DriveController", "KINDS"]
+
+KINDS = {"mpc": 0, "lti": 1}
+MAGIC = b"SCTRL001"
+_TYPES = {np.dtype(np.float64): 0, np.dtype(np.int32): 1, np.dtype(np.int8): 2, np.dtype(np.uint8): 3}
+
+
+def _records(controller, ratio: int, q: float, zero_offset: float) -> dict[str, np.ndarray]:
+    from .lti import LtiController
+    from .mpc import MpcController
+
+    rec: dict[str, np.ndarray] = {
+        "n_motors": np.array([2], np.int32),
+        "ratio": np.array([ratio], np.int32),
+        "encoder.q": np.array([q]),
+        "encoder.zero_offset": np.array([zero_offset]),
+    }
+    if isinstance(controller, MpcController):
+        cm, est = controller.compiled, getattr(controller.estimator, "kf", None)
+        if cm is None or not hasattr(est, "setup"):
+            raise ValueError("only the MPC with backend fast and its UKF with impl compiled can be exported")
+        s, e = cm.setup, est.setup
+        rec["kind"] = np.array([KINDS["mpc"]], np.int32)
+        dims = [s.nx, s.nu, s.ny, s.N, s.velocity, s.sharing, s.full, s.n_pat, s.first_pattern]
+        rec["mpc.dims"] = np.array(dims, np.int32)
+        rec["mpc.n_samples"] = np.array([float(s.n_samples)])
+        rec["mpc.u_range"] = np.array([s.u_min, s.u_max])
+        rec["mpc.patterns"] = cm.patterns.astype(np.int8)
+        for i, st in enumerate(cm.sets):
+            rec[f"mpc.set{i}"] = st.astype(np.int32)
+        for name, a in cm.arrays.items():
+            rec[f"mpc.{name}"] = a
+        rec["mpc.quiet"] = cm.quiet.astype(np.uint8)
+        rec["est.dims"] = np.array([e.nz, e.n_sub, e.encoder_rate, e.interval], np.int32)
+        rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
+        for name, a in est.arrays.items():
+            rec[f"est.{name}"] = a
+    elif isinstance(controller, LtiController):
+        rec["kind"] = np.array([KINDS["lti"]], np.int32)
+        n, k = len(controller.loops), len(controller.loops[0].bl)
+        rec["lti.dims"] = np.array([n, k, int(controller.sharing)], np.int32)
+        rec["lti.b"] = np.array([loop.bl for loop in controller.loops], float).ravel()
+        rec["lti.a"] = np.array([loop.al for loop in controller.loops], float).ravel()
+        rec["lti.u_range"] = np.array(controller.u_limits, float)
+        rec["lti.theta_m"] = np.ascontiguousarray(controller.ref.theta_m, dtype=float)
+        rec["lti.u_star"] = np.ascontiguousarray(controller.ref.u_star, dtype=float)
+    else:
+        raise ValueError(f"cannot export a {type(controller).__name__}")
+    return rec
+
+
+def write_data(path, controller, ratio: int, q: float, zero_offset: float = 0.0, info=()) -> Path:
+    """Write ``controller``'s data file: its arrays, the plant steps per controller sample ``ratio`` and the encoder
+    (``q`` [rad], ``zero_offset`` [rad]); ``info``: values readable as the FMU's settings (``info0``, ...)."""
+    rec = _records(controller, ratio, q, zero_offset)
+    for i, v in enumerate(info):
+        rec[f"info{i}"] = np.array([float(v)])
+    path = Path(path)
+    with open(path, "wb") as f:
+        f.write(MAGIC)
+        for name, a in rec.items():
+            a = np.ascontiguousarray(a)
+            if a.dtype not in _TYPES or len(name) >= 32:
+                raise ValueError(f"controller data: {name} ({a.dtype}) cannot be written")
+            data = a.astype(a.dtype.newbyteorder("<"), copy=False).tobytes()
+            f.write(name.encode().ljust(32, b"\0") + struct.pack("<iiq", _TYPES[a.dtype], 0, a.size))
+            f.write(data + b"\0" * (-len(data) % 8))
+    return path
+
+
+class DriveController:
+    """The exported controller's C (``ctrl.c``) on a data file, as a controller of the Python master: what an
+    exported FMU computes, without the FMU. Fed encoder counts, one plant step at a time."""
+
+    def __init__(self, path, ratio: int, q: float, zero_offset: float = 0.0, rate_hz: float = 1000.0) -> None:
+        from .clib import library
+
+        lib = self.lib = library()
+        err = ctypes.create_string_buffer(512)
+        self.c = lib.ctrl_open(str(path).encode(), err, 512)
+        if not self.c:
+            raise ValueError(err.value.decode())
+        self.ratio, self.q, self.z, self.rate_hz = ratio, q, zero_offset, rate_hz
+        self.counts = (ctypes.c_int * 2)()
+        self.u = np.ctypeslib.as_array((ctypes.c_double * 2).from_address(lib.ctrl_command(self.c)))
+
+    def __del__(self):
+        if getattr(self, "c", None):
+            self.lib.ctrl_close(self.c)
+            self.c = None
+
+    def reset(self) -> None:
+        self.lib.ctrl_reset(self.c)
+
+    def step(self, j: int, meas: Measurement) -> Command:
+        """Every latched sample since the last call, as the plant steps hand them over, then the command."""
+        ys = meas.samples_y if meas.samples_y is not None else np.asarray(meas.y)[None, :]
+        status = 0
+        for y in ys:
+            for m in range(2):
+                self.counts[m] = int(np.round((y[m] - self.z) / self.q))
+            status = self.lib.ctrl_step(self.c, self.counts, None)
+        served = self.lib.ctrl_served(self.c)
+        sigma = None if served == 0 else (1 if served == 1 else 0)
+        info = {"status": status, "past_end": bool(self.lib.ctrl_past_end(self.c))}
+        return Command(u=self.u.copy(), sigma=sigma, info=info)

@@ -1,0 +1,230 @@
+"""``cosim export-controller``: a scenario's controller as an FMI 2.0 Co-Simulation FMU any master runs.
+
+The FMU holds the controller's C (``controller/csrc``) and its FMI glue in ``sources/``, with the build
+description, so a user on another platform can build its binary; the binary for this one, built with the
+same arithmetic flags as the Python binding (``-O3 -ffp-contract=off``, no ``-ffast-math``), so both give
+the same bits; and in ``resources/controller.bin`` everything precomputed (reference, LTV and MPC data,
+filter weights and noise). Its communication step is the plant's: every step latches the encoders, the
+controller computes at its own rate and holds the command between.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+from .errors import InputError
+from .scenario import Scenario
+
+__all__ = ["export_controller"]
+
+CSRC = Path(__file__).resolve().parents[1] / "controller" / "csrc"
+GLUE2 = Path(__file__).resolve().parents[1] / "controller" / "fmi2" / "fmi2Functions.c"
+MODEL_IDENTIFIER = "ScaraController"
+# the same arithmetic as the Python binding (controller.clib.FLAGS): the FMU and Python agree bit for bit
+CMAKE_OPTIONS = {
+    "CMAKE_C_FLAGS:STRING": "-O3 -ffp-contract=off -Werror -fvisibility=hidden",
+    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
+}
+
+
+def _info(scn: Scenario) -> list[tuple[str, float, str]]:
+    """The settings fixed at export, as read-only variables: ``(name, value, description)``."""
+    c = scn.controller
+    rows = [
+        ("rate_hz", c.rate_hz, "controller rate [Hz]"),
+        ("plant_step", scn.plant.step, "the communication step the FMU expects: the plant's [s]"),
+        ("duration", scn.duration, "the precomputed reference's length [s]; past it the final pose is held"),
+        ("encoder_resolution", scn.sensors.resolution, "encoder code width [rad]"),
+        ("encoder_zero_offset", scn.sensors.zero_offset_rad, "encoder code offset [rad]"),
+        ("sharing", float(c.sharing), "1: one amplifier for both motors"),
+    ]
+    if c.kind == "mpc":
+        m = c.mpc
+        rows += [("N", m.N, "prediction horizon [samples]"), ("Ns", m.Ns, "switching freedom in the horizon")]
+        for name in ("Q", "P", "R", "Q_arm"):
+            for i, v in enumerate(getattr(m, name)):
+                rows.append((f"{name}{i + 1}", v, f"MPC weight {name}[{i}] (fixed at export)"))
+    else:
+        t = c.lti
+        rows += [(f"kp{i + 1}", v, f"LTI gain of motor {i + 1} [V/rad]") for i, v in enumerate(t.kp)]
+        rows.append(("gain_scale", t.gain_scale, "LTI gain scale"))
+    return rows
+
+
+def _check_exportable(scn: Scenario, file: str) -> None:
+    c = scn.controller
+    if c.kind == "mpc":
+        if c.estimator.kind != "ukf":
+            raise InputError("a drive has no full state: export an MPC with estimator.kind: ukf", file=file,
+                             key="controller.estimator.kind", value=c.estimator.kind)  # fmt: skip
+        if c.mpc.backend != "fast":
+            raise InputError("only backend fast runs in C", file=file, key="controller.mpc.backend",
+                             value=c.mpc.backend)  # fmt: skip
+        if c.estimator.ukf.impl != "compiled":
+            raise InputError("only impl compiled runs in C", file=file, key="controller.estimator.ukf.impl",
+                             value=c.estimator.ukf.impl)  # fmt: skip
+
+
+def _model_description(scn: Scenario, guid: str, sources: list[str], versions: dict) -> str:
+    info = _info(scn)
+    rows = []
+    var = []
+
+    def add(name, vr, causality, variability, typ, desc, start=None, initial=None, unit=None):
+        attrs = f'name="{name}" valueReference="{vr}" causality="{causality}" variability="{variability}"'
+        if initial:
+            attrs += f' initial="{initial}"'
+        attrs += f" description={quoteattr(desc)}"
+        t = f"<{typ}"
+        if unit:
+            t += f' unit="{unit}"'
+        if start is not None:
+            t += f' start="{start}"'
+        rows.append(f"    <ScalarVariable {attrs}>\n      {t}/>\n    </ScalarVariable>")
+        var.append((name, causality))
+
+    add("u1", 1, "output", "discrete", "Real", "command of motor 1 [V]", initial="exact", start=0.0, unit="V")
+    add("u2", 2, "output", "discrete", "Real", "command of motor 2 [V]", initial="exact", start=0.0, unit="V")
+    add("theta_m1", 3, "input", "continuous", "Real", "motor 1 angle [rad] (read when use_angles)", start=0.0,
+        unit="rad")  # fmt: skip
+    add("theta_m2", 4, "input", "continuous", "Real", "motor 2 angle [rad] (read when use_angles)", start=0.0,
+        unit="rad")  # fmt: skip
+    add("count1", 10, "input", "discrete", "Integer", "motor 1 encoder count", start=0)
+    add("count2", 11, "input", "discrete", "Integer", "motor 2 encoder count", start=0)
+    add("served", 12, "output", "discrete", "Integer", "the motor the amplifier serves (1, 2; 0 without sharing)",
+        initial="exact", start=0)  # fmt: skip
+    add("status", 13, "output", "discrete", "Integer",
+        "0 optimal, 1 previous plan shifted, 2 feed-forward candidate, 3 solver failed, -1 estimator failed",
+        initial="exact", start=0)  # fmt: skip
+    add(
+        "use_angles",
+        20,
+        "parameter",
+        "fixed",
+        "Boolean",
+        "read the motor angles and quantise them with the exported encoder, instead of the counts",
+        start="false",
+    )
+    add("past_end", 21, "output", "discrete", "Boolean", "past the precomputed reference: the final pose is held",
+        initial="exact", start="false")  # fmt: skip
+    for i, (name, _value, desc) in enumerate(info):
+        add(name, 100 + i, "calculatedParameter", "fixed", "Real", desc, initial="calculated")
+    index = {name: k + 1 for k, (name, _) in enumerate(var)}
+    outputs = "\n".join(f'      <Unknown index="{index[n]}"/>' for n, c in var if c == "output")
+    initial = "\n".join(f'      <Unknown index="{index[n]}"/>' for n, c in var if c == "calculatedParameter")
+    files = "\n".join(f'        <File name="{f}"/>' for f in sources)
+    ver = ", ".join(f"{k} {v}" for k, v in versions.items())
+    desc = (
+        f"The controller of scenario {scn.name} ({scn.controller.kind}, {scn.controller.rate_hz:g} Hz, "
+        f"{scn.duration:g} s of reference), exported by scara-cosim ({ver})"
+    )
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="{MODEL_IDENTIFIER}"
+  guid="{guid}"
+  description={quoteattr(desc)}
+  generationTool="scara-cosim export-controller"
+  variableNamingConvention="flat"
+  numberOfEventIndicators="0">
+  <CoSimulation
+    modelIdentifier="{MODEL_IDENTIFIER}"
+    canHandleVariableCommunicationStepSize="false"
+    canNotUseMemoryManagementFunctions="true">
+    <SourceFiles>
+{files}
+    </SourceFiles>
+  </CoSimulation>
+  <UnitDefinitions>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="rad"/>
+  </UnitDefinitions>
+  <DefaultExperiment startTime="0" stopTime="{scn.duration:g}" stepSize="{scn.plant.step:g}"/>
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+{outputs}
+    </Outputs>
+    <InitialUnknowns>
+{initial}
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True) -> Path:
+    """Build the FMU of ``scn``'s controller at ``out`` (see the module docstring). Returns ``out``."""
+    from controller.export_data import write_data
+    from fmu_plant.build import BuildError, _check_tools, _run_quietly
+
+    from .runner import controller_for
+    from .versions import versions
+
+    file = scn.source().get("file") or "<scenario>"
+    if fmi != 2:
+        raise InputError("the controller FMU is built for FMI 2.0 only so far", file=file, key="--fmi", value=fmi)
+    _check_exportable(scn, file)
+    ctrl = controller_for(scn)
+    info = _info(scn)
+    srcs = sorted(CSRC.glob("*.[ch]")) + [GLUE2]
+    h = hashlib.sha256()
+    for p in srcs:
+        h.update(p.name.encode() + p.read_bytes())
+    with tempfile.TemporaryDirectory(prefix="scara-ctrl-fmu-") as tmp:
+        root = Path(tmp) / "fmu"
+        (root / "sources").mkdir(parents=True)
+        (root / "resources").mkdir()
+        data = write_data(
+            root / "resources" / "controller.bin", ctrl, scn.ratio, scn.sensors.resolution,
+            scn.sensors.zero_offset_rad, [v for _, v, _ in info],
+        )  # fmt: skip
+        h.update(data.read_bytes())
+        from .fmu.controller import match_fields
+
+        (root / "resources" / "scenario.json").write_text(
+            json.dumps({"name": scn.name, "kind": scn.controller.kind, "match": match_fields(scn)}, indent=1)
+        )
+        guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
+        for p in srcs:
+            shutil.copyfile(p, root / "sources" / p.name)
+        c_files = [p.name for p in srcs if p.suffix == ".c"]
+        (root / "modelDescription.xml").write_text(_model_description(scn, guid, c_files, versions()))
+        _check_tools()
+        from fmpy.build import build_platform_binary
+
+        build = Path(tmp) / "build"
+        build.mkdir()
+        log = Path(tmp) / "build.log"
+        try:
+            with open(log, "w") as fh:
+                _run_quietly(build_platform_binary, root, build, fh if quiet else None, CMAKE_OPTIONS)
+        except Exception as exc:  # noqa: BLE001 - cmake and the compiler report in the log
+            detail = log.read_text()[-2000:] if log.exists() else ""
+            raise BuildError(f"building the controller FMU failed ({exc}):\n{detail}") from None
+        part = Path(tmp) / "out.fmu"
+        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+            for path in sorted(root.rglob("*")):
+                if path.is_file():
+                    zi = zipfile.ZipInfo(path.relative_to(root).as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
+                    zi.compress_type = zipfile.ZIP_DEFLATED
+                    zi.external_attr = 0o644 << 16
+                    z.writestr(zi, path.read_bytes())
+        from fmpy.validation import validate_fmu
+
+        problems = validate_fmu(str(part))
+        if problems:
+            raise BuildError("the controller FMU does not validate:\n  " + "\n  ".join(problems))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(part, out.with_suffix(".part"))
+        out.with_suffix(".part").replace(out)
+    return out
