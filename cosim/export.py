@@ -1,4 +1,4 @@
-"""``cosim export-controller``: a scenario's controller as an FMI 2.0 Co-Simulation FMU any master runs.
+"""``cosim export-controller``: a scenario's controller as an FMI 2.0 or 3.0 Co-Simulation FMU any master runs.
 
 The FMU holds the controller's C (``controller/csrc``) and its FMI glue in ``sources/``, with the build
 description, so a user on another platform can build its binary; the binary for this one, built with the
@@ -25,7 +25,15 @@ from .scenario import Scenario
 __all__ = ["export_controller"]
 
 CSRC = Path(__file__).resolve().parents[1] / "controller" / "csrc"
-GLUE2 = Path(__file__).resolve().parents[1] / "controller" / "fmi2" / "fmi2Functions.c"
+_ROOT = Path(__file__).resolve().parents[1]
+GLUE = {
+    2: [_ROOT / "controller" / "fmi2" / "fmi2Functions.c"],
+    3: [
+        _ROOT / "controller" / "fmi3" / "fmi3Functions.c",
+        _ROOT / "controller" / "fmi3" / "fmi3Unsupported.c",
+        _ROOT / "fmu_plant" / "fmi3" / "fmi3Glue.h",  # the plant's: one declaration for both FMUs
+    ],
+}
 MODEL_IDENTIFIER = "ScaraController"
 # the same arithmetic as the Python binding (controller.clib.FLAGS): the FMU and Python agree bit for bit
 CMAKE_OPTIONS = {
@@ -72,65 +80,77 @@ def _check_exportable(scn: Scenario, file: str) -> None:
                              value=c.estimator.ukf.impl)  # fmt: skip
 
 
-def _model_description(scn: Scenario, guid: str, sources: list[str], versions: dict) -> str:
-    info = _info(scn)
-    rows = []
-    var = []
+def _variables(scn: Scenario) -> list[dict]:
+    """The FMU's variables, one table for both FMI versions."""
+    v = [
+        dict(name="u1", vr=1, causality="output", variability="discrete", type="Real", initial="exact", start=0.0,
+             unit="V", desc="command of motor 1 [V]"),
+        dict(name="u2", vr=2, causality="output", variability="discrete", type="Real", initial="exact", start=0.0,
+             unit="V", desc="command of motor 2 [V]"),
+        dict(name="theta_m1", vr=3, causality="input", variability="continuous", type="Real", start=0.0, unit="rad",
+             desc="motor 1 angle [rad] (read when use_angles)"),
+        dict(name="theta_m2", vr=4, causality="input", variability="continuous", type="Real", start=0.0, unit="rad",
+             desc="motor 2 angle [rad] (read when use_angles)"),
+        dict(name="count1", vr=10, causality="input", variability="discrete", type="Integer", start=0,
+             desc="motor 1 encoder count"),
+        dict(name="count2", vr=11, causality="input", variability="discrete", type="Integer", start=0,
+             desc="motor 2 encoder count"),
+        dict(name="served", vr=12, causality="output", variability="discrete", type="Integer", initial="exact",
+             start=0, desc="the motor the amplifier serves (1, 2; 0 without sharing)"),
+        dict(name="status", vr=13, causality="output", variability="discrete", type="Integer", initial="exact",
+             start=0, desc="0 optimal, 1 previous plan shifted, 2 feed-forward candidate, 3 solver failed, "
+             "-1 estimator failed"),
+        dict(name="use_angles", vr=20, causality="parameter", variability="fixed", type="Boolean", start="false",
+             desc="read the motor angles and quantise them with the exported encoder, instead of the counts"),
+        dict(name="past_end", vr=21, causality="output", variability="discrete", type="Boolean", initial="exact",
+             start="false", desc="past the precomputed reference: the final pose is held"),
+    ]  # fmt: skip
+    for i, (name, _value, desc) in enumerate(_info(scn)):
+        v.append(dict(name=name, vr=100 + i, causality="calculatedParameter", variability="fixed", type="Real",
+                      initial="calculated", desc=desc))  # fmt: skip
+    return v
 
-    def add(name, vr, causality, variability, typ, desc, start=None, initial=None, unit=None):
-        attrs = f'name="{name}" valueReference="{vr}" causality="{causality}" variability="{variability}"'
-        if initial:
-            attrs += f' initial="{initial}"'
-        attrs += f" description={quoteattr(desc)}"
-        t = f"<{typ}"
-        if unit:
-            t += f' unit="{unit}"'
-        if start is not None:
-            t += f' start="{start}"'
-        rows.append(f"    <ScalarVariable {attrs}>\n      {t}/>\n    </ScalarVariable>")
-        var.append((name, causality))
 
-    add("u1", 1, "output", "discrete", "Real", "command of motor 1 [V]", initial="exact", start=0.0, unit="V")
-    add("u2", 2, "output", "discrete", "Real", "command of motor 2 [V]", initial="exact", start=0.0, unit="V")
-    add("theta_m1", 3, "input", "continuous", "Real", "motor 1 angle [rad] (read when use_angles)", start=0.0,
-        unit="rad")  # fmt: skip
-    add("theta_m2", 4, "input", "continuous", "Real", "motor 2 angle [rad] (read when use_angles)", start=0.0,
-        unit="rad")  # fmt: skip
-    add("count1", 10, "input", "discrete", "Integer", "motor 1 encoder count", start=0)
-    add("count2", 11, "input", "discrete", "Integer", "motor 2 encoder count", start=0)
-    add("served", 12, "output", "discrete", "Integer", "the motor the amplifier serves (1, 2; 0 without sharing)",
-        initial="exact", start=0)  # fmt: skip
-    add("status", 13, "output", "discrete", "Integer",
-        "0 optimal, 1 previous plan shifted, 2 feed-forward candidate, 3 solver failed, -1 estimator failed",
-        initial="exact", start=0)  # fmt: skip
-    add(
-        "use_angles",
-        20,
-        "parameter",
-        "fixed",
-        "Boolean",
-        "read the motor angles and quantise them with the exported encoder, instead of the counts",
-        start="false",
-    )
-    add("past_end", 21, "output", "discrete", "Boolean", "past the precomputed reference: the final pose is held",
-        initial="exact", start="false")  # fmt: skip
-    for i, (name, _value, desc) in enumerate(info):
-        add(name, 100 + i, "calculatedParameter", "fixed", "Real", desc, initial="calculated")
-    index = {name: k + 1 for k, (name, _) in enumerate(var)}
-    outputs = "\n".join(f'      <Unknown index="{index[n]}"/>' for n, c in var if c == "output")
-    initial = "\n".join(f'      <Unknown index="{index[n]}"/>' for n, c in var if c == "calculatedParameter")
-    files = "\n".join(f'        <File name="{f}"/>' for f in sources)
+def _description(scn: Scenario, versions: dict) -> str:
     ver = ", ".join(f"{k} {v}" for k, v in versions.items())
-    desc = (
+    return (
         f"The controller of scenario {scn.name} ({scn.controller.kind}, {scn.controller.rate_hz:g} Hz, "
         f"{scn.duration:g} s of reference), exported by scara-cosim ({ver})"
     )
+
+
+def _attrs(v: dict) -> str:
+    a = f'name="{v["name"]}" valueReference="{v["vr"]}" causality="{v["causality"]}" variability="{v["variability"]}"'
+    if v.get("initial"):
+        a += f' initial="{v["initial"]}"'
+    return a + f" description={quoteattr(v['desc'])}"
+
+
+UNITS = """  <UnitDefinitions>
+    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
+    <Unit name="rad"/>
+  </UnitDefinitions>"""
+
+
+def _model_description_fmi2(scn: Scenario, guid: str, sources: list[str], versions: dict) -> str:
+    rows = []
+    for v in _variables(scn):
+        t = f"<{v['type']}" + (f' unit="{v["unit"]}"' if v.get("unit") else "")
+        t += f' start="{v["start"]}"' if v.get("start") is not None else ""
+        rows.append(f"    <ScalarVariable {_attrs(v)}>\n      {t}/>\n    </ScalarVariable>")
+    vs = _variables(scn)
+    index = {v["name"]: k + 1 for k, v in enumerate(vs)}
+    outputs = "\n".join(f'      <Unknown index="{index[v["name"]]}"/>' for v in vs if v["causality"] == "output")
+    initial = "\n".join(
+        f'      <Unknown index="{index[v["name"]]}"/>' for v in vs if v["causality"] == "calculatedParameter"
+    )
+    files = "\n".join(f'        <File name="{f}"/>' for f in sources)
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="{MODEL_IDENTIFIER}"
   guid="{guid}"
-  description={quoteattr(desc)}
+  description={quoteattr(_description(scn, versions))}
   generationTool="scara-cosim export-controller"
   variableNamingConvention="flat"
   numberOfEventIndicators="0">
@@ -142,10 +162,7 @@ def _model_description(scn: Scenario, guid: str, sources: list[str], versions: d
 {files}
     </SourceFiles>
   </CoSimulation>
-  <UnitDefinitions>
-    <Unit name="V"><BaseUnit kg="1" m="2" s="-3" A="-1"/></Unit>
-    <Unit name="rad"/>
-  </UnitDefinitions>
+{UNITS}
   <DefaultExperiment startTime="0" stopTime="{scn.duration:g}" stepSize="{scn.plant.step:g}"/>
   <ModelVariables>
 {chr(10).join(rows)}
@@ -162,6 +179,63 @@ def _model_description(scn: Scenario, guid: str, sources: list[str], versions: d
 """
 
 
+_FMI3_TYPE = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+
+
+def _model_description_fmi3(scn: Scenario, token: str, versions: dict) -> str:
+    vs = _variables(scn)
+    rows = [
+        '    <Float64 name="time" valueReference="0" causality="independent" variability="continuous" '
+        'description="simulation time"/>'
+    ]
+    for v in vs:
+        a = _attrs(v) + (f' unit="{v["unit"]}"' if v.get("unit") else "")
+        a += f' start="{v["start"]}"' if v.get("start") is not None else ""
+        rows.append(f"    <{_FMI3_TYPE[v['type']]} {a}/>")
+    outputs = "\n".join(f'    <Output valueReference="{v["vr"]}"/>' for v in vs if v["causality"] == "output")
+    initial = "\n".join(
+        f'    <InitialUnknown valueReference="{v["vr"]}"/>' for v in vs if v["causality"] == "calculatedParameter"
+    )
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="3.0"
+  modelName="{MODEL_IDENTIFIER}"
+  instantiationToken="{token}"
+  description={quoteattr(_description(scn, versions))}
+  generationTool="scara-cosim export-controller"
+  variableNamingConvention="flat">
+  <CoSimulation
+    modelIdentifier="{MODEL_IDENTIFIER}"
+    canHandleVariableCommunicationStepSize="false"
+    providesIntermediateUpdate="false"
+    canReturnEarlyAfterIntermediateUpdate="false"
+    hasEventMode="false"/>
+{UNITS}
+  <DefaultExperiment startTime="0" stopTime="{scn.duration:g}" stepSize="{scn.plant.step:g}"/>
+  <ModelVariables>
+{chr(10).join(rows)}
+  </ModelVariables>
+  <ModelStructure>
+{outputs}
+{initial}
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def _build_description_fmi3(sources: list[str]) -> str:
+    files = "\n".join(f'      <SourceFile name="{f}"/>' for f in sources)
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{MODEL_IDENTIFIER}">
+    <SourceFileSet language="C99">
+{files}
+    </SourceFileSet>
+  </BuildConfiguration>
+</fmiBuildDescription>
+"""
+
+
 def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True) -> Path:
     """Build the FMU of ``scn``'s controller at ``out`` (see the module docstring). Returns ``out``."""
     from controller.export_data import write_data
@@ -171,12 +245,12 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
     from .versions import versions
 
     file = scn.source().get("file") or "<scenario>"
-    if fmi != 2:
-        raise InputError("the controller FMU is built for FMI 2.0 only so far", file=file, key="--fmi", value=fmi)
+    if fmi not in GLUE:
+        raise InputError("expected 2 or 3", file=file, key="--fmi", value=fmi)
     _check_exportable(scn, file)
     ctrl = controller_for(scn)
     info = _info(scn)
-    srcs = sorted(CSRC.glob("*.[ch]")) + [GLUE2]
+    srcs = sorted(CSRC.glob("*.[ch]")) + GLUE[fmi]
     h = hashlib.sha256()
     for p in srcs:
         h.update(p.name.encode() + p.read_bytes())
@@ -198,7 +272,12 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         for p in srcs:
             shutil.copyfile(p, root / "sources" / p.name)
         c_files = [p.name for p in srcs if p.suffix == ".c"]
-        (root / "modelDescription.xml").write_text(_model_description(scn, guid, c_files, versions()))
+        if fmi == 2:
+            md = _model_description_fmi2(scn, guid, c_files, versions())
+        else:
+            md = _model_description_fmi3(scn, guid, versions())
+            (root / "sources" / "buildDescription.xml").write_text(_build_description_fmi3(c_files))
+        (root / "modelDescription.xml").write_text(md)
         _check_tools()
         from fmpy.build import build_platform_binary
 

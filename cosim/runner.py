@@ -239,6 +239,9 @@ def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
     )
     if key not in _CHECKED:  # sweeps run many scenarios on one FMU: check it once per process
         _CHECKED[key] = preflight(fmu_path, scn, smoke=False, validate=False)
+    if any(c.name == "controller FMU" for c in _CHECKED[key]):
+        raise InputError("a controller FMU, not a plant: run it as controller: {kind: fmu, fmu: ...}", file=file,
+                         key="plant.fmu", value=str(fmu_path))  # fmt: skip
     for c in _CHECKED[key]:
         if c.status == "FAIL":
             raise InputError(

@@ -63,12 +63,62 @@ def check_match(scn, path: Path, file: str) -> dict:
     return emb
 
 
+class _Fmu:
+    """fmpy's FMI 2.0 or 3.0 slave behind one set of calls (the controller FMU's few)."""
+
+    def __init__(self, path: Path, md) -> None:
+        from fmpy import extract
+
+        self.unzip = extract(str(path))
+        self.v3 = md.fmiVersion.startswith("3")
+        if self.v3:
+            from fmpy.fmi3 import FMU3Slave
+
+            self.f = FMU3Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=md.coSimulation.modelIdentifier)
+        else:
+            from fmpy.fmi2 import FMU2Slave
+
+            self.f = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=md.coSimulation.modelIdentifier)
+        self.f.instantiate()
+
+    def start(self) -> None:
+        if self.v3:
+            self.f.enterInitializationMode(startTime=0.0)
+        else:
+            self.f.setupExperiment(startTime=0.0)
+            self.f.enterInitializationMode()
+        self.f.exitInitializationMode()
+
+    def set_counts(self, counts) -> None:
+        (self.f.setInt32 if self.v3 else self.f.setInteger)(list(VR_COUNT), counts)
+
+    def do_step(self, t: float, h: float) -> None:
+        self.f.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def command(self) -> tuple[list, int, int, bool]:
+        f = self.f
+        u = (f.getFloat64 if self.v3 else f.getReal)(list(VR_U))
+        served, status = (f.getInt32 if self.v3 else f.getInteger)([VR_SERVED, VR_STATUS])
+        return u, served, status, bool(f.getBoolean([VR_PAST_END])[0])
+
+    def reset(self) -> None:
+        self.f.reset()
+
+    def close(self) -> None:
+        import shutil
+
+        try:
+            self.f.terminate()
+            self.f.freeInstance()
+        finally:
+            shutil.rmtree(self.unzip, ignore_errors=True)
+
+
 class FmuController:
     """The controller FMU as a controller of :func:`cosim.master.simulate`."""
 
     def __init__(self, path: Path, scn, file: str) -> None:
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
+        from fmpy import read_model_description
 
         emb = check_match(scn, path, file)
         self.path, self.rate_hz = path, scn.controller.rate_hz
@@ -77,18 +127,14 @@ class FmuController:
         md = read_model_description(str(path))
         self.guid = md.guid
         self.scenario = emb.get("name")
-        self.unzip = extract(str(path))
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=md.coSimulation.modelIdentifier)
-        self.fmu.instantiate()
+        self.fmu = _Fmu(path, md)
         self._started = False
         self.tick = 0
 
     def reset(self) -> None:
         if self._started:
             self.fmu.reset()
-        self.fmu.setupExperiment(startTime=0.0)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
+        self.fmu.start()
         self._started = True
         self.tick = 0
 
@@ -98,21 +144,74 @@ class FmuController:
         ys = meas.samples_y if meas.samples_y is not None else np.asarray(meas.y)[None, :]
         f = self.fmu
         for y in ys:  # one communication step per latched sample
-            counts = [int(np.round((y[0] - self.z) / self.q)), int(np.round((y[1] - self.z) / self.q))]
-            f.setInteger(VR_COUNT, counts)
-            f.doStep(currentCommunicationPoint=self.tick * self.dt, communicationStepSize=self.dt)
+            f.set_counts([int(np.round((y[0] - self.z) / self.q)), int(np.round((y[1] - self.z) / self.q))])
+            f.do_step(self.tick * self.dt, self.dt)
             self.tick += 1
-        u = np.array(f.getReal(VR_U))
-        served, status = f.getInteger([VR_SERVED, VR_STATUS])
-        past_end = f.getBoolean([VR_PAST_END])[0]
+        u, served, status, past_end = f.command()
         sigma = None if served == 0 else (1 if served == 1 else 0)
-        return Command(u=u, sigma=sigma, info={"status": int(status), "past_end": bool(past_end)})
+        return Command(u=np.array(u), sigma=sigma, info={"status": int(status), "past_end": past_end})
 
     def close(self) -> None:
-        import shutil
+        self.fmu.close()
 
+
+def controller_checks(path: Path, md, names: list[str], scn=None, validate: bool = True) -> list[tuple[str, str, str]]:
+    """``cosim check-fmu`` on a controller FMU: ``(name, status, detail)`` rows."""
+    from fmpy import platform
+
+    rows = []
+    try:
+        emb = embedded_scenario(path)
+    except InputError as exc:
+        return [("embedded scenario", "FAIL", str(exc))]
+    rows.append(("controller FMU", "PASS", f"the {emb.get('kind')} controller of scenario {emb.get('name')}"))
+    if validate:
+        from fmpy.validation import validate_fmu
+
+        problems = validate_fmu(str(path))
+        rows.append(("validation", "FAIL" if problems else "PASS", "; ".join(problems) or "fmpy validates it"))
+    sources = [n for n in names if n.startswith("sources/") and n.endswith(".c")]
+    rows.append(("sources", "PASS" if sources else "WARN", f"{len(sources)} C files (to build it elsewhere)"))
+    binary = f"binaries/{platform}/{md.coSimulation.modelIdentifier}"
+    if not any(n.startswith(binary) for n in names):
+        rows.append(("binary", "FAIL", f"no {binary} for this platform: build it from sources/"))
+        return rows
+    rows.append(("binary", "PASS", binary))
+    if scn is not None:
         try:
-            self.fmu.terminate()
-            self.fmu.freeInstance()
-        finally:
-            shutil.rmtree(self.unzip, ignore_errors=True)
+            check_match(scn, path, "<scenario>")
+            rows.append(("scenario match", "PASS", "trajectory, duration, rates, encoder and sharing agree"))
+        except InputError as exc:
+            rows.append(("scenario match", "FAIL", str(exc)))
+    rows.append(_smoke(path, md, emb))
+    return rows
+
+
+def _smoke(path: Path, md, emb: dict) -> tuple[str, str, str]:
+    """Two controller samples from counts held at 0, a reset, the same again: finite commands, equal twice."""
+    match = emb.get("match", {})
+    dt = float(match.get("plant_step", 2e-4))
+    ratio = max(int(round(1.0 / (float(match.get("rate_hz", 1000.0)) * dt))), 1)
+    fmu = None
+    try:
+        fmu = _Fmu(path, md)
+        runs = []
+        for _ in range(2):
+            fmu.start()
+            us = []
+            for i in range(2 * ratio + 1):
+                fmu.set_counts([0, 0])
+                fmu.do_step(i * dt, dt)
+                us.append(fmu.command()[0])
+            runs.append(np.array(us))
+            fmu.reset()
+    except Exception as exc:  # noqa: BLE001 - whatever the FMU does wrong is the check's finding
+        return ("smoke run", "FAIL", f"{type(exc).__name__}: {exc}")
+    finally:
+        if fmu is not None:
+            fmu.close()
+    if not np.all(np.isfinite(runs[0])):
+        return ("smoke run", "FAIL", "a command is not finite")
+    if not np.array_equal(runs[0], runs[1]):
+        return ("smoke run", "FAIL", "after fmi2Reset the same inputs gave other commands")
+    return ("smoke run", "PASS", f"{2 * ratio + 1} steps, reset, the same commands again")

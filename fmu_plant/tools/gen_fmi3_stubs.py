@@ -1,8 +1,9 @@
-"""Write fmu_plant/fmi3/fmi3Unsupported.c: every FMI 3.0 function the plant does not serve.
+"""Write the fmi3Unsupported.c of each FMU this project builds: every FMI 3.0 function it does not serve.
 
 Run once when fmpy's FMI 3.0 headers change:  python fmu_plant/tools/gen_fmi3_stubs.py
-Each stub logs that the call is not supported and returns fmi3Error (or NULL);
-the standard requires all 75 functions to be exported, used or not.
+It writes fmu_plant/fmi3/fmi3Unsupported.c (the plant) and controller/fmi3/fmi3Unsupported.c (the exported
+controller). Each stub logs that the call is not supported and returns fmi3Error (or NULL); the standard
+requires all 75 functions to be exported, used or not.
 """
 
 import os
@@ -11,6 +12,22 @@ from pathlib import Path
 
 import fmpy
 
+COMMON = {
+    "fmi3GetVersion",
+    "fmi3SetDebugLogging",
+    "fmi3InstantiateModelExchange",
+    "fmi3InstantiateCoSimulation",
+    "fmi3InstantiateScheduledExecution",
+    "fmi3FreeInstance",
+    "fmi3EnterInitializationMode",
+    "fmi3ExitInitializationMode",
+    "fmi3Terminate",
+    "fmi3Reset",
+    "fmi3GetFloat64",
+    "fmi3SetFloat64",
+    "fmi3DoStep",
+}
+CONTROLLER = COMMON | {"fmi3GetInt32", "fmi3SetInt32", "fmi3GetBoolean", "fmi3SetBoolean"}
 SERVED = {
     "fmi3GetVersion",
     "fmi3SetDebugLogging",
@@ -36,7 +53,7 @@ SERVED = {
 }
 
 
-def main() -> None:
+def write(served: set[str], dest: Path) -> None:
     header = Path(os.path.dirname(fmpy.__file__)) / "c-code" / "fmi3FunctionTypes.h"
     text = header.read_text()
     text = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
@@ -48,7 +65,7 @@ def main() -> None:
     ]
     for m in re.finditer(r"typedef\s+([\w\s\*]+?)\s*(fmi3\w+)TYPE\s*\(([^;]*?)\)\s*;", text):
         ret, name, args = m.group(1).strip(), m.group(2), " ".join(m.group(3).split())
-        if name in SERVED:
+        if name in served:
             continue
         params = [a.strip() for a in args.split(",") if a.strip() and a.strip() != "void"]
         names = [re.findall(r"(\w+)\s*(?:\[\])?$", p)[0] for p in params]
@@ -59,9 +76,14 @@ def main() -> None:
         else:
             body += "    return NULL;\n"
         out.append(f"{ret} {name}({args if params else 'void'}) {{\n{body}}}\n")
-    dest = Path(__file__).resolve().parents[1] / "fmi3" / "fmi3Unsupported.c"
     dest.write_text("\n".join(out))
     print(f"{dest}: {sum(1 for _ in re.finditer('TYPE', text))} typedefs, {len(out) - 4} stubs")
+
+
+def main() -> None:
+    root = Path(__file__).resolve().parents[2]
+    write(SERVED, root / "fmu_plant" / "fmi3" / "fmi3Unsupported.c")
+    write(CONTROLLER, root / "controller" / "fmi3" / "fmi3Unsupported.c")
 
 
 if __name__ == "__main__":

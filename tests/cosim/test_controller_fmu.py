@@ -24,6 +24,8 @@ def exported(tmp_path_factory):
     out = {}
     for name in NAMES:
         out[name] = export_controller(SCENARIOS / f"{name}.yaml", d / f"{name}.fmu", set={"duration": DURATION})
+    out["fmi3"] = export_controller(SCENARIOS / "mpc_ukf_switched_12bit.yaml", d / "fmi3.fmu", fmi=3,
+                                    set={"duration": DURATION})  # fmt: skip
     return out
 
 
@@ -39,9 +41,12 @@ def _fmu_scenario(name: str, fmu: Path, tmp: Path, **controller) -> Path:
     return path
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", [*NAMES, "fmi3"])
 def test_the_fmu_in_cosim_run_equals_the_python_controller_bit_for_bit(exported, tmp_path, name):
-    a = run(_fmu_scenario(name, exported[name], tmp_path))
+    """Both FMI versions: the FMI 3.0 FMU holds the same controller as the 12-bit FMI 2.0 one."""
+    fmu = exported[name]
+    name = "mpc_ukf_switched_12bit" if name == "fmi3" else name
+    a = run(_fmu_scenario(name, fmu, tmp_path))
     b = run(SCENARIOS / f"{name}.yaml", set={"duration": DURATION})
     assert a.status == b.status == "completed"
     ta, tb = a.timeseries, b.timeseries
@@ -148,3 +153,15 @@ def test_libcosim_runs_the_two_fmus_as_cosim_run_with_a_one_step_delay(exported,
     # u as the plant saw it over the step that ended at each row: the recorded command one row earlier
     assert np.array_equal(lc[1:, 4:6], delayed[["u1", "u2"]].to_numpy()[:-1])
     assert np.max(np.abs(lc[1:, 2:4] - at_once[["theta_m1", "theta_m2"]].to_numpy()[1:])) > 0.0
+
+
+def test_check_fmu_recognises_a_controller_fmu(exported, capsys):
+    path = str(exported["lti_switched_12bit"])
+    assert main(["check-fmu", path]) == 0
+    out = capsys.readouterr().out
+    assert "controller FMU" in out and "smoke run" in out and "FAIL" not in out
+    scn = str(SCENARIOS / "lti_switched_12bit.yaml")
+    assert main(["check-fmu", path, "--scenario", scn]) == 2  # exported for 0.3 s, the file says 3 s
+    assert "scenario match" in capsys.readouterr().out
+    with pytest.raises(InputError, match="a controller FMU, not a plant"):
+        run(scn, set={"plant.fmu": path, "duration": DURATION})

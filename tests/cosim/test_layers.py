@@ -15,6 +15,7 @@ LAYERS = [
     ("cosim.api", 8),
     ("cosim.studies", 7),
     ("cosim.bench", 7),
+    ("cosim.export", 7),
     ("cosim.runner", 6),
     ("cosim.controllers", 6),
     ("cosim.precompute", 6),
