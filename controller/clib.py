@@ -171,5 +171,7 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.ctrl_command.argtypes, lib.ctrl_command.restype = [p], p
     for name in ("ctrl_served", "ctrl_past_end", "ctrl_status", "ctrl_motors", "ctrl_kind"):
         getattr(lib, name).argtypes, getattr(lib, name).restype = [p], i
+    lib.ctrl_set_noise.argtypes, lib.ctrl_set_noise.restype = [p, i, d], i
+    lib.ctrl_noise.argtypes, lib.ctrl_noise.restype = [p, i], d
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None

@@ -48,6 +48,10 @@ def _records(controller, ratio: int, q: float, zero_offset: float) -> dict[str, 
         rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
         for name, a in est.arrays.items():
             rec[f"est.{name}"] = a
+        o, prm = controller.estimator.opts, controller.estimator.params
+        arm = -1.0 if o.arm_process_std is None else o.arm_process_std  # < 0: process_std / n
+        rec["est.noise"] = np.array([o.process_std, arm, o.disturbance_std, o.r_scale])
+        rec["est.gear"] = np.array([prm.n1, prm.n2])
     elif isinstance(controller, LtiController):
         rec["kind"] = np.array([KINDS["lti"]], np.int32)
         n, k = len(controller.loops), len(controller.loops[0].bl)

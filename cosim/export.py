@@ -105,6 +105,17 @@ def _variables(scn: Scenario) -> list[dict]:
         dict(name="past_end", vr=21, causality="output", variability="discrete", type="Boolean", initial="exact",
              start="false", desc="past the precomputed reference: the final pose is held"),
     ]  # fmt: skip
+    if scn.controller.kind == "mpc":  # tunable: no new precompute
+        u = scn.controller.estimator.ukf
+        arm = -1.0 if u.arm_process_std is None else u.arm_process_std
+        for vr, name, start, desc in (
+            (30, "process_std", u.process_std, "UKF: white acceleration noise on the motors [rad/s^2/sqrt(Hz)]"),
+            (31, "arm_process_std", arm, "UKF: the same on the arms; negative: process_std / n"),
+            (32, "disturbance_std", u.disturbance_std, "UKF: random walk of the disturbance torques [N m/sqrt(s)]"),
+            (33, "r_scale", u.r_scale, "UKF: measurement variance in units of q^2/12 (point updates only)"),
+        ):
+            v.append(dict(name=name, vr=vr, causality="parameter", variability="tunable", type="Real", start=start,
+                          desc=desc))  # fmt: skip
     for i, (name, _value, desc) in enumerate(_info(scn)):
         v.append(dict(name=name, vr=100 + i, causality="calculatedParameter", variability="fixed", type="Real",
                       initial="calculated", desc=desc))  # fmt: skip

@@ -285,6 +285,11 @@ class ControllerCfg(Strict):
     kind: Literal["lti", "mpc", "fmu"] = Field(
         description="lti: the industrial baseline; mpc: the offset-free MPC; fmu: an exported controller FMU"
     )
+    parameters: dict[str, Finite] = Field(
+        {},
+        description="kind: fmu: values of the FMU's tunable parameters (the UKF's noise levels: process_std, "
+        "arm_process_std, disturbance_std, r_scale), set before it starts",
+    )
     fmu: str | None = Field(
         None,
         description="kind: fmu: the controller FMU (`cosim export-controller`), relative to this file; its "
@@ -309,6 +314,8 @@ class ControllerCfg(Strict):
     def _blocks(self):
         if self.kind != "fmu" and self.fmu is not None:
             raise KeyedError("fmu", "applies to kind: fmu only")
+        if self.kind != "fmu" and self.parameters:
+            raise KeyedError("parameters", "applies to kind: fmu only (set the controller's own keys instead)")
         if self.kind == "fmu":
             for block in ("lti", "mpc", "estimator"):
                 if getattr(self, block) is not None:

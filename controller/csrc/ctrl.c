@@ -38,6 +38,9 @@ struct Ctrl {
     long tick0;
     double u[CTRL_MAX_MOTORS], u_prev[CTRL_MAX_MOTORS], xhat[UKF_NX];
     int served, status, past_end;
+    double noise[4];   /* process_std, arm_process_std (< 0: process_std / n), disturbance_std, r_scale */
+    double *Q, *Q_fine, R[4]; /* the filter's noise, in the (writable) data */
+    double gear[2];
 };
 
 static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
@@ -187,8 +190,55 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
         return -1;
     }
     c->n_ref = s->n_samples;
+    {
+        const double *nz = f64(c, "est.noise", 4, err, n), *g = f64(c, "est.gear", 2, err, n);
+        if (!nz || !g) return -1;
+        memcpy(c->noise, nz, sizeof(c->noise));
+        memcpy(c->gear, g, sizeof(c->gear));
+        c->Q = (double *)e->Q; /* the blob is this instance's own copy: tuning writes into it */
+        c->Q_fine = (double *)e->Q_fine;
+        memcpy(c->R, e->R, sizeof(c->R));
+    }
     return 0;
 }
+
+/* The process noise over a step of T (controller.ukf.noise_matrices): white acceleration of density
+ * process_std on each motor and arm_process_std (or process_std / n) on each arm, with the exact discrete
+ * position-rate covariance s^2 [[T^3/3, T^2/2], [T^2/2, T]], and a random walk of disturbance_std on each
+ * disturbance torque; the friction-level and payload entries are left as exported. */
+static void process_noise(const Ctrl *c, double *Q, double T) {
+    int nz = c->es.nz, i, a, b;
+    double block[4], dens;
+    block[0] = pow(T, 3) / 3;
+    block[1] = block[2] = pow(T, 2) / 2;
+    block[3] = T;
+    for (i = 0; i < 2; i++) {
+        int idx[2][2] = {{i, 4 + i}, {2 + i, 6 + i}};
+        int k;
+        for (k = 0; k < 2; k++) {
+            dens = k == 0 ? (c->noise[1] >= 0.0 ? c->noise[1] : c->noise[0] / c->gear[i]) : c->noise[0];
+            for (a = 0; a < 2; a++)
+                for (b = 0; b < 2; b++) Q[idx[k][a] * nz + idx[k][b]] = pow(dens, 2) * block[a * 2 + b];
+        }
+    }
+    Q[8 * nz + 8] = Q[9 * nz + 9] = pow(c->noise[2], 2) * T;
+}
+
+int ctrl_set_noise(Ctrl *c, int which, double value) {
+    if (c->kind != CTRL_MPC || which < 0 || which > 3) return -1;
+    if (which == 1 ? !(value < 0.0 || value > 0.0) : !(value > 0.0)) return -1;
+    if (c->es.interval && which == 3 && value != 1.0) return -1; /* the interval update reads no R */
+    c->noise[which] = value;
+    process_noise(c, c->Q, c->es.Ts);
+    if (c->Q_fine) process_noise(c, c->Q_fine, c->es.dt_fine);
+    c->R[0] = c->noise[3] * pow(c->es.q, 2) / 12.0;
+    c->R[3] = c->R[0];
+    c->R[1] = c->R[2] = 0.0;
+    est_set_R(c->est, c->R);
+    return 0;
+}
+
+double ctrl_noise(const Ctrl *c, int which) { return (which >= 0 && which < 4) ? c->noise[which] : 0.0; }
 
 static int setup_lti(Ctrl *c, char *err, size_t n) {
     const int32_t *d = i32(c, "lti.dims", 3, err, n);

@@ -40,6 +40,12 @@ int ctrl_status(const Ctrl *c);
 int ctrl_motors(const Ctrl *c);
 int ctrl_kind(const Ctrl *c);
 
+/* The UKF's noise levels, tunable (kind MPC): 0 process_std [rad/s^2/sqrt(Hz)], 1 arm_process_std (a negative
+ * value: process_std / n), 2 disturbance_std [N m/sqrt(s)], 3 r_scale. Q, Q_fine and R follow at once, by the
+ * formulas of controller.ukf.noise_matrices. Returns 0, or -1 (no such level, not an MPC, value out of range). */
+int ctrl_set_noise(Ctrl *c, int which, double value);
+double ctrl_noise(const Ctrl *c, int which);
+
 /* A scalar of the data file by name (the exported settings), or def if absent. */
 double ctrl_scalar(const Ctrl *c, const char *name, double def);
 

@@ -114,3 +114,5 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
 
 double *est_x(void *work) { return ((EstWork *)work)->x; }
 double *est_P(void *work) { return ((EstWork *)work)->P; }
+
+void est_set_R(void *work, const double *R) { ukf_set_R(((EstWork *)work)->ukf, R); }

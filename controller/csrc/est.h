@@ -41,6 +41,9 @@ void est_reset(void *work);
 int est_update(void *work, long j, const double *y, const double *u_prev, const double *ys, int n_samples,
                long tick0, double *xhat);
 
+/* New measurement noise R (2 x 2); the process noise is read from the setup's Q, Q_fine at every sample. */
+void est_set_R(void *work, const double *R);
+
 /* The filter's state (nz) and covariance (nz x nz), for reading and for tests. */
 double *est_x(void *work);
 double *est_P(void *work);

@@ -44,6 +44,8 @@ int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scal
     return 0;
 }
 
+void ukf_set_R(void *work, const double *R) { memcpy(((UkfWork *)work)->R, R, sizeof(((UkfWork *)work)->R)); }
+
 /* Lower Cholesky factor of scale * P into L (n x n); 0 if not positive definite. */
 static int cholesky(const double *P, double scale, int n, double *L) {
     int i, j, k;

@@ -21,6 +21,9 @@ size_t ukf_size(int nz);
 /* Wm, Wc: the 2 nz + 1 weights; scale: lambda + nz; R: 2 x 2 measurement covariance. */
 int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R);
 
+/* Replace R (2 x 2). */
+void ukf_set_R(void *work, const double *R);
+
 /* Predict over one sample: sigma points of (x, P), each propagated (ukf_propagate with the parameters p,
  * the reference before and after xs0, xs1, the input u, n_sub sub-steps of h), the transform plus Q,
  * and the sigma points redrawn from the prior for the update. */

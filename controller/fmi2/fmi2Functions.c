@@ -8,7 +8,8 @@
  * (output: the motor the amplifier serves, 1 or 2; 0 without sharing), 13 status (output: 0 optimal, 1 and
  * 2 fallbacks, 3 solver failed, -1 estimator failed); Boolean 20 use_angles (parameter), 21 past_end
  * (output: past the precomputed reference, the final pose held); Real 100 + i the exported settings
- * (calculated parameters, the i-th entry of the data file's info.values).
+ * (calculated parameters, the i-th entry of the data file's info.values); Real 30-33 the UKF's noise levels
+ * process_std, arm_process_std, disturbance_std, r_scale (tunable parameters, kind MPC).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -164,6 +165,8 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
             value[i] = ctrl_command(C->ctrl)[r - 1];
         } else if (r == 3 || r == 4) {
             value[i] = C->angles[r - 3];
+        } else if (r >= 30 && r <= 33) {
+            value[i] = ctrl_noise(C->ctrl, (int)r - 30);
         } else if (r >= 100) {
             char key[32];
             snprintf(key, sizeof(key), "info%u", r - 100);
@@ -219,8 +222,11 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     for (i = 0; i < n; i++) {
         if (vr[i] == 3 || vr[i] == 4) {
             C->angles[vr[i] - 3] = value[i];
+        } else if (vr[i] >= 30 && vr[i] <= 33) {
+            if (ctrl_set_noise(C->ctrl, (int)vr[i] - 30, value[i]) != 0)
+                return fail(c, "fmi2SetReal: a noise level out of range (> 0; r_scale 1 with interval codes)");
         } else {
-            return fail(c, "fmi2SetReal: only theta_m1, theta_m2 can be set");
+            return fail(c, "fmi2SetReal: only theta_m1, theta_m2 and the noise levels can be set");
         }
     }
     return fmi2OK;

@@ -2,7 +2,7 @@
  * FMI 3.0 Co-Simulation glue of the exported controller: maps the functions it serves onto ctrl.h (the others
  * are in the generated fmi3Unsupported.c). Variables and behaviour as in the FMI 2.0 glue: Float64 1-2 u1,
  * u2 [V], 3-4 theta_m1, theta_m2 [rad]; Int32 10-11 count1, count2, 12 served, 13 status; Boolean 20
- * use_angles, 21 past_end; Float64 100 + i the exported settings.
+ * use_angles, 21 past_end; Float64 100 + i the exported settings, 30-33 the UKF's noise levels (tunable).
  */
 #include <stdio.h>
 #include <stdlib.h>
@@ -158,6 +158,8 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
             values[i] = ctrl_command(C->ctrl)[vr[i] - 1];
         } else if (vr[i] == 3 || vr[i] == 4) {
             values[i] = C->angles[vr[i] - 3];
+        } else if (vr[i] >= 30 && vr[i] <= 33) {
+            values[i] = ctrl_noise(C->ctrl, (int)vr[i] - 30);
         } else if (vr[i] >= 100) {
             char key[32];
             snprintf(key, sizeof(key), "info%u", (unsigned)(vr[i] - 100));
@@ -175,7 +177,13 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     CHECK();
     if (nValues < nvr) return fail(instance, "fmi3SetFloat64: too few values");
     for (i = 0; i < nvr; i++) {
-        if (vr[i] != 3 && vr[i] != 4) return fail(instance, "fmi3SetFloat64: only theta_m1, theta_m2 can be set");
+        if (vr[i] >= 30 && vr[i] <= 33) {
+            if (ctrl_set_noise(C->ctrl, (int)vr[i] - 30, values[i]) != 0)
+                return fail(instance, "fmi3SetFloat64: a noise level out of range (> 0; r_scale 1 with interval codes)");
+            continue;
+        }
+        if (vr[i] != 3 && vr[i] != 4)
+            return fail(instance, "fmi3SetFloat64: only theta_m1, theta_m2 and the noise levels can be set");
         C->angles[vr[i] - 3] = values[i];
     }
     return fmi3OK;

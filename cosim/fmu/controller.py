@@ -89,6 +89,9 @@ class _Fmu:
             self.f.enterInitializationMode()
         self.f.exitInitializationMode()
 
+    def set_real(self, vr: int, value: float) -> None:
+        (self.f.setFloat64 if self.v3 else self.f.setReal)([vr], [float(value)])
+
     def set_counts(self, counts) -> None:
         (self.f.setInt32 if self.v3 else self.f.setInteger)(list(VR_COUNT), counts)
 
@@ -127,6 +130,13 @@ class FmuController:
         md = read_model_description(str(path))
         self.guid = md.guid
         self.scenario = emb.get("name")
+        tunable = {v.name: v.valueReference for v in md.modelVariables if v.variability == "tunable"}
+        self.parameters = {}
+        for name, value in scn.controller.parameters.items():
+            if name not in tunable:
+                raise InputError(f"not a tunable parameter of the FMU (it has: {', '.join(tunable) or 'none'})",
+                                 file=file, key=f"controller.parameters.{name}", value=value)  # fmt: skip
+            self.parameters[tunable[name]] = value
         self.fmu = _Fmu(path, md)
         self._started = False
         self.tick = 0
@@ -134,6 +144,8 @@ class FmuController:
     def reset(self) -> None:
         if self._started:
             self.fmu.reset()
+        for vr, value in self.parameters.items():
+            self.fmu.set_real(vr, value)
         self.fmu.start()
         self._started = True
         self.tick = 0

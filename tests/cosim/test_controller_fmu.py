@@ -165,3 +165,19 @@ def test_check_fmu_recognises_a_controller_fmu(exported, capsys):
     assert "scenario match" in capsys.readouterr().out
     with pytest.raises(InputError, match="a controller FMU, not a plant"):
         run(scn, set={"plant.fmu": path, "duration": DURATION})
+
+
+def test_the_noise_levels_are_tunable(exported, tmp_path):
+    """Set in the FMU, a noise level gives the run of the Python controller told the same value, bit for bit;
+    an unknown parameter is exit 2."""
+    name = "mpc_ukf_switched_12bit"
+    path = _fmu_scenario(name, exported[name], tmp_path, parameters={"disturbance_std": 9e-4, "process_std": 0.5})
+    a = run(path)
+    b = run(SCENARIOS / f"{name}.yaml", set={"duration": DURATION, "controller.estimator.ukf.disturbance_std": 9e-4,
+                                             "controller.estimator.ukf.process_std": 0.5})  # fmt: skip
+    c = run(SCENARIOS / f"{name}.yaml", set={"duration": DURATION})
+    assert np.array_equal(a.timeseries["u1"].to_numpy(), b.timeseries["u1"].to_numpy())
+    assert not np.array_equal(a.timeseries["u1"].to_numpy(), c.timeseries["u1"].to_numpy())
+    bad = _fmu_scenario(name, exported[name], tmp_path, parameters={"Q1": 5.0})
+    with pytest.raises(InputError, match="not a tunable parameter"):
+        run(bad)
