@@ -19,6 +19,7 @@ nav:
   - Troubleshooting: troubleshooting.md
   - The plant model: model.md
   - The controllers: controllers.md
+  - The controller in C and as an FMU: controller-fmu.md
   - Reference:
       - Scenario files: reference/scenario.md
       - Sweep files: reference/sweep.md

@@ -155,3 +155,47 @@ def test_symmetric_ties_between_different_plans():
 def test_tie_band_is_relative():
     assert tie_band(1e-10) - 1e-10 == pytest.approx(1e-19, rel=1e-6)
     assert tie_band(0.0) > 0.0
+
+
+def _osqp_enumeration(c, i):
+    """The CVXPY enumeration on OSQP (polished, tolerances 1e-12; the backend's settings): row and cost."""
+    import cvxpy as cp
+
+    from controller.backends import _solver_kwargs
+    from controller.qp import reduce_sequence
+
+    seqs = switching_set(10, int(c["Ns"][i]), int(c["last_sigma"][i]))
+    costs = []
+    for seq in seqs:
+        Ha, ga, ia, cs = reduce_sequence(c["H"][i], c["f"][i], float(c["const"][i]), c["zfix"][i], seq, True)
+        scale = float(np.abs(np.diag(Ha)).max())  # scaled to O(1), as CvxpyEnumBackend does
+        L = np.linalg.cholesky(Ha / scale)
+        z, lb, ub = cp.Variable(len(ga)), c["lb"][i][ia], c["ub"][i][ia]
+        prob = cp.Problem(cp.Minimize(cp.sum_squares(L.T @ z + np.linalg.solve(L, ga / scale))), [z >= lb, z <= ub])
+        prob.solve(solver="OSQP", **_solver_kwargs("OSQP"))
+        za = np.clip(z.value, lb, ub)
+        costs.append(float(za @ Ha @ za + 2 * ga @ za + cs))
+    costs = np.array(costs)
+    return int(np.flatnonzero(costs <= tie_band(costs.min()))[0]), float(costs.min())
+
+
+def _check_osqp(corpus, idx):
+    bad = []
+    for i in idx:
+        row, cost = _osqp_enumeration(corpus, i)
+        if row != corpus["row"][i] or abs(cost - corpus["cost"][i]) > 1e-9 * abs(corpus["cost"][i]) + 1e-300:
+            bad.append(f"{corpus['source'][i]} ({corpus['label'][i]}): row {row}, expected {corpus['row'][i]}")
+    return bad
+
+
+def test_osqp_enumeration_is_exact_on_a_subset(corpus):
+    """OSQP (``backend: cvxpy_enum, solver: OSQP``, polished with tolerances 1e-12) as a reference: the exact
+    rows and costs on every group of the corpus with Ns <= 3 (the full set: ``-m slow``)."""
+    idx = [i for i in subset(corpus, 1) if int(corpus["Ns"][i]) <= 3]
+    assert len(idx) >= 20
+    assert _check_osqp(corpus, idx) == []
+
+
+@pytest.mark.slow
+def test_osqp_enumeration_is_exact_on_the_whole_corpus(corpus):
+    assert _check_osqp(corpus, range(len(corpus["row"]))) == []
