@@ -16,11 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import block_diag
 
-from .ltv import ltv_along
-from .model import ScaraModel, ScaraParams
-from .prediction import standard_form, velocity_form
+from .model import ScaraParams
 from .reference import ReferenceTable
 
 __all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
@@ -93,6 +90,13 @@ class MpcData:
     """
 
     def __init__(self, ref: ReferenceTable, params: ScaraParams, opts: MpcOptions, n_samples: int) -> None:
+        # imported here: a run whose data come from the precompute cache never needs them (scipy.linalg: 0.3 s)
+        from scipy.linalg import block_diag
+
+        from .ltv import ltv_along
+        from .model import ScaraModel
+        from .prediction import standard_form, velocity_form
+
         N = opts.N
         if len(ref.t) < n_samples + N:
             raise ValueError(f"reference too short: {len(ref.t)} samples for {n_samples} + N = {N}")
