@@ -86,7 +86,10 @@ def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):
 def _solver_kwargs(name: str) -> dict:
     """QP tolerances tight enough that the CVXPY enumeration is exact at our cost scale (the QP is scaled to O(1))."""
     if name == "OSQP":  # only with polishing and tight tolerances (docs/controllers.md, Backends)
-        return {"polish": True, "eps_abs": 1e-12, "eps_rel": 1e-12, "max_iter": 200000}
+        import osqp
+
+        polish = "polishing" if int(osqp.__version__.split(".")[0]) >= 1 else "polish"  # renamed in OSQP 1.0
+        return {polish: True, "eps_abs": 1e-12, "eps_rel": 1e-12, "max_iter": 200000}
     if name == "CLARABEL":
         return {"tol_gap_abs": 1e-14, "tol_gap_rel": 1e-14, "tol_feas": 1e-12}
     return {}
