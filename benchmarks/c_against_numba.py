@@ -268,17 +268,6 @@ def _consts(est):
     return a["Wm"], a["Wc"], float(est.setup.scale), a["Q"], a["R"]
 
 
-def _kf(est):
-    from controller.ukf_fast import CompiledUKF, MerwePoints
-
-    a = est.arrays
-    pts = MerwePoints(est.setup.nz, 0.5, 2.0, 0.0)
-    kf = CompiledUKF(pts, a["Q"], a["R"])
-    kf.Wm, kf.Wc, kf.scale = a["Wm"], a["Wc"], float(est.setup.scale)
-    kf.lib.ukf_init(kf.work, est.setup.nz, kf.Wm.ctypes.data, kf.Wc.ctypes.data, kf.scale, kf.R.ctypes.data)
-    return kf
-
-
 def _rel(a, b) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 

@@ -14,6 +14,7 @@ from .clib import library
 __all__ = ["CompiledEstimator"]
 
 _dp = ctypes.c_void_p
+MAX_LATCH = 64  # EST_MAX_LATCH in est.c: encoder samples per controller sample
 
 
 class EstSetup(ctypes.Structure):
@@ -79,7 +80,8 @@ class CompiledEstimator:
         self._P = self._P.reshape(n, n)
         self.xhat = np.zeros(8)
         self.y, self.u = np.zeros(2), np.zeros(2)
-        self._ptr = {k: getattr(self, k).ctypes.data for k in ("xhat", "y", "u")}
+        self.ys = np.zeros((MAX_LATCH, 2))  # the latched samples, copied in: no address lookup per sample
+        self._ptr = {k: getattr(self, k).ctypes.data for k in ("xhat", "y", "u", "ys")}
 
     @property
     def x(self) -> np.ndarray:
@@ -104,11 +106,13 @@ class CompiledEstimator:
         """The estimate of the plant state at sample ``j`` (a new array)."""
         self.y[:] = y
         self.u[:] = u_prev
+        yp, n = None, 0
         if ys is not None:
-            ys = _f64(ys)
-            yp, n = ys.ctypes.data, len(ys)
-        else:
-            yp, n = None, 0
+            n = len(ys)
+            if n > MAX_LATCH:
+                raise ValueError(f"UKF: {n} encoder samples in one controller sample, at most {MAX_LATCH}")
+            self.ys[:n] = ys
+            yp = self._ptr["ys"]
         st = self.lib.est_update(self.work, j, self._ptr["y"], self._ptr["u"], yp, n, int(tick0), self._ptr["xhat"])
         if st != 0:
             raise np.linalg.LinAlgError("UKF: the covariance is not positive definite")

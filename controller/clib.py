@@ -164,14 +164,5 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_update.argtypes, lib.est_update.restype = [p, ctypes.c_long, p, p, p, i, ctypes.c_long, p], i
     lib.est_x.argtypes, lib.est_x.restype = [p], p
     lib.est_P.argtypes, lib.est_P.restype = [p], p
-    lib.ctrl_open.argtypes, lib.ctrl_open.restype = [ctypes.c_char_p, ctypes.c_char_p, sz], p
-    lib.ctrl_close.argtypes, lib.ctrl_close.restype = [p], None
-    lib.ctrl_reset.argtypes, lib.ctrl_reset.restype = [p], None
-    lib.ctrl_step.argtypes, lib.ctrl_step.restype = [p, p, p], i
-    lib.ctrl_command.argtypes, lib.ctrl_command.restype = [p], p
-    for name in ("ctrl_served", "ctrl_past_end", "ctrl_status", "ctrl_motors", "ctrl_kind"):
-        getattr(lib, name).argtypes, getattr(lib, name).restype = [p], i
-    lib.ctrl_set_noise.argtypes, lib.ctrl_set_noise.restype = [p, i, d], i
-    lib.ctrl_noise.argtypes, lib.ctrl_noise.restype = [p, i], d
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None

@@ -1,17 +1,14 @@
 """The data file of an exported controller (``csrc/ctrl.h``): every precomputed array of a controller object,
-by name, in the layout the C reads (``ctrl_open``), and the same C run from Python (:class:`DriveController`)."""
+by name, in the layout the C reads (``ctrl_open``)."""
 
 from __future__ import annotations
 
-import ctypes
 import struct
 from pathlib import Path
 
 import numpy as np
 
-from .base import Command, Measurement
-
-__all__ = ["write_data", "DriveController", "KINDS"]
+__all__ = ["write_data", "KINDS"]
 
 KINDS = {"mpc": 0, "lti": 1}
 MAGIC = b"SCTRL001"
@@ -83,41 +80,3 @@ def write_data(path, controller, ratio: int, q: float, zero_offset: float = 0.0,
             f.write(name.encode().ljust(32, b"\0") + struct.pack("<iiq", _TYPES[a.dtype], 0, a.size))
             f.write(data + b"\0" * (-len(data) % 8))
     return path
-
-
-class DriveController:
-    """The exported controller's C (``ctrl.c``) on a data file, as a controller of the Python master: what an
-    exported FMU computes, without the FMU. Fed encoder counts, one plant step at a time."""
-
-    def __init__(self, path, ratio: int, q: float, zero_offset: float = 0.0, rate_hz: float = 1000.0) -> None:
-        from .clib import library
-
-        lib = self.lib = library()
-        err = ctypes.create_string_buffer(512)
-        self.c = lib.ctrl_open(str(path).encode(), err, 512)
-        if not self.c:
-            raise ValueError(err.value.decode())
-        self.ratio, self.q, self.z, self.rate_hz = ratio, q, zero_offset, rate_hz
-        self.counts = (ctypes.c_int * 2)()
-        self.u = np.ctypeslib.as_array((ctypes.c_double * 2).from_address(lib.ctrl_command(self.c)))
-
-    def __del__(self):
-        if getattr(self, "c", None):
-            self.lib.ctrl_close(self.c)
-            self.c = None
-
-    def reset(self) -> None:
-        self.lib.ctrl_reset(self.c)
-
-    def step(self, j: int, meas: Measurement) -> Command:
-        """Every latched sample since the last call, as the plant steps hand them over, then the command."""
-        ys = meas.samples_y if meas.samples_y is not None else np.asarray(meas.y)[None, :]
-        status = 0
-        for y in ys:
-            for m in range(2):
-                self.counts[m] = int(np.round((y[m] - self.z) / self.q))
-            status = self.lib.ctrl_step(self.c, self.counts, None)
-        served = self.lib.ctrl_served(self.c)
-        sigma = None if served == 0 else (1 if served == 1 else 0)
-        info = {"status": status, "past_end": bool(self.lib.ctrl_past_end(self.c))}
-        return Command(u=self.u.copy(), sigma=sigma, info=info)

@@ -77,24 +77,24 @@ class MpcController:
     ) -> None:
         self.opts = opts
         self.rate_hz = 1.0 / ref.dt
-        t0 = time.perf_counter()
-        self.data = data if data is not None else MpcData(ref, params, opts, n_samples)
-        self.backend = make_backend(self.data)
-        self._warm_up()
-        self.precompute_s = time.perf_counter() - t0
-        self.estimator = estimator or FullStateEstimator()
-        self.n_samples = n_samples
-        N = opts.N
-        self.quiet = self._quiet_samples(ref, opts, n_samples)
-        self.compiled = None
         if compiled is None:
             compiled = opts.backend == "fast"
         if compiled and opts.backend != "fast":
             raise ValueError(f"compiled: only backend fast runs in the C library, not {opts.backend!r}")
-        if compiled:  # the whole sample in the C library, as the exported FMU runs it
+        t0 = time.perf_counter()
+        self.data = data if data is not None else MpcData(ref, params, opts, n_samples)
+        self.quiet = self._quiet_samples(ref, opts, n_samples)
+        self.compiled = self.backend = None
+        if compiled:  # the whole sample in the C library, as the exported FMU runs it (the library loads here)
             from .cmpc import CompiledMpc
 
             self.compiled = CompiledMpc(self.data, self.quiet)
+        else:  # the numpy bookkeeping around a backend's solve
+            self.backend = make_backend(self.data)
+        self.precompute_s = time.perf_counter() - t0
+        self.estimator = estimator or FullStateEstimator()
+        self.n_samples = n_samples
+        N = opts.N
         if opts.sharing:
             self.sets = {last: switching_set(N, opts.Ns, last) for last in (0, 1)}
         else:
@@ -119,13 +119,6 @@ class MpcController:
             end = min(k + opts.N + 1, len(still))
             quiet[k] = since[k] > need and bool(still[k:end].all())
         return quiet
-
-    def _warm_up(self) -> None:
-        """Load the C library now (precompute phase), not in the first timed step."""
-        if self.opts.backend == "fast":
-            from .clib import library
-
-            library()
 
     @property
     def plan(self) -> np.ndarray | None:

@@ -255,24 +255,21 @@ class UkfEstimator:
 
     def reset(self) -> None:
         o = self.opts
-        if o.impl == "compiled":
-            if getattr(self, "kf", None) is None or not hasattr(self.kf, "setup"):
-                self.kf = self._compiled()
-            self.kf.reset()
-            self.j = -1
-            self._xhat = self.ref.x_star[0].copy()
-            return
-        else:
-            from filterpy.kalman import MerweScaledSigmaPoints
-
-            pts = MerweScaledSigmaPoints(o.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
-            cls = _filterpy_ukf(self.batched)
-            self.kf = cls(dim_x=o.nz, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
-            self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
-        self.kf.x = np.zeros(o.nz)
-        self.kf.P = self.P0.copy()
         self.j = -1
         self._xhat = self.ref.x_star[0].copy()
+        if o.impl == "compiled":  # one C workspace for the estimator's life; its reset restores x0, P0
+            if getattr(self, "kf", None) is None:
+                self.kf = self._compiled()
+            self.kf.reset()
+            return
+        from filterpy.kalman import MerweScaledSigmaPoints
+
+        pts = MerweScaledSigmaPoints(o.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
+        cls = _filterpy_ukf(self.batched)
+        self.kf = cls(dim_x=o.nz, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
+        self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
+        self.kf.x = np.zeros(o.nz)
+        self.kf.P = self.P0.copy()
 
     def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
         if self.opts.impl == "compiled":
@@ -297,10 +294,7 @@ class UkfEstimator:
                 n_sub=self.opts.n_sub,
             )
         else:  # first sample: correct the initial guess, from sigma points of (x0, P0)
-            if hasattr(self.kf, "prime"):  # the compiled filter
-                self.kf.prime()
-            else:
-                self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
+            self.kf.sigmas_f = self.kf.points_fn.sigma_points(self.kf.x, self.kf.P)
         k = min(j, last)
         self._correct(np.asarray(meas.y, float) - ref.theta_m[k])
         P = self.kf.P
@@ -318,18 +312,11 @@ class UkfEstimator:
         u = np.asarray(u_prev, float)
         ys = np.asarray(meas.samples_y, float)
         kf = self.kf
-        interval = self.opts.measurement == "interval"
-        if hasattr(kf, "encoder_steps"):  # compiled: the whole sample in one call
-            kf.encoder_steps(
-                self.Q_fine, self.p, fine.x_star[prev], fine.theta_m[ticks], u, fine.dt, ys, self.opts.resolution_rad,
-                interval,
-            )  # fmt: skip
-        else:
-            for m in range(len(ticks)):
-                kf.Q = self.Q_fine
-                kf.predict(p=self.p, xs0=fine.x_star[prev[m]], xs1=fine.x_star[prev[m + 1]], u=u, h=fine.dt, n_sub=1)
-                self._correct(ys[m] - fine.theta_m[ticks[m]])
-                kf.P = 0.5 * (kf.P + kf.P.T)
+        for m in range(len(ticks)):
+            kf.Q = self.Q_fine
+            kf.predict(p=self.p, xs0=fine.x_star[prev[m]], xs1=fine.x_star[prev[m + 1]], u=u, h=fine.dt, n_sub=1)
+            self._correct(ys[m] - fine.theta_m[ticks[m]])
+            kf.P = 0.5 * (kf.P + kf.P.T)
         self.j = j
         self._xhat = fine.x_star[ticks[-1]] + kf.x[:8]
         return self._xhat
@@ -337,11 +324,8 @@ class UkfEstimator:
     def _correct(self, z: np.ndarray) -> None:
         """The measurement update: filterpy's point update, or both codes as intervals."""
         kf = self.kf
-        if self.opts.measurement == "interval":
-            if hasattr(kf, "interval"):
-                kf.interval(z, self.opts.resolution_rad)
-            else:  # the filterpy path: the same equations in numpy on filterpy's x and P
-                interval_update_numpy(kf.x, kf.P, z, self.opts.resolution_rad)
+        if self.opts.measurement == "interval":  # the C's equations in numpy, on filterpy's x and P
+            interval_update_numpy(kf.x, kf.P, z, self.opts.resolution_rad)
         else:
             kf.update(z)
 

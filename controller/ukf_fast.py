@@ -46,7 +46,8 @@ def interval_pair(x: np.ndarray, P: np.ndarray, z, q: float) -> None:
 
 
 class CompiledUKF:
-    """Drop-in for the parts of filterpy's UKF that :class:`~controller.ukf.UkfEstimator` uses."""
+    """The C library's UKF steps one by one, on ``x`` and ``P`` held here (the estimator's sample runs them in C,
+    :mod:`controller.cest`); for checking the kernels against recorded answers."""
 
     def __init__(self, points, Q: np.ndarray, R: np.ndarray) -> None:
         n = points.n

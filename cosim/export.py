@@ -15,7 +15,6 @@ import json
 import shutil
 import tempfile
 import uuid
-import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -250,7 +249,7 @@ def _build_description_fmi3(sources: list[str]) -> str:
 def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True) -> Path:
     """Build the FMU of ``scn``'s controller at ``out`` (see the module docstring). Returns ``out``."""
     from controller.export_data import write_data
-    from fmu_plant.build import BuildError, _check_tools, _run_quietly
+    from fmu_plant.build import BuildError, _check_tools, _run_quietly, zip_fmu
 
     from .runner import controller_for
     from .versions import versions
@@ -301,14 +300,7 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         except Exception as exc:  # noqa: BLE001 - cmake and the compiler report in the log
             detail = log.read_text()[-2000:] if log.exists() else ""
             raise BuildError(f"building the controller FMU failed ({exc}):\n{detail}") from None
-        part = Path(tmp) / "out.fmu"
-        with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    zi = zipfile.ZipInfo(path.relative_to(root).as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
-                    zi.compress_type = zipfile.ZIP_DEFLATED
-                    zi.external_attr = 0o644 << 16
-                    z.writestr(zi, path.read_bytes())
+        part = zip_fmu(root, Path(tmp) / "out.fmu")
         from fmpy.validation import validate_fmu
 
         problems = validate_fmu(str(part))

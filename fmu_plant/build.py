@@ -159,15 +159,7 @@ def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, vari
         except (subprocess.CalledProcessError, OSError) as exc:
             detail = log.read_text()[-3000:] if log.exists() else ""
             raise BuildError(f"building the FMU failed ({exc}):\n{detail}") from None
-        fmu_tmp = Path(tmp) / "SCARA.fmu"
-        with zipfile.ZipFile(fmu_tmp, "w", zipfile.ZIP_DEFLATED) as z:
-            for path in sorted(root.rglob("*")):
-                if path.is_file():
-                    # fixed timestamps: same sources, same archive bytes
-                    info = zipfile.ZipInfo(path.relative_to(root).as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
-                    info.compress_type = zipfile.ZIP_DEFLATED
-                    info.external_attr = 0o644 << 16
-                    z.writestr(info, path.read_bytes())
+        fmu_tmp = zip_fmu(root, Path(tmp) / "SCARA.fmu")
         problems = validate_fmu(str(fmu_tmp))
         if problems:
             raise BuildError("the built FMU does not validate:\n  " + "\n  ".join(problems))
@@ -175,6 +167,18 @@ def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, vari
         part = target.with_suffix(".part")
         shutil.copyfile(fmu_tmp, part)
         os.replace(part, target)  # atomic: parallel sweeps never see half a file
+
+
+def zip_fmu(root: Path, dest: Path) -> Path:
+    """Pack the FMU folder ``root`` into ``dest``, with fixed timestamps: same sources, same archive bytes."""
+    with zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as z:
+        for path in sorted(root.rglob("*")):
+            if path.is_file():
+                info = zipfile.ZipInfo(path.relative_to(root).as_posix(), date_time=(2020, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o644 << 16
+                z.writestr(info, path.read_bytes())
+    return dest
 
 
 def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink, cmake_options=None) -> None:

@@ -1,5 +1,6 @@
 /* A controller as a drive runs it (see ctrl.h). The only allocations are in ctrl_open. */
 #include "ctrl.h"
+#include "num.h"
 
 #include <math.h>
 #include <stdint.h>
@@ -43,8 +44,6 @@ struct Ctrl {
     double gear[2];
 };
 
-static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
-
 static const size_t type_size[4] = {8, 4, 1, 1};
 
 /* The record called name, or one with data NULL. */
@@ -59,7 +58,7 @@ static Rec find(const Ctrl *c, const char *name) {
         memcpy(&type, c->blob + off + 32, 4);
         memcpy(&count, c->blob + off + 40, 8);
         if (type < 0 || type > 3 || count < 0) break;
-        bytes = round8(type_size[type] * (size_t)count);
+        bytes = num_round8(type_size[type] * (size_t)count);
         if (off + 48 + bytes > c->size) break;
         if (strncmp(nm, name, 32) == 0) {
             r.name = nm;

@@ -1,5 +1,6 @@
 /* One controller sample of the state estimator (see est.h). */
 #include "est.h"
+#include "num.h"
 
 #include <string.h>
 
@@ -16,12 +17,10 @@ typedef struct {
     long j; /* the last sample, -1 before any */
 } EstWork;
 
-static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
-
 size_t est_size(const EstSetup *s) {
     size_t u = ukf_size(s->nz);
     if (u == 0 || s->n_ref < 1 || (s->encoder_rate && (s->n_fine < 1 || s->Q_fine == NULL))) return 0;
-    return round8(sizeof(EstWork)) + round8(u) + sizeof(double) * (size_t)(s->nz + s->nz * s->nz);
+    return num_round8(sizeof(EstWork)) + num_round8(u) + sizeof(double) * (size_t)(s->nz + s->nz * s->nz);
 }
 
 int est_init(void *work, const EstSetup *s) {
@@ -29,9 +28,9 @@ int est_init(void *work, const EstSetup *s) {
     if (est_size(s) == 0) return -1;
     memset(w, 0, sizeof(EstWork));
     w->s = *s;
-    w->ukf = (char *)work + round8(sizeof(EstWork));
+    w->ukf = (char *)work + num_round8(sizeof(EstWork));
     if (ukf_init(w->ukf, s->nz, s->Wm, s->Wc, s->scale, s->R) != 0) return -1;
-    w->x = (double *)(void *)((char *)w->ukf + round8(ukf_size(s->nz)));
+    w->x = (double *)(void *)((char *)w->ukf + num_round8(ukf_size(s->nz)));
     w->P = w->x + s->nz;
     est_reset(work);
     return 0;
@@ -43,19 +42,6 @@ void est_reset(void *work) {
     memset(w->x, 0, sizeof(double) * (size_t)n);
     memcpy(w->P, w->s.P0, sizeof(double) * (size_t)(n * n));
     w->j = -1;
-}
-
-/* 0.5 (P + P'): symmetric by construction, kept so against round-off. */
-static void symmetrise(double *P, int n) {
-    int i, k;
-    double s;
-    for (i = 0; i < n; i++) {
-        for (k = i + 1; k < n; k++) {
-            s = 0.5 * (P[i * n + k] + P[k * n + i]);
-            P[i * n + k] = s;
-            P[k * n + i] = s;
-        }
-    }
 }
 
 static int correct(EstWork *w, const double *z) {
@@ -106,7 +92,7 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
     z[0] = y[0] - s->theta_m[2 * k];
     z[1] = y[1] - s->theta_m[2 * k + 1];
     if ((st = correct(w, z)) != 0) return st;
-    symmetrise(w->P, s->nz);
+    ukf_symmetrise(w->P, s->nz);
     w->j = j;
     for (i = 0; i < UKF_NX; i++) xhat[i] = s->x_star[k * UKF_NX + i] + w->x[i];
     return 0;

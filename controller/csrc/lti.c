@@ -1,5 +1,6 @@
 /* The periodically switched LTI baseline (see lti.h). */
 #include "lti.h"
+#include "num.h"
 
 #define LTI_MAX 64 /* motors, and sections per motor */
 
@@ -62,12 +63,6 @@ static double cascade(Section *s, int n, double e) {
     return x;
 }
 
-/* Python's min(max(v, lo), hi). */
-static double clip(double v, double lo, double hi) {
-    double t = (lo > v) ? lo : v;
-    return (hi < t) ? hi : t;
-}
-
 void lti_step(void *work, long j, const double *theta_m_ref, const double *u_star, const double *y, double *u,
               int *served) {
     LtiHead *h = (LtiHead *)work;
@@ -76,12 +71,12 @@ void lti_step(void *work, long j, const double *theta_m_ref, const double *u_sta
     /* both (all) loops run every sample, served or not */
     for (i = 0; i < n; i++) u[i] = u_star[i] + cascade(s + i * h->n_sections, h->n_sections, theta_m_ref[i] - y[i]);
     if (!h->sharing) {
-        for (i = 0; i < n; i++) u[i] = clip(u[i], h->u_lo, h->u_hi);
+        for (i = 0; i < n; i++) u[i] = num_clip(u[i], h->u_lo, h->u_hi);
         *served = -1;
         return;
     }
     /* one amplifier: the served motor, in turn, gets n times its command, the others exactly 0 V */
     who = (int)(j % n);
-    for (i = 0; i < n; i++) u[i] = (i == who) ? clip((double)n * u[i], h->u_lo, h->u_hi) : 0.0;
+    for (i = 0; i < n; i++) u[i] = (i == who) ? num_clip((double)n * u[i], h->u_lo, h->u_hi) : 0.0;
     *served = who;
 }

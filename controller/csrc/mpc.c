@@ -1,5 +1,6 @@
 /* One sample of the offset-free LTV MPC (see mpc.h). */
 #include "mpc.h"
+#include "num.h"
 
 #include <math.h>
 #include <string.h>
@@ -23,8 +24,6 @@ typedef struct {
     double inst_c;
     int inst_prev;
 } MpcWork;
-
-static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
 
 static int n_seq_max(const MpcSetup *s) {
     int p, m = 1;
@@ -51,7 +50,7 @@ size_t mpc_size(const MpcSetup *s) {
     if (!valid(s) || qp_bytes(s) == 0) return 0;
     n = s->nu * s->N;
     nv = s->velocity ? 2 * s->nx + s->nu + s->ny : s->nx;
-    return round8(sizeof(MpcWork)) + round8(qp_bytes(s)) +
+    return num_round8(sizeof(MpcWork)) + num_round8(qp_bytes(s)) +
            sizeof(double) * (size_t)(3 * s->nx + s->nu + nv + s->N * s->ny + 5 * n + s->ny) +
            sizeof(int) * (size_t)s->N;
 }
@@ -66,9 +65,9 @@ int mpc_init(void *work, const MpcSetup *s) {
     w->nv = s->velocity ? 2 * s->nx + s->nu + s->ny : s->nx;
     w->nc = s->N * s->ny;
     w->n_seq_max = n_seq_max(s);
-    w->qp = (char *)work + round8(sizeof(MpcWork));
+    w->qp = (char *)work + num_round8(sizeof(MpcWork));
     if (qp_init(w->qp, s->nu, s->N, s->n_pat, s->patterns, w->n_seq_max, s->full) != 0) return -1;
-    d = (double *)(void *)((char *)w->qp + round8(qp_bytes(s)));
+    d = (double *)(void *)((char *)w->qp + num_round8(qp_bytes(s)));
     w->xt = d;
     d += s->nx;
     w->xt_prev = d;
@@ -104,12 +103,6 @@ void mpc_reset(void *work) {
     w->inst_k = -1;
     memset(w->ut_prev, 0, sizeof(double) * (size_t)w->s.nu);
     memset(w->plan, 0, sizeof(double) * (size_t)w->n);
-}
-
-/* Python's min(max(v, lo), hi), as numpy.clip. */
-static double clip(double v, double lo, double hi) {
-    double t = lo > v ? lo : v;
-    return hi < t ? hi : t;
 }
 
 /* The linear term and constant of sample k from the feature vector v (see mpc.h). */
@@ -156,7 +149,7 @@ static void command(MpcWork *w, long k, const double *z, int p, double *u) {
     for (m = 0; m < s->nu; m++) {
         u[m] = s->u_star[k * s->nu + m] + z[m];
         if (s->sharing && !s->patterns[p * s->nu + m]) u[m] = 0.0; /* unserved: exactly 0 V */
-        u[m] = clip(u[m], s->u_min, s->u_max);
+        u[m] = num_clip(u[m], s->u_min, s->u_max);
     }
 }
 
@@ -258,7 +251,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
     } else if (w->has_plan) { /* the previous plan shifted by one sample */
         for (i = 0; i < n; i++) {
             double zi = i + nu < n ? w->plan[i + nu] : w->plan[i];
-            w->z[i] = clip(zi, lb[i], ub[i]);
+            w->z[i] = num_clip(zi, lb[i], ub[i]);
         }
         for (i = 0; i < N - 1; i++) w->plan_seq[i] = w->plan_seq[i + 1];
         w->plan_seq[N - 1] = (w->plan_seq[N - 1] + 1) % s->n_pat;
@@ -267,7 +260,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
         info->n_qp = 0;
         info->seq_index = -1;
     } else { /* the feed-forward on the first sequence of the set: feasible by construction */
-        for (i = 0; i < n; i++) w->z[i] = clip(0.0, lb[i], ub[i]);
+        for (i = 0; i < n; i++) w->z[i] = num_clip(0.0, lb[i], ub[i]);
         if (s->full) {
             for (i = 0; i < N; i++) w->plan_seq[i] = 0;
         } else {

@@ -1,6 +1,7 @@
 /* The exact MIQP of one MPC sample (see qp.h). The arithmetic is that of the numba kernels it replaced,
  * operation for operation, so the enumeration gives the same bits. */
 #include "qp.h"
+#include "num.h"
 
 #include <math.h>
 #include <string.h>
@@ -28,8 +29,6 @@ typedef struct {
 
 /* ---- sizes and layout ---------------------------------------------------------------------------- */
 
-static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
-
 static long ipow(int b, int e) {
     long r = 1;
     int i;
@@ -44,14 +43,14 @@ static int stack_cap(int N, int n_pat) { return N * (n_pat - 1) + 2; }
 
 /* Lay the arrays out after the header; with base == NULL only count the bytes. */
 static size_t layout(QpWork *w, char *base, int nu, int N, int n_pat, int n_seq_max, int full) {
-    size_t off = round8(sizeof(QpWork));
+    size_t off = num_round8(sizeof(QpWork));
     int n = nu * N;
     long nl = full ? ipow(n_pat, N) : 0;
     int sc = stack_cap(N, n_pat);
 #define TAKE(ptr, type, count)                                           \
     do {                                                                 \
         if (base) w->ptr = (type *)(void *)(base + off);                 \
-        off += round8(sizeof(type) * (size_t)(count));                   \
+        off += num_round8(sizeof(type) * (size_t)(count));                   \
     } while (0)
     TAKE(pat, signed char, n_pat * nu);
     TAKE(Ha, double, n * n);

@@ -1,5 +1,6 @@
 /* The unscented Kalman filter's steps (see ukf.h). */
 #include "ukf.h"
+#include "num.h"
 
 #include <math.h>
 #include <string.h>
@@ -15,13 +16,11 @@ typedef struct {
     double *L;       /* nz x nz */
 } UkfWork;
 
-static size_t round8(size_t b) { return (b + 7u) & ~(size_t)7u; }
-
 size_t ukf_size(int nz) {
     size_t m;
     if (nz < UKF_NZ0 || nz > UKF_MAX_NZ) return 0;
     m = (size_t)(2 * nz + 1);
-    return round8(sizeof(UkfWork)) + sizeof(double) * (2 * m + 2 * m * (size_t)nz + (size_t)(nz * nz));
+    return num_round8(sizeof(UkfWork)) + sizeof(double) * (2 * m + 2 * m * (size_t)nz + (size_t)(nz * nz));
 }
 
 int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R) {
@@ -33,7 +32,7 @@ int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scal
     w->m = m;
     w->scale = scale;
     memcpy(w->R, R, sizeof(w->R));
-    base = (double *)(void *)((char *)work + round8(sizeof(UkfWork)));
+    base = (double *)(void *)((char *)work + num_round8(sizeof(UkfWork)));
     w->Wm = base;
     w->Wc = w->Wm + m;
     w->sig = w->Wc + m;
@@ -146,11 +145,6 @@ int ukf_update(void *work, double *x, double *P, const double *z) {
     return 0;
 }
 
-static double clip(double v, double lo, double hi) {
-    double t = lo > v ? lo : v;
-    return hi < t ? hi : t;
-}
-
 /* The motor angle x[i] lies in [lo, hi] (its code): moment matching. The measurement selects a state
  * component, so the predicted measurement moments are x[i] and P[i, i] exactly. The prior's marginal
  * truncated to the code has mean m and variance v; the state follows linearly:
@@ -182,7 +176,7 @@ static void interval_update(double *x, double *P, int n, int i, double lo, doubl
     v = s2 * (1.0 + (va - vb) / Z - ratio * ratio);
     if (v < 0.0) v = 0.0;
     for (k = 0; k < n; k++) x[k] += col[k] * (m - mu) / s2;
-    x[i] = clip(x[i], lo, hi); /* round-off only: the truncated mean is inside the code */
+    x[i] = num_clip(x[i], lo, hi); /* round-off only: the truncated mean is inside the code */
     c = (s2 - v) / (s2 * s2);
     for (k = 0; k < n; k++)
         for (l = 0; l < n; l++) P[k * n + l] -= col[k] * col[l] * c;
@@ -193,10 +187,10 @@ void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q) 
     interval_update(x, P, nz, 2, z[0] - 0.5 * q, z[0] + 0.5 * q);
     interval_update(x, P, nz, 3, z[1] - 0.5 * q, z[1] + 0.5 * q);
     /* the second update moves the first angle through their correlation; the encoder is right */
-    for (m = 0; m < 2; m++) x[2 + m] = clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
+    for (m = 0; m < 2; m++) x[2 + m] = num_clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
 }
 
-static void symmetrise(double *P, int n) {
+void ukf_symmetrise(double *P, int n) {
     int i, k;
     double s;
     for (i = 0; i < n; i++) {
@@ -224,7 +218,7 @@ int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const d
         } else if ((st = ukf_update(work, x, P, z)) != 0) {
             return st;
         }
-        symmetrise(P, w->nz);
+        ukf_symmetrise(P, w->nz);
     }
     return 0;
 }

@@ -40,6 +40,9 @@ int ukf_update(void *work, double *x, double *P, const double *z);
  * is kept inside its code. */
 void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q);
 
+/* 0.5 (P + P'): symmetric by construction, kept so against round-off. */
+void ukf_symmetrise(double *P, int n);
+
 /* One predict (one sub-step of h, the covariance Q) and update per latched encoder sample m < n_samples:
  * xs holds the reference before and at each sample ((n_samples + 1) x 8), thm the motor angle reference
  * at each (n_samples x 2), ys the measured angles (n_samples x 2); interval: the code update, else the
