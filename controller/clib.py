@@ -166,3 +166,6 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_P.argtypes, lib.est_P.restype = [p], p
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None
+    lg = ctypes.c_long
+    lib.ident_simulate.argtypes = [p, p, p, lg, d, i, p, p, d, d, i, p, d, d, p, p]
+    lib.ident_simulate.restype = lg

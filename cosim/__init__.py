@@ -11,8 +11,8 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
 
 1. ``cli``, ``commands``: the command line: arguments in, exit codes out.
 2. ``api``: the Python API; every sub-command is a thin layer over it.
-3. ``studies`` (sweeps, tuning, their executors and reports), ``bench`` and ``export`` (the controller
-   FMU).
+3. ``studies`` (sweeps, tuning, their executors and reports), ``bench``, ``export`` (the controller
+   FMU) and ``identify`` (commissioning: experiments on the plant, the fit, its report).
 4. ``runner`` (a scenario made into a run), ``controllers``, ``precompute``.
 5. ``results``: tables, summary, reports, figures, comparison, the results lock. They read
    recordings, so they sit above the master.
@@ -44,6 +44,7 @@ API_NAMES = (
     "tune",
     "check_fmu",
     "export_controller",
+    "identify",
     "validate",
     "schema",
     "controller_from_scenario",

@@ -410,6 +410,72 @@ def export_controller(
         raise InputError(str(exc), file=str(out), key="--out") from None
 
 
+def identify(
+    scenario: str | Path | dict | Scenario,
+    *,
+    set: Overrides = None,  # noqa: A002 - the CLI's word
+    overlay=None,
+    out: str | Path | None = None,
+    data: str | Path | None = None,
+    figures: bool = True,
+    overwrite: bool = False,
+    progress: bool = False,
+    notify=None,
+):
+    """Identify the scenario's plant: run the ``identify:`` experiments on its FMU, fit the controller's model.
+
+    The experiments run the switched LTI on the scenario's plant, encoders and amplifier, with the
+    experiments' excitation on the command; the fit simulates that closed loop on the controller's process
+    model and sees only what a drive sees (the encoders and its own commands).
+
+    Parameters
+    ----------
+    scenario, set, overlay
+        As in :func:`run`.
+    out : path, optional
+        Write ``experiments.npz`` (the raw data, as soon as the experiments end), ``identified.yaml`` (an
+        overlay of ``controller.model.parameters``), ``summary.json``, ``report.md``, ``report.html`` and
+        ``figures/``. Nothing is written without it.
+    data : path, optional
+        An ``experiments.npz`` written before: fit again without running the plant.
+    figures, overwrite, progress, notify
+        As in :func:`run`.
+
+    Returns
+    -------
+    Identification
+        ``status`` ``"identified"``, ``"poorly identified"`` (``poor`` names them) or ``"aborted"``
+        (``error``); ``parameters`` the estimates; ``result`` the fit (intervals, correlations, residuals).
+
+    Raises
+    ------
+    InputError
+        Bad input, before the plant runs (the scenario, its identify section, ``out``, ``data``).
+    """
+    import shutil
+
+    from .identify import identify_scenario
+    from .identify.report import write_outputs
+    from .results.lock import ResultsLock, check_out_dir
+    from .results.run import check_may_write
+
+    scn = load_scenario(scenario, set=set, overlay=overlay)
+    if data is not None and not Path(data).is_file():
+        raise InputError("no such file", file=str(data), key="--data")
+    if out is None:
+        return identify_scenario(scn, Path(data) if data else None, None, progress, notify)
+    out = check_out_dir(out)
+    with ResultsLock(out, f"cosim identify {scn.source().get('file') or scn.name}"):
+        identity = {"name": f"{scn.name}.identify", "source": {"overrides": scn.source().get("overrides") or {}}}
+        check_may_write(out, identity, overwrite)
+        raw = out / "experiments.npz"
+        if data is not None and Path(data).resolve() != raw.resolve():
+            shutil.copyfile(data, raw)  # the folder stays self-contained: its fit can be redone from it
+        ident = identify_scenario(scn, Path(data) if data else None, None if data else raw, progress, notify)
+        write_outputs(ident, out, figs=figures)
+    return ident
+
+
 def build_fmu(
     out: str | Path | None = None, fmi: int = 2, variant: str = "builtin", force: bool = False, quiet: bool = True
 ) -> Path:

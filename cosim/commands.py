@@ -9,6 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .commands_identify import CODES as IDENTIFY_CODES
+from .commands_identify import register as register_identify
 from .errors import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_OK, EXIT_SPEC_FAILED
 
 __all__ = ["register"]
@@ -28,6 +30,7 @@ _CODES = {
     "build-fmu": "0  built (or found in the cache)\n  2  bad input, or the build failed",
     "export-controller": "0  exported (the FMU validates)\n  2  bad input, a controller that cannot run in C, or "
     "the build failed",
+    "identify": IDENTIFY_CODES,
     "validate": "0  the file is valid (the resolved form is printed)\n  2  bad input",
     "schema": "0  printed\n  2  bad input",
 }
@@ -475,3 +478,5 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--verbose", action="store_true", help="show cmake's output")
     x.add_argument("--quiet", action="store_true", help="no progress messages")
     x.set_defaults(func=_cmd_export_controller)
+
+    register_identify(sub, _add)

@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, PrivateAttr, model_validator
 
+from .scenario_identify import IdentifyCfg
 from .validation import (
     KeyedError,
     Strict,
@@ -277,6 +278,13 @@ class ModelCfg(Strict):
             "(the plant is not changed: model-plant mismatch)"
         ),
     )
+    identify: bool = Field(
+        False,
+        description=(
+            "identify the run's plant first (the identify section's experiments) and use what it found, "
+            "over these parameters; cached by the plant's parameters and FMU"
+        ),
+    )
 
 
 class ControllerCfg(Strict):
@@ -401,6 +409,7 @@ class Scenario(Strict):
     controller: ControllerCfg = Field(description="the controller")
     specs: list[SpecCfg] = Field([], description="the pass/fail criteria")
     options: OptionsCfg = Field(OptionsCfg(), description="how the run is executed")
+    identify: IdentifyCfg = Field(IdentifyCfg(), description="identification of the plant (cosim identify)")
     _source: dict = PrivateAttr(default_factory=dict)
 
     @model_validator(mode="after")

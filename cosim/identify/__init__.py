@@ -1,0 +1,80 @@
+"""Commissioning: identify the plant's parameters from what a drive sees, then control with them.
+
+:func:`identify_scenario` runs the scenario's ``identify:`` experiments on its plant FMU and fits the
+controller's process model to them (:mod:`.fit`); :mod:`.report` writes the outputs. :func:`commissioned`
+is the studies' step (``controller.model.identify: true``): the scenario with the identified parameters,
+cached by the plant's FMU, parameters, encoders and the identification's settings.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..scenario import Scenario
+from .run import Identification, identify_scenario
+
+__all__ = ["Identification", "identify_scenario", "commissioned"]
+
+
+def _code_version() -> str:
+    h = hashlib.sha256()
+    for p in sorted(Path(__file__).parent.glob("*.py")):
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def commissioned(scn: Scenario, say=None) -> Scenario:
+    """``scn`` with ``controller.model.parameters`` updated from identifying its own plant, when
+    ``controller.model.identify`` is set (else ``scn`` itself).
+
+    The identification is cached (the precompute cache): a sweep that draws the same plant twice, or a
+    second run, identifies once. A poorly identified parameter is still used, and said; an aborted
+    identification raises :class:`~cosim.errors.RunAborted`.
+    """
+    from ..errors import RunAborted
+    from ..precompute import cached_arrays
+    from ..runner import resolve_fmu
+
+    if not scn.controller.model.identify:
+        return scn
+    src = scn.source()
+    base = Path(src.get("base_dir") or Path.cwd())
+    fmu = resolve_fmu(scn, base, src.get("file") or "<scenario>")
+    parts = {
+        "fmu": hashlib.sha256(fmu.read_bytes()).hexdigest(),
+        "plant": scn.plant.model_dump(mode="json"),
+        "sensors": scn.sensors.model_dump(mode="json"),
+        "identify": scn.identify.model_dump(mode="json"),
+        "start": scn.controller.model.parameters,
+        "sharing": scn.controller.sharing,
+        "trajectory_start": scn.trajectory.model_dump(mode="json"),
+        "code": _code_version(),
+    }
+    found: dict = {}
+
+    def build():
+        ident = identify_scenario(scn, say=say)
+        if ident.result is None:
+            raise RunAborted(f"identification of the plant failed: {ident.error}")
+        found["ident"] = ident
+        names = list(ident.parameters)
+        return {
+            "values": np.array([ident.parameters[n] for n in names]),
+            "names": np.frombuffer(json.dumps(names).encode(), dtype=np.uint8),
+            "poor": np.frombuffer(json.dumps(ident.poor).encode(), dtype=np.uint8),
+        }
+
+    arrays = cached_arrays("identify", parts, build)
+    names = json.loads(bytes(arrays["names"]).decode())
+    poor = json.loads(bytes(arrays["poor"]).decode())
+    if poor and say is not None:
+        say(f"poorly identified, used all the same: {', '.join(poor)}")
+    out = scn.model_copy(deep=True)
+    params = {**scn.controller.model.parameters, **dict(zip(names, map(float, arrays["values"]), strict=True))}
+    out.controller.model.parameters = params
+    out._source = {**scn.source(), "identified": {"parameters": params, "poorly_identified": poor}}
+    return out

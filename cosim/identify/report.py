@@ -1,0 +1,175 @@
+"""What ``cosim identify`` writes: ``identified.yaml`` (an overlay), ``summary.json``, ``report.md`` and
+``report.html`` (estimates, 95 % intervals, correlations, residuals, figures of measured against simulated)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .run import RESOLUTION_FLOOR, Identification
+
+__all__ = ["summary", "write_outputs", "markdown", "figures"]
+
+_UNITS = {"F_c1": "N m", "F_c2": "N m", "M_L": "kg", "k1": "N m/rad", "k2": "N m/rad", "d1": "N m s/rad",
+          "d2": "N m s/rad", "bm1": "N m s/rad", "bm2": "N m s/rad", "stiction_ratio": ""}  # fmt: skip
+
+
+def summary(ident: Identification) -> dict:
+    """``summary.json``: the verdict, every estimate with its interval, the residuals and the timings."""
+    scn, r = ident.scenario, ident.result
+    src = scn.source()
+    out = {
+        "kind": "identify",
+        "name": f"{scn.name}.identify",
+        "scenario": scn.name,
+        "source": {"file": src.get("file"), "overrides": src.get("overrides") or {}},
+        "status": ident.status,
+        "exit_code": ident.exit_code,
+        "error": ident.error,
+        "poorly_identified": ident.poor,
+        "tolerance": scn.identify.tolerance,
+        "plant": {"fmu": scn.plant.fmu, "fmu_sha256": ident.fmu_sha256},
+        "encoder_resolution_rad": scn.sensors.resolution,
+        "experiments": [{"name": d.name, "samples": int(len(d.y)), "error": d.error} for d in ident.data],
+        "timing": {"experiments_s": ident.experiments_s, "wall_s": ident.wall_s},
+    }
+    if r is not None:
+        out["parameters"] = {
+            n: {
+                "estimate": r.estimate[n],
+                "sigma": r.sigma[n],
+                "interval95": list(r.interval[n]),
+                "nominal": r.nominal[n],
+                "unit": _UNITS.get(n, ""),
+                "well_identified": n not in ident.poor,
+            }
+            for n in r.names
+        }
+        out["correlation"] = {"names": r.names, "matrix": np.round(r.correlation, 4).tolist()}
+        out["residual_rms"] = r.residual_rms
+        out["fit"] = {"evaluations": r.evaluations, "seconds": r.seconds, "message": r.status,
+                      "autocorrelation_time": r.autocorrelation_time}  # fmt: skip
+        out["timing"]["fit_s"] = r.seconds
+    return out
+
+
+def _g(v: float) -> str:
+    return f"{v:.4g}"
+
+
+def markdown(s: dict, figure_links: dict[str, str] | None = None) -> str:
+    lines = [f"# Identification of {s['scenario']}", ""]
+    lines.append(f"**{s['status']}**" + (f": {', '.join(s['poorly_identified'])}" if s["poorly_identified"] else ""))
+    if s["error"]:
+        lines.append(f"Aborted: {s['error']}")
+    lines += ["", f"Plant `{s['plant']['fmu']}` (sha256 {s['plant']['fmu_sha256'][:12]}), encoder code "
+              f"{s['encoder_resolution_rad'] * 1e3:.4g} mrad; experiments {s['timing']['experiments_s']:.1f} s, "
+              f"whole identification {s['timing']['wall_s']:.1f} s wall.", ""]  # fmt: skip
+    if "parameters" not in s:
+        return "\n".join(lines) + "\n"
+    tol = s["tolerance"]
+    lines += ["## Estimates", "",
+              f"A parameter is well identified when half its 95 % interval is within {tol:.0%} of its estimate "
+              "(of " + ", ".join(f"{v:g} for {k}" for k, v in RESOLUTION_FLOOR.items()) + " where the estimate is "
+              "smaller).", "",
+              "| parameter | estimate | 95 % interval | +- % | nominal | unit | verdict |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for n, p in s["parameters"].items():
+        lo, hi = p["interval95"]
+        rel = 100 * 0.5 * (hi - lo) / abs(p["estimate"]) if p["estimate"] else float("inf")
+        verdict = "PASS" if p["well_identified"] else "FAIL"
+        lines.append(f"| {n} | {_g(p['estimate'])} | [{_g(lo)}, {_g(hi)}] | {rel:.2g} | {_g(p['nominal'])} | "
+                     f"{p['unit']} | {verdict} |")  # fmt: skip
+    names = s["correlation"]["names"]
+    lines += ["", "## Correlations of the estimates", "", "| | " + " | ".join(names) + " |",
+              "|---|" + "---|" * len(names)]  # fmt: skip
+    for n, row in zip(names, s["correlation"]["matrix"], strict=True):
+        lines.append(f"| {n} | " + " | ".join(f"{v:+.2f}" for v in row) + " |")
+    lines += ["", "## Fit residual per experiment", "",
+              "RMS of the measured minus the simulated loop: motor angles in encoder counts, commands in V "
+              "(averaged over 2 ms).", "",
+              "| experiment | angles, estimate | angles, nominal | commands, estimate | commands, nominal |",
+              "|---|---|---|---|---|"]  # fmt: skip
+    for name, r in s["residual_rms"].items():
+        e, m = r["estimate"], r["nominal"]
+        lines.append(f"| {name} | {e['y_counts']:.3g} | {m['y_counts']:.3g} | {e['u_V']:.3g} | {m['u_V']:.3g} |")
+    f = s["fit"]
+    lines += ["", f"Fit: {f['evaluations']} simulations of every experiment in {f['seconds']:.1f} s; "
+              f"residual autocorrelation time {f['autocorrelation_time']:.3g} samples (the intervals are widened "
+              "by its square root).", ""]  # fmt: skip
+    lines += ["Use it: `cosim run SCENARIO.yaml --overlay identified.yaml`.", ""]
+    for name, link in (figure_links or {}).items():
+        lines += [f"![{name}]({link})", ""]
+    return "\n".join(lines)
+
+
+def figures(ident: Identification) -> dict[str, bytes]:
+    """Per experiment: measured and simulated encoder counts and commands, at the nominal model and the estimate."""
+    from controller.ukf_model import pack_params
+
+    from ..results.figures import plt_module, to_png
+    from .fit import simulate
+
+    if ident.result is None:
+        return {}
+    from ..runner import nominal_params
+    from .run import _experiments
+
+    scn = ident.scenario
+    file = scn.source().get("file") or "<scenario>"
+    nominal = nominal_params(scn, file)
+    p_est = pack_params(nominal.replace(**ident.parameters), friction="karnopp")
+    p_nom = pack_params(nominal, friction="karnopp")
+    plt = plt_module()
+    out = {}
+    for e in _experiments(scn, ident.data, file):
+        y_est, u_est, _ = simulate(p_est, e, scn.identify.sub_steps)
+        y_nom, u_nom, _ = simulate(p_nom, e, scn.identify.sub_steps)
+        t = np.arange(e.n) * e.dt
+        fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
+        ref = e.lti.reference.theta_m[np.minimum(np.arange(e.n), len(e.lti.reference.theta_m) - 1)]
+        k = np.ones(10) / 10
+        for m in range(2):
+            ax = axes[0, m]
+            ax.plot(t, (e.y[:, m] - ref[:, m]) / e.q, lw=0.8, label="measured")
+            ax.plot(t, (y_est[:, m] - ref[:, m]) / e.q, lw=0.8, label="model, identified")
+            ax.plot(t, (y_nom[:, m] - ref[:, m]) / e.q, lw=0.6, alpha=0.6, label="model, nominal")
+            ax.set_ylabel("encoder - reference [counts]")
+            ax.set_title(f"motor {m + 1}", fontsize=9)
+            ax.legend(fontsize=7)
+            ax = axes[1, m]
+            ax.plot(t, np.convolve(e.u[:, m], k, "same"), lw=0.8, label="measured")
+            ax.plot(t, np.convolve(u_est[:, m], k, "same"), lw=0.8, label="model, identified")
+            ax.set_ylabel("command, 2 ms mean [V]")
+            ax.set_xlabel("t [s]")
+        fig.suptitle(f"experiment {e.name}: measured against the simulated loop")
+        fig.tight_layout()
+        out[f"identify_{e.name}"] = to_png(fig)
+    return out
+
+
+def write_outputs(ident: Identification, out: Path, figs: bool = True) -> dict:
+    """Write every output into ``out`` (the raw data are written by the experiments' end); the summary."""
+    import yaml
+
+    from ..results.report import markdown_to_html
+
+    out.mkdir(parents=True, exist_ok=True)
+    s = summary(ident)
+    if ident.result is not None:
+        header = (f"# The controller's model identified on {s['plant']['fmu']} ({s['status']}).\n"
+                  f"# Use: cosim run SCENARIO.yaml --overlay identified.yaml\n")  # fmt: skip
+        (out / "identified.yaml").write_text(header + yaml.safe_dump(ident.overlay(), sort_keys=False))
+    pngs = figures(ident) if figs else {}
+    links = {}
+    if pngs:
+        (out / "figures").mkdir(exist_ok=True)
+        for name, png in pngs.items():
+            (out / "figures" / f"{name}.png").write_bytes(png)
+            links[name] = f"figures/{name}.png"
+    (out / "report.md").write_text(markdown(s, links))
+    (out / "report.html").write_text(markdown_to_html(markdown(s), pngs, f"identification of {s['scenario']}"))
+    (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    return s

@@ -1,0 +1,153 @@
+"""``cosim identify``: run the experiments on the plant, save their data, fit the model, judge the intervals."""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import InputError
+from ..runner import controller_for, nominal_params, resolve_fmu
+from ..scenario import Scenario
+from .experiments import ExperimentData, experiment_scenario, excitation, load_data, run_experiment, save_data
+from .fit import Experiment, FitResult, fit
+
+__all__ = ["Identification", "identify_scenario", "poorly_identified", "RESOLUTION_FLOOR"]
+
+# An interval is judged against its estimate, or against this where the estimate is smaller: an empty
+# gripper (payload 0 kg) has no relative accuracy, only an absolute one.
+RESOLUTION_FLOOR = {"M_L": 0.05}
+
+
+@dataclass
+class Identification:
+    """What ``cosim identify`` found: the fit, the raw data, and the verdict.
+
+    ``status``: ``"identified"`` (every interval within the tolerance), ``"poorly identified"`` (``poor``
+    names the parameters), or ``"aborted"`` (an experiment failed: ``error``; its data up to the failure are
+    kept). ``exit_code`` is the command's: 0, 1, 3.
+    """
+
+    scenario: Scenario
+    data: list[ExperimentData]
+    result: FitResult | None
+    poor: list[str]
+    status: str
+    error: str | None
+    fmu_sha256: str
+    experiments_s: float
+    wall_s: float
+
+    @property
+    def exit_code(self) -> int:
+        return {"identified": 0, "poorly identified": 1}.get(self.status, 3)
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        """The estimates, as ``controller.model.parameters`` takes them."""
+        return dict(self.result.estimate) if self.result else {}
+
+    def overlay(self) -> dict:
+        """``identified.yaml``'s content: an overlay of the controller's model."""
+        return {"controller": {"model": {"parameters": {k: float(f"{v:.6g}") for k, v in self.parameters.items()}}}}
+
+
+def poorly_identified(result: FitResult, tolerance: float) -> list[str]:
+    """The parameters whose 95 % interval reaches further than ``tolerance`` of their estimate."""
+    poor = []
+    for name in result.names:
+        est = result.estimate[name]
+        lo, hi = result.interval[name]
+        half = 0.5 * (hi - lo)
+        if not (half <= tolerance * max(abs(est), RESOLUTION_FLOOR.get(name, 0.0))):
+            poor.append(name)
+    return poor
+
+
+def _experiments(scn: Scenario, data: list[ExperimentData], file: str) -> list[Experiment]:
+    """The fit's view of each experiment: its data, and its LTI on its reference, rebuilt from the scenario."""
+    by_name = {e.name: e for e in scn.identify.experiments}
+    out = []
+    for d in data:
+        exp = by_name[d.name]
+        escn = experiment_scenario(scn, exp, file)
+        lti = controller_for(escn)
+        n = len(d.y)
+        out.append(
+            Experiment(
+                d.name, d.dt, d.y, d.u, lti, lti.reference.x_star[0].copy(), excitation(exp, n, d.dt),
+                escn.sensors.resolution, escn.sensors.zero_offset_rad,
+            )
+        )  # fmt: skip
+    return out
+
+
+def _check_data(scn: Scenario, data: list[ExperimentData], meta: dict, path: Path) -> None:
+    want = [e.name for e in scn.identify.experiments]
+    have = [d.name for d in data]
+    if have != want:
+        raise InputError(
+            f"holds the experiments {have}, the scenario's identify section has {want}", file=str(path), key="--data"
+        )
+    if abs(data[0].dt - scn.plant.step) > 1e-12:
+        raise InputError(f"recorded at a step of {data[0].dt:g} s, the scenario's plant.step is {scn.plant.step:g}",
+                         file=str(path), key="--data")  # fmt: skip
+    for d, e in zip(data, scn.identify.experiments, strict=True):
+        if d.error is None and len(d.y) != round(e.duration / d.dt) + 1:
+            raise InputError(f"experiment {d.name}: {len(d.y)} samples, the scenario's gives "
+                             f"{round(e.duration / d.dt) + 1}", file=str(path), key="--data")  # fmt: skip
+
+
+def identify_scenario(
+    scn: Scenario,
+    data_path: Path | None = None,
+    save_to: Path | None = None,
+    progress: bool = False,
+    say=None,
+) -> Identification:
+    """Identify the scenario's plant: run its experiments (or read ``data_path``), fit, judge.
+
+    ``save_to``: write the raw data there (``experiments.npz``) as soon as the experiments are done, before
+    the fit. ``say(message)`` is told of each phase; ``progress`` shows the experiments' progress bars.
+    """
+    t_wall = time.perf_counter()
+    say = say or (lambda message: None)
+    src = scn.source()
+    file = src.get("file") or "<scenario>"
+    base = Path(src.get("base_dir") or Path.cwd())
+    nominal = nominal_params(scn, file)
+    cfg = scn.identify
+    if data_path is not None:
+        data, meta = load_data(Path(data_path))
+        _check_data(scn, data, meta, Path(data_path))
+        sha = meta.get("fmu_sha256", "")
+        t_exp = 0.0
+    else:
+        fmu = resolve_fmu(scn, base, file)
+        sha = hashlib.sha256(fmu.read_bytes()).hexdigest()
+        data, t0 = [], time.perf_counter()
+        for i, exp in enumerate(cfg.experiments):
+            say(f"experiment {i + 1}/{len(cfg.experiments)}: {exp.name} ({exp.duration:g} s on the plant)")
+            d, _ = run_experiment(scn, exp, base, file, progress=progress)
+            data.append(d)
+            if d.error:
+                break
+        t_exp = time.perf_counter() - t0
+        if save_to is not None:
+            save_data(save_to, data, {"scenario": scn.name, "fmu_sha256": sha, "plant_step": scn.plant.step})
+    failed = next((d for d in data if d.error), None)
+    if failed is not None:
+        return Identification(scn, data, None, [], "aborted", f"experiment {failed.name}: {failed.error}", sha,
+                              t_exp, time.perf_counter() - t_wall)  # fmt: skip
+    say(f"fitting {', '.join(cfg.parameters)} to {len(data)} experiments (closed-loop simulations of the model)")
+    experiments = _experiments(scn, data, file)
+
+    def tick(n, cost):
+        if n == 1 or n % 5 == 0:
+            say(f"fit: simulation {n}, loss {cost:.4g}")
+
+    result = fit(experiments, list(cfg.parameters), nominal, dict(cfg.bounds), cfg.sub_steps, progress=tick)
+    poor = poorly_identified(result, cfg.tolerance)
+    status = "poorly identified" if poor else "identified"
+    return Identification(scn, data, result, poor, status, None, sha, t_exp, time.perf_counter() - t_wall)
