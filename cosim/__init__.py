@@ -12,7 +12,7 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
 1. ``cli``, ``commands``: the command line: arguments in, exit codes out.
 2. ``api``: the Python API; every sub-command is a thin layer over it.
 3. ``studies`` (sweeps, tuning, their executors and reports), ``bench``, ``export`` (the controller
-   FMU) and ``identify`` (commissioning: experiments on the plant, the fit, its report).
+   FMU) and ``commissioning`` (identification: experiments on the plant, the fit, its report).
 4. ``runner`` (a scenario made into a run), ``controllers``, ``precompute``.
 5. ``results``: tables, summary, reports, figures, comparison, the results lock. They read
    recordings, so they sit above the master.
@@ -20,8 +20,9 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
    handed what it needs (how to instantiate the plant, the loop's options) by the runner.
 7. ``master``: the co-simulation loop.
 8. ``fmu`` (plant, controller FMU, preflight, units, supervise) and ``sensors``.
-9. ``scenario_files`` (overrides, overlays, loading) over ``scenario`` (the model) over ``validation`` (the
-   words of every bad-input error), and ``versions``, ``errors``.
+9. ``scenario_files`` (overrides, overlays, loading) over ``scenario`` (the model; its ``identify:``
+   section in ``scenario_identify``) over ``validation`` (the words of every bad-input error), and
+   ``versions``, ``errors``.
 
 Below ``cosim`` lie ``controller`` (the real-time controller: its C library, its Python binding, and the FMI
 glue of its exported FMU) and ``fmu_plant``.

@@ -128,8 +128,18 @@ def run(
         if Path(junit).is_dir():
             raise InputError("a directory: give the path of the JUnit file to write", file=str(junit), key="--junit")
         check_out_dir(Path(junit).parent, key="--junit")
+
+    def go():
+        s = scn
+        # commissioning: identify the plant first (cached) and run on what it found, or be told its parameters
+        if s.controller.model.identify or s.controller.model.from_plant:
+            from .commissioning import commissioned
+
+            s = commissioned(s, say=notify)
+        return run_scenario(s, progress=progress, notify=notify, wall_start=wall)
+
     if out is None:
-        result = run_scenario(scn, progress=progress, notify=notify, wall_start=wall)
+        result = go()
         if junit is not None:
             from .results.report import write_junit
 
@@ -139,7 +149,7 @@ def run(
     with ResultsLock(out, f"cosim run {scn.source().get('file') or scn.name}"):
         identity = {"name": scn.name, "source": {"overrides": scn.source().get("overrides") or {}}}
         check_may_write(out, identity, overwrite)  # before the run: refused with nothing run
-        result = run_scenario(scn, progress=progress, notify=notify, wall_start=wall)
+        result = go()
         result._write(out, junit, figures, overwrite=True)
     return result
 
@@ -454,8 +464,8 @@ def identify(
     """
     import shutil
 
-    from .identify import identify_scenario
-    from .identify.report import write_outputs
+    from .commissioning import identify_scenario
+    from .commissioning.report import write_outputs
     from .results.lock import ResultsLock, check_out_dir
     from .results.run import check_may_write
 

@@ -30,9 +30,7 @@ def _cmd_identify(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"cosim identify: {message}", file=sys.stderr)
 
-    ident = api.identify(
-        scn, out=out, data=args.data, progress=not args.quiet, overwrite=args.overwrite, notify=say
-    )
+    ident = api.identify(scn, out=out, data=args.data, progress=not args.quiet, overwrite=args.overwrite, notify=say)
     stream = sys.stderr if ident.exit_code == 3 else sys.stdout
     print(f"{scn.name}: {ident.status}" + (f" ({', '.join(ident.poor)})" if ident.poor else "")
           + f"  ({ident.wall_s:.1f} s wall)", file=stream)  # fmt: skip

@@ -285,6 +285,19 @@ class ModelCfg(Strict):
             "over these parameters; cached by the plant's parameters and FMU"
         ),
     )
+    from_plant: bool = Field(
+        False,
+        description=(
+            "tell the controller the plant's own parameters (plant.parameters, over these): the "
+            "told-the-truth bound of a study, next to identify"
+        ),
+    )
+
+    @model_validator(mode="after")
+    def _one_source(self):
+        if self.identify and self.from_plant:
+            raise KeyedError("from_plant", "give identify or from_plant, not both")
+        return self
 
 
 class ControllerCfg(Strict):
@@ -429,6 +442,11 @@ class Scenario(Strict):
         _check_params(self.controller.model.parameters, "controller.model.parameters")
         if self.plant.fmu == "builtin" or self.plant.fmu.startswith("builtin:"):
             _check_params(self.plant.parameters, "plant.parameters")
+        elif self.controller.model.from_plant:
+            raise KeyedError(
+                "controller.model.from_plant",
+                "needs the built-in plant, whose parameters are the model's (a vendor FMU's names are its own)",
+            )
         return self
 
     @model_validator(mode="after")

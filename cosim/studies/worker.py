@@ -26,6 +26,11 @@ def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> d
     wall = time.perf_counter()
     scn = parse_scenario(data, file=run_dir)
     try:
+        if scn.controller.model.identify or scn.controller.model.from_plant:  # identify this run's plant first
+            from ..commissioning import commissioned
+
+            scn._source = {"file": run_dir, "base_dir": base_dir}
+            scn = commissioned(scn)
         ctx = prepare(scn, Path(base_dir), run_dir)
         rec = execute(ctx)
         return write_results(ctx, rec, Path(run_dir), wall, figures=figures)

@@ -29,7 +29,8 @@ def _code_version() -> str:
 
 def commissioned(scn: Scenario, say=None) -> Scenario:
     """``scn`` with ``controller.model.parameters`` updated from identifying its own plant, when
-    ``controller.model.identify`` is set (else ``scn`` itself).
+    ``controller.model.identify`` is set; from ``plant.parameters`` with ``controller.model.from_plant``
+    (else ``scn`` itself).
 
     The identification is cached (the precompute cache): a sweep that draws the same plant twice, or a
     second run, identifies once. A poorly identified parameter is still used, and said; an aborted
@@ -39,6 +40,10 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
     from ..precompute import cached_arrays
     from ..runner import resolve_fmu
 
+    if scn.controller.model.from_plant:
+        out = scn.model_copy(deep=True)
+        out.controller.model.parameters = {**scn.controller.model.parameters, **scn.plant.parameters}
+        return out
     if not scn.controller.model.identify:
         return scn
     src = scn.source()

@@ -10,7 +10,7 @@ from pathlib import Path
 from ..errors import InputError
 from ..runner import controller_for, nominal_params, resolve_fmu
 from ..scenario import Scenario
-from .experiments import ExperimentData, experiment_scenario, excitation, load_data, run_experiment, save_data
+from .experiments import ExperimentData, excitation, experiment_scenario, load_data, run_experiment, save_data
 from .fit import Experiment, FitResult, fit
 
 __all__ = ["Identification", "identify_scenario", "poorly_identified", "RESOLUTION_FLOOR"]
