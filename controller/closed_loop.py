@@ -97,4 +97,3 @@ def _padded(exc: np.ndarray, n: int) -> np.ndarray:
     if len(exc) >= n:
         return exc[:n]
     return np.vstack([exc, np.zeros((n - len(exc), 2))])
-
