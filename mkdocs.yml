@@ -20,6 +20,7 @@ nav:
   - The plant model: model.md
   - The controllers: controllers.md
   - The controller in C and as an FMU: controller-fmu.md
+  - Commissioning: commissioning.md
   - Reference:
       - Scenario files: reference/scenario.md
       - Sweep files: reference/sweep.md

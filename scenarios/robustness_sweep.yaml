@@ -1,9 +1,13 @@
 # Robustness: MPC + UKF (shared amplifier, 12 bit) vs the periodically switched LTI over a
 # Monte-Carlo of plant parameters the controllers are not told about (model-plant mismatch), with the
 # full-state MPC as the ceiling and the MPC + UKF with the paper's filter (mpc_ukf_before: sigmoid friction, 1 ms point updates, motor-only cost).
+# mpc_ukf_told is the MPC + UKF told each draw's true parameters; mpc_ukf_identified identifies each draw's plant
+# first (cosim identify's experiments, cached) and runs on what it found, as at commissioning.
 #   cosim sweep scenarios/robustness_sweep.yaml --out results/robustness
 variants:
   mpc_ukf: {base: mpc_ukf_switched_12bit.yaml}
+  mpc_ukf_told: {base: mpc_ukf_switched_12bit.yaml, controller: {model: {from_plant: true}}}         # told the truth
+  mpc_ukf_identified: {base: mpc_ukf_switched_12bit.yaml, controller: {model: {identify: true}}}     # commissioned
   mpc_ukf_before:
     base: mpc_ukf_switched_12bit.yaml
     controller: {mpc: {Q_arm: [0, 0]}, estimator: {ukf: {update_rate: controller, measurement: point, friction: sigmoid}}}

@@ -53,6 +53,10 @@ class Experiment:
 
 @dataclass
 class FitResult:
+    """One fit: per parameter (``names``) the estimate, its standard deviation and 95 % interval, the nominal
+    value; the correlation matrix (in ``names`` order); per experiment the RMS residual of the angles
+    [counts] and the commands [V] at the estimate and at the nominal model; the simulations it took."""
+
     names: list[str]
     estimate: dict[str, float]
     sigma: dict[str, float]  # standard deviations

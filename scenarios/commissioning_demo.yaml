@@ -1,0 +1,24 @@
+name: commissioning_demo
+description: "The bundled MPC + UKF on a plant it was not told about (friction 4-7x nominal, a heavy payload, stiffness off by 5-8 %): identify it first (cosim identify), then run with what was found (--overlay)."
+duration: 3.0
+plant:
+  fmu: builtin
+  step: 2.0e-4
+  parameters: {F_c1: 0.021, F_c2: 0.012, M_L: 0.26, k1: 1.9e4, k2: 1.3e4}   # the machine: unknown to the controller
+sensors: {encoder_bits: 12, zero_offset_rad: 0.0}
+trajectory: {kind: extend_retract, alpha_retracted_deg: 70, alpha_extended_deg: 0}
+controller:
+  kind: mpc
+  rate_hz: 1000
+  sharing: true
+  mpc: {N: 10, Ns: 3, form: velocity, backend: fast, Q: [100, 80], P: [100, 80], R: [7.0e-5, 8.0e-5],
+        Q_arm: [50, 50]}
+  estimator:
+    kind: ukf
+    ukf: {alpha: 0.5, beta: 2.0, kappa: 0.0, impl: compiled, disturbance_std: 5.0e-4, process_std: 0.3, r_scale: 1.0,
+          update_rate: encoder, measurement: interval, friction: karnopp}
+# identify: defaults (three experiments, F_c1, F_c2, M_L, k1, k2); see docs/commissioning.md
+specs:
+  - {name: line_error, signal: e_line, abs_max: 1.0e-3}
+  - {name: abs_error_extended, signal: e_abs, window: [0.9, 1.4], max: 1.0e-5}
+  - {name: abs_error_retracted, signal: e_abs, window: [2.3, 2.8], max: 1.0e-5}
