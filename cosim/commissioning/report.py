@@ -115,7 +115,7 @@ def figures(ident: Identification) -> dict[str, bytes]:
     if ident.result is None:
         return {}
     from ..runner import nominal_params
-    from .run import _experiments
+    from .run import experiments_for
 
     scn = ident.scenario
     file = scn.source().get("file") or "<scenario>"
@@ -124,7 +124,7 @@ def figures(ident: Identification) -> dict[str, bytes]:
     p_nom = pack_params(nominal, friction="karnopp")
     plt = plt_module()
     out = {}
-    for e in _experiments(scn, ident.data, file):
+    for e in experiments_for(scn, ident.data, file):
         y_est, u_est, _ = simulate(p_est, e, scn.identify.sub_steps)
         y_nom, u_nom, _ = simulate(p_nom, e, scn.identify.sub_steps)
         t = np.arange(e.n) * e.dt

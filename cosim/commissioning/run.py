@@ -13,7 +13,7 @@ from ..scenario import Scenario
 from .experiments import ExperimentData, excitation, experiment_scenario, load_data, run_experiment, save_data
 from .fit import Experiment, FitResult, fit
 
-__all__ = ["Identification", "identify_scenario", "poorly_identified", "RESOLUTION_FLOOR"]
+__all__ = ["Identification", "identify_scenario", "poorly_identified", "experiments_for", "RESOLUTION_FLOOR"]
 
 # An interval is judged against its estimate, or against this where the estimate is smaller: an empty
 # gripper (payload 0 kg) has no relative accuracy, only an absolute one.
@@ -65,7 +65,7 @@ def poorly_identified(result: FitResult, tolerance: float) -> list[str]:
     return poor
 
 
-def _experiments(scn: Scenario, data: list[ExperimentData], file: str) -> list[Experiment]:
+def experiments_for(scn: Scenario, data: list[ExperimentData], file: str) -> list[Experiment]:
     """The fit's view of each experiment: its data, and its LTI on its reference, rebuilt from the scenario."""
     by_name = {e.name: e for e in scn.identify.experiments}
     out = []
@@ -141,7 +141,7 @@ def identify_scenario(
         return Identification(scn, data, None, [], "aborted", f"experiment {failed.name}: {failed.error}", sha,
                               t_exp, time.perf_counter() - t_wall)  # fmt: skip
     say(f"fitting {', '.join(cfg.parameters)} to {len(data)} experiments (closed-loop simulations of the model)")
-    experiments = _experiments(scn, data, file)
+    experiments = experiments_for(scn, data, file)
 
     def tick(n, cost):
         if n == 1 or n % 5 == 0:
