@@ -65,6 +65,16 @@ def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None
     raise InputError(f"expected a scenario file, a mapping or a Scenario, got {type(source).__name__}")
 
 
+def _commissioned(scn: Scenario, notify=None) -> Scenario:
+    """The scenario with its controller's model identified on its plant (``controller.model.identify``, cached)
+    or told the plant's parameters (``from_plant``); else itself."""
+    if scn.controller.model.identify or scn.controller.model.from_plant:
+        from .commissioning import commissioned
+
+        return commissioned(scn, say=notify)
+    return scn
+
+
 def default_out(scn: Scenario, root: str | Path = "results") -> Path:
     """Where ``cosim run`` writes a scenario's results without ``--out``: ``results/<name>``, or
     ``results/<name>+<8 hex digits>`` when the run has overrides, so it never lands on the file's own run."""
@@ -130,13 +140,7 @@ def run(
         check_out_dir(Path(junit).parent, key="--junit")
 
     def go():
-        s = scn
-        # commissioning: identify the plant first (cached) and run on what it found, or be told its parameters
-        if s.controller.model.identify or s.controller.model.from_plant:
-            from .commissioning import commissioned
-
-            s = commissioned(s, say=notify)
-        return run_scenario(s, progress=progress, notify=notify, wall_start=wall)
+        return run_scenario(_commissioned(scn, notify), progress=progress, notify=notify, wall_start=wall)
 
     if out is None:
         result = go()
@@ -305,7 +309,8 @@ def controller_from_scenario(scenario: str | Path | dict | Scenario):
     quantised motor angles ``y`` [rad], and for full-state scenarios ``x_true``) and returns a
     :class:`controller.base.Command` (``u`` [V], ``sigma``, ``info``); ``reset()`` starts over.
     Its ``reference`` attribute holds the reference it follows at its own rate (``t``,
-    ``theta_m``, ``u_star``, ``x_star``, ...).
+    ``theta_m``, ``u_star``, ``x_star``, ...). With ``controller.model.identify``, the plant is
+    identified first (cached), as for a run.
 
     >>> ctrl = cosim.controller_from_scenario("scenarios/mpc_ukf_switched_12bit.yaml")  # doctest: +SKIP
     >>> from controller.base import Measurement  # doctest: +SKIP
@@ -314,7 +319,7 @@ def controller_from_scenario(scenario: str | Path | dict | Scenario):
     from .runner import controller_for
 
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
-    return controller_for(scn)
+    return controller_for(_commissioned(scn))
 
 
 def report(paths: list[str | Path] | str | Path, format: str = "md", figures: str | Path | None = None) -> str:  # noqa: A002
@@ -415,7 +420,7 @@ def export_controller(
 
     check_out_dir(out.parent, key="--out")
     try:
-        return _export(scn, out, fmi=fmi, quiet=quiet)
+        return _export(_commissioned(scn), out, fmi=fmi, quiet=quiet)
     except BuildError as exc:
         raise InputError(str(exc), file=str(out), key="--out") from None
 
