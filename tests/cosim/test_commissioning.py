@@ -125,8 +125,7 @@ def test_vendor_fmu_identifies_the_same(tmp_path):
     sets = {f"plant.parameters.{k}": v for k, v in plant.items()}
     a = cosim.identify(SCENARIOS / "vendor_demo_fmi3.yaml", set=sets)
     b = cosim.identify(SCENARIOS / "lti_switched_12bit.yaml", set=sets)
-    for k in plant:
-        assert a.parameters[k] == pytest.approx(b.parameters[k], rel=1e-6)
+    assert a.parameters == b.parameters  # measured: to the last bit
 
 
 def test_the_model_loop_is_the_experiments_loop():
