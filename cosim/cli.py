@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import EXIT_BAD_INPUT, CosimError
+from .errors import EXIT_BAD_INPUT, EXIT_OK, CosimError
 
 __all__ = ["main", "build_parser"]
 
@@ -48,6 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"cosim {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader went away (``cosim validate X | head``): stop quietly, no traceback
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit's flush cannot fail again
+        return EXIT_OK
 
 
 def entry() -> None:  # pragma: no cover - the console script

@@ -8,6 +8,10 @@ variants:
   mpc_ukf: {base: mpc_ukf_switched_12bit.yaml}
   mpc_ukf_told: {base: mpc_ukf_switched_12bit.yaml, controller: {model: {from_plant: true}}}         # told the truth
   mpc_ukf_identified: {base: mpc_ukf_switched_12bit.yaml, controller: {model: {identify: true}}}     # commissioned
+  mpc_ukf_identified_friction:   # commissioned, and the friction levels tracked from the identified values
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {model: {identify: true},
+                 estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5}}}
   mpc_ukf_before:
     base: mpc_ukf_switched_12bit.yaml
     controller: {mpc: {Q_arm: [0, 0]}, estimator: {ukf: {update_rate: controller, measurement: point, friction: sigmoid}}}

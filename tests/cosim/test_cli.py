@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import pytest
 
 from cosim.cli import main
@@ -31,3 +33,15 @@ def test_bench_bad_counts_exit_2(capsys, args, key):
     assert main(["bench", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert key in err and "\n" not in err
+
+
+def test_a_closed_pipe_ends_quietly():
+    """``cosim validate FILE | head -1``: the reader leaves early; no traceback, exit 0."""
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    cmd = f"{sys.executable} -m cosim.cli validate scenarios/robustness_sweep.yaml | head -1"
+    r = subprocess.run(["bash", "-o", "pipefail", "-c", cmd], cwd=root, capture_output=True, text=True)
+    assert r.stdout.startswith("# scenarios/robustness_sweep.yaml: a valid sweep")
+    assert "Traceback" not in r.stderr and r.returncode == 0, r.stderr
