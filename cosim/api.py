@@ -471,12 +471,15 @@ def identify(
 
     from .commissioning import identify_scenario
     from .commissioning.report import write_outputs
+    from .commissioning.run import read_data
     from .results.lock import ResultsLock, check_out_dir
     from .results.run import check_may_write
 
     scn = load_scenario(scenario, set=set, overlay=overlay)
-    if data is not None and not Path(data).is_file():
-        raise InputError("no such file", file=str(data), key="--data")
+    if data is not None:
+        if not Path(data).is_file():
+            raise InputError("no such file", file=str(data), key="--data")
+        read_data(scn, Path(data))  # checked whole before anything is written
     if out is None:
         return identify_scenario(scn, Path(data) if data else None, None, progress, notify)
     out = check_out_dir(out)

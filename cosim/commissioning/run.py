@@ -13,7 +13,8 @@ from ..scenario import Scenario
 from .experiments import ExperimentData, excitation, experiment_scenario, load_data, run_experiment, save_data
 from .fit import Experiment, FitResult, fit
 
-__all__ = ["Identification", "identify_scenario", "poorly_identified", "experiments_for", "RESOLUTION_FLOOR"]
+__all__ = ["Identification", "identify_scenario", "poorly_identified", "experiments_for", "read_data",
+           "RESOLUTION_FLOOR"]  # fmt: skip
 
 # An interval is judged against its estimate, or against this where the estimate is smaller: an empty
 # gripper (payload 0 kg) has no relative accuracy, only an absolute one.
@@ -83,7 +84,14 @@ def experiments_for(scn: Scenario, data: list[ExperimentData], file: str) -> lis
     return out
 
 
-def _check_data(scn: Scenario, data: list[ExperimentData], meta: dict, path: Path) -> None:
+def read_data(scn: Scenario, path: Path) -> tuple[list[ExperimentData], dict]:
+    """Saved experiment data that fit the scenario's ``identify:`` section, or :class:`InputError` (``--data``)."""
+    data, meta = load_data(path)
+    _check_data(scn, data, path)
+    return data, meta
+
+
+def _check_data(scn: Scenario, data: list[ExperimentData], path: Path) -> None:
     want = [e.name for e in scn.identify.experiments]
     have = [d.name for d in data]
     if have != want:
@@ -119,8 +127,7 @@ def identify_scenario(
     nominal = nominal_params(scn, file)
     cfg = scn.identify
     if data_path is not None:
-        data, meta = load_data(Path(data_path))
-        _check_data(scn, data, meta, Path(data_path))
+        data, meta = read_data(scn, Path(data_path))
         sha = meta.get("fmu_sha256", "")
         t_exp = 0.0
     else:

@@ -93,6 +93,15 @@ def test_refit_from_the_saved_data_is_the_same_fit(first, tmp_path):
     assert again.experiments_s == 0.0
 
 
+def test_data_of_other_experiments_is_refused(first, tmp_path, capsys):
+    ident, out = first
+    other = "identify.experiments=[{name: a, duration: 1.0, points: [{t: 0.5}]}]"
+    args = ["identify", str(BASE), "--data", str(out / "experiments.npz"), "--out", str(tmp_path / "o"), "--quiet"]
+    assert main([*args, "--set", other]) == 2
+    assert "holds the experiments ['turns', 'reach', 'modes']" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
 def test_the_fit_sees_only_what_a_drive_sees(first):
     """The saved data hold the encoder readings and the commands only: multiples of the code, never the state."""
     ident, out = first
