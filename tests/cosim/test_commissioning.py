@@ -267,3 +267,15 @@ def test_from_plant_needs_the_builtin_plant():
         cosim.load_scenario(BASE, set=sets)
     with pytest.raises(cosim.InputError, match="identify or from_plant"):
         cosim.load_scenario(BASE, set={"controller.model.from_plant": True, "controller.model.identify": True})
+
+
+def test_the_identified_model_holds_the_window_the_nominal_one_misses(first):
+    """The chain a commissioning engineer runs: the MPC + UKF on the mismatched plant, not told and then with
+    identified.yaml as overlay (the extended window: the first 1.5 s)."""
+    ident, out = first
+    sets = {**_set(DRAWS[0]), "duration": 1.5}
+    told = cosim.run(BASE, set=sets, overlay=out / "identified.yaml")
+    blind = cosim.run(BASE, set=sets)
+    e_told = next(s["value"] for s in told.summary["specs"] if s["name"] == "abs_error_extended")
+    e_blind = next(s["value"] for s in blind.summary["specs"] if s["name"] == "abs_error_extended")
+    assert e_blind > 1e-5 and e_told < 1e-5, (e_blind, e_told)
