@@ -250,6 +250,15 @@ class UkfCfg(Strict):
     payload_walk_std: PosFloat = Field(0.05, description="random walk of the payload [kg per sqrt(s)]")
     payload_init_std: PosFloat = Field(0.1, description="prior spread of the payload around the model's M_L [kg]")
 
+    @model_validator(mode="after")
+    def _r_scale_with_points(self):
+        # the interval update reads the code's width, not a measurement variance: refused when the file is read,
+        # not when a sweep's run builds its filter
+        if self.measurement == "interval" and self.r_scale != 1.0:
+            why = "applies to measurement: point only (interval ignores it)"
+            raise KeyedError("r_scale", f"{why}, got {self.r_scale:g}")
+        return self
+
 
 class EstimatorCfg(Strict):
     """Where the MPC's state estimate comes from."""

@@ -141,3 +141,12 @@ def test_exponent_without_a_dot_is_a_number(tmp_path):
     )
     scn, _ = load_scenario(f)
     assert scn.plant.parameters == {"k1": 22000.0, "k2": 10000.0}
+
+
+def test_r_scale_with_interval_updates_is_refused_when_read():
+    """Refused as the file is read (so a sweep refuses it before its first run), not when a filter is built."""
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "scenarios" / "mpc_ukf_switched_12bit.yaml"
+    with pytest.raises(InputError, match=r"controller\.estimator\.ukf\.r_scale.*applies to measurement: point"):
+        load_scenario(path, {"controller.estimator.ukf.r_scale": 2.0})
