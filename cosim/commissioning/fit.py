@@ -15,7 +15,9 @@ integrated autocorrelation time (consecutive residuals are not independent sampl
 
 from __future__ import annotations
 
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -129,11 +131,15 @@ def fit(
     count = [0]
     history: list = []
 
+    # the experiments' loops are independent C calls that release the GIL: one thread each, on the cores there
+    # are (each experiment has its own LTI workspace; the result does not depend on the threads)
+    pool = ThreadPoolExecutor(max_workers=max(1, min(len(experiments), _cores())))
+
     def residuals(x):
         p = pack_params(_params(names, x, scale, nominal), friction="karnopp")
         parts = []
-        for e in experiments:
-            parts.extend(r.ravel() for r in _residual(p, e, sub_steps))
+        for ry, ru in pool.map(lambda e: _residual(p, e, sub_steps), experiments):
+            parts.extend((ry.ravel(), ru.ravel()))
         r = np.concatenate(parts)
         count[0] += 1
         cost = 0.5 * float(r @ r)
@@ -143,7 +149,10 @@ def fit(
         return r
 
     t0 = time.perf_counter()
-    sol = least_squares(residuals, x0, bounds=(lo, hi), diff_step=1e-3, x_scale="jac", xtol=1e-8, ftol=1e-8)
+    try:
+        sol = least_squares(residuals, x0, bounds=(lo, hi), diff_step=1e-3, x_scale="jac", xtol=1e-8, ftol=1e-8)
+    finally:
+        pool.shutdown()
     est = sol.x * scale
     J = sol.jac
     m, n = len(sol.fun), len(names)
@@ -182,6 +191,13 @@ def fit(
         autocorrelation_time=tau,
         history=history,
     )
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
 
 
 def _autocorrelation_time(r: np.ndarray, experiments: list[Experiment]) -> float:
