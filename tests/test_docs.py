@@ -27,6 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 FENCE = re.compile(r"(?P<mark><!-- docs-test: (?P<what>[^>]*?) -->\n)?```(?P<lang>bash|python)\n(?P<body>.*?)```", re.S)
 SHORT_S = 0.3
+BLOCK_S = 1800  # a command that hangs fails its page instead of holding the suite
 
 
 def blocks(page: Path) -> list[tuple[str, str, str]]:
@@ -106,12 +107,14 @@ def _run_page(page: Path, tmp: Path, slow: bool) -> None:
         if mark.startswith("skip") or (mark.startswith("slow-only") and not slow):
             continue
         if lang == "python":
-            r = subprocess.run([sys.executable, "-c", body], cwd=work, env=env, capture_output=True, text=True)
+            r = subprocess.run(
+                [sys.executable, "-c", body], cwd=work, env=env, capture_output=True, text=True, timeout=BLOCK_S
+            )
             assert r.returncode == 0, f"{page.name}: python block failed:\n{body}\n{r.stderr[-3000:]}"
             continue
         for cmd in _commands(body):
             run = cmd if slow else _shortened(cmd, work, slow=mark == "slow")
-            r = subprocess.run(run, shell=True, cwd=work, env=env, capture_output=True, text=True)
+            r = subprocess.run(run, shell=True, cwd=work, env=env, capture_output=True, text=True, timeout=BLOCK_S)
             assert r.returncode in (0, 1), f"{page.name}: `{cmd}` exited {r.returncode}:\n{r.stderr[-3000:]}"
 
 

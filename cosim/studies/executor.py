@@ -50,12 +50,16 @@ class RunExecutor:
     def __enter__(self) -> RunExecutor:
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        self.close(wait=exc_type is None)
 
-    def close(self) -> None:
+    def close(self, wait: bool = True) -> None:
+        """Shut the workers down. ``wait``: until they have exited, as after a sweep that ended normally (the
+        workers are idle by then). Not waiting leaves the pool's own thread to send them their stop signal,
+        which raced with the command's exit: its finalizers close the pool's queue first, the signal is
+        never written, and the exit waits for the idle workers for ever (seen once on a 2 s sweep)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool.shutdown(wait=wait, cancel_futures=True)
             self._pool = None
         if self._dask is not None:
             from .sweep_dask import close_client
@@ -113,4 +117,4 @@ class RunExecutor:
                 except BrokenProcessPool:
                     yield job, failed(death_message(job.run_dir))
                 finally:
-                    solo.shutdown(wait=False, cancel_futures=True)
+                    solo.shutdown(wait=True, cancel_futures=True)  # see close()
