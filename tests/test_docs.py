@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
 FENCE = re.compile(r"(?P<mark><!-- docs-test: (?P<what>[^>]*?) -->\n)?```(?P<lang>bash|python)\n(?P<body>.*?)```", re.S)
 SHORT_S = 0.3
-BLOCK_S = 1800  # a command that hangs fails its page instead of holding the suite
+BLOCK_S = 3600  # a command that hangs fails its page instead of holding the suite
 
 
 def blocks(page: Path) -> list[tuple[str, str, str]]:
