@@ -241,17 +241,21 @@ def tune(
     scheduler: str | None = None,
     storage: str | None = None,
     progress: bool = False,
+    overlay: str | Path | None = None,
 ) -> TuneResult:
     """Run or resume a tuning study (Optuna) until it has ``trials`` finished trials.
 
     The study lives in ``storage`` (default SQLite in ``out``, itself by default
-    ``results/tune/<file stem>``); calling again with more trials resumes it.
+    ``results/tune/<file stem>``); calling again with more trials resumes it. ``overlay`` (such as
+    ``cosim identify``'s ``identified.yaml``) changes the base scenario before the tune file's ``set:``;
+    a study resumes only with the overlay it was started with, and ``best.yaml`` includes it.
     """
     from .studies.tune import run_tune
 
     outcome = run_tune(
-        path, trials=trials, workers=workers, scheduler=scheduler, out=out, storage=storage, progress=progress
-    )
+        path, trials=trials, workers=workers, scheduler=scheduler, out=out, storage=storage, progress=progress,
+        overlay=overlay,
+    )  # fmt: skip
     return TuneResult(**outcome)
 
 

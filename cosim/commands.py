@@ -151,6 +151,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         storage=args.storage,
         progress=not args.quiet,
+        overlay=args.overlay,
     )
     if not result.complete:
         code, verdict = EXIT_ABORTED, "every trial failed"
@@ -359,6 +360,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     _parallel_arguments(t)
     t.add_argument("--out", metavar="DIR", help="default results/tune/<file name>/")
     t.add_argument("--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<out>/study.db)")
+    t.add_argument("--overlay", metavar="FILE", help="dotted-key overrides of the base scenario (e.g. identified.yaml)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     t.set_defaults(func=_cmd_tune)
 

@@ -10,6 +10,7 @@ by the resolved scenario's hash, so a repeated point is not recomputed.
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 from dataclasses import dataclass, field
@@ -63,6 +64,7 @@ class TuneSpec:
     seed: int = 0
     n_runs: int = 0
     labels: list[dict] = field(default_factory=list)  # per evaluation run, in order
+    overlay: dict = field(default_factory=dict)  # dotted overrides of the base (--overlay), before its set:
 
 
 def _dimension(key: str, spec: Any, file: str) -> Dimension:
@@ -106,8 +108,9 @@ def _objective(spec: Any, file: str) -> dict:
     )
 
 
-def load_tune(path: str | Path) -> TuneSpec:
-    """Read and validate a tune file whole, before anything runs."""
+def load_tune(path: str | Path, overlay: dict | None = None) -> TuneSpec:
+    """Read and validate a tune file whole, before anything runs. ``overlay``: dotted overrides of the base
+    scenario (such as ``cosim identify``'s ``identified.yaml``), applied before the file's ``set:``."""
     from .schema import parse_tune_file
     from .sweep import expand_spec
 
@@ -130,7 +133,7 @@ def load_tune(path: str | Path) -> TuneSpec:
         raise InputError("expected at least one KEY: {distribution} entry", file=file, key="space")
     dims = [_dimension(str(k), v, file) for k, v in space.items()]
     sweep = {"base": data["base"], "set": data.get("set") or {}, **evaluate}
-    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.")  # the evaluation set itself is valid
+    runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.", overlay=overlay or None)  # valid as a whole
     swept = set(evaluate.get("grid") or {}) | set((evaluate.get("montecarlo") or {}).get("vary") or {})
     for d in dims:
         if d.key in swept:
@@ -146,6 +149,7 @@ def load_tune(path: str | Path) -> TuneSpec:
     spec = TuneSpec(path, path.stem, sweep, dims, _objective(data.get("objective"), file), sampler, seed)
     spec.n_runs = len(runs)
     spec.labels = [r.labels for r in runs]
+    spec.overlay = dict(overlay or {})
     _check_space(spec, runs[0].data, file)
     return spec
 
@@ -230,6 +234,16 @@ def _open_study(spec: TuneSpec, storage: str):
     study = optuna.create_study(
         storage=rdb, study_name=spec.name, sampler=sampler, direction="minimize", load_if_exists=True
     )
+    # a study is scored on one configuration: resuming it with another --overlay would mix two
+    stored = study.user_attrs.get("overlay", {} if existing else None)
+    overlay = json.loads(json.dumps(spec.overlay, default=str))
+    if stored is not None and stored != overlay:
+        raise InputError(
+            f"the study {spec.name!r} was run with {'--overlay ' + str(stored) if stored else 'no --overlay'}; "
+            "resume it with the same, or give another --out",
+            key=f"--storage {storage}",
+        )
+    study.set_user_attr("overlay", overlay)
     return study, rdb
 
 
@@ -259,8 +273,10 @@ def run_tune(
     out: str | Path | None = None,
     storage: str | None = None,
     progress: bool = True,
+    overlay: str | Path | None = None,
 ) -> dict:
-    """Run or resume a study until it has ``trials`` finished trials.
+    """Run or resume a study until it has ``trials`` finished trials (``overlay``: a file of dotted
+    overrides of the base scenario, applied before the tune file's ``set:``).
 
     Returns the fields of :class:`cosim.api.TuneResult`: ``path``, ``trials`` (the table),
     ``best_params``, ``best_value``, ``passed``, ``complete``.
@@ -271,7 +287,9 @@ def run_tune(
         raise InputError(f"expected at least 1, got {trials}", key="--trials")
     if workers is not None and workers < 1:
         raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
-    spec = load_tune(path)
+    from ..scenario_files import load_overlay
+
+    spec = load_tune(path, load_overlay(overlay) if overlay is not None else None)
     out = check_out_dir(Path(out) if out else Path("results") / "tune" / spec.name)
     with ResultsLock(out, f"cosim tune {path}"):
         return _run_tune(spec, trials, workers, scheduler, out, storage, progress)
@@ -349,7 +367,7 @@ def _plan(spec: TuneSpec, asked: list, out: Path):
     for t in asked:
         params = {d.key: d.suggest(t) for d in spec.space}
         try:
-            runs = expand_spec(spec.sweep, spec.path, last=params, file=str(spec.path))
+            runs = expand_spec(spec.sweep, spec.path, last=params, file=str(spec.path), overlay=spec.overlay or None)
         except InputError as exc:  # e.g. Ns > N at this point: the trial fails, the study goes on
             invalid.append((t, f"invalid point: {exc}"))
             continue

@@ -57,13 +57,14 @@ def _best_yaml(spec, best) -> str:
     head = (
         f"# best trial {best.number} of study {spec.name!r}: objective {best.value:.6g}, "
         f"{'passes' if best.user_attrs.get('passed') else 'does not pass'} every evaluated spec on "
-        f"{spec.n_runs} run(s)\n# the study's set: and the searched keys, so that\n"
+        f"{spec.n_runs} run(s)\n# the study's --overlay, its set: and the searched keys, so that\n"
         f"#   cosim run {spec.sweep.get('base')} --overlay best.yaml\n# runs the configuration that was scored\n"
     )
     from .sweep import flatten_overrides
 
-    # the study's own set: first, then the searched keys: the overlay is the very configuration scored
-    values = {k: _plain(v) for k, v in flatten_overrides(spec.sweep.get("set") or {}).items()}
+    # the study's --overlay first, its own set: next, then the searched keys: the very configuration scored
+    values = {k: _plain(v) for k, v in getattr(spec, "overlay", {}).items()}
+    values.update({k: _plain(v) for k, v in flatten_overrides(spec.sweep.get("set") or {}).items()})
     values.update({d.key: _plain(best.params[d.key]) for d in spec.space})
     return head + yaml.safe_dump(values, sort_keys=False)
 

@@ -231,3 +231,24 @@ def test_best_yaml_is_the_scored_configuration_and_a_sweep_with_it_reproduces_th
     ]
     trials = pd.read_csv(out / "trials.csv")
     assert max(margins) == pytest.approx(trials["objective"].min(), rel=1e-12)
+
+
+def test_overlay_is_scored_kept_in_best_yaml_and_a_resume_with_another_is_refused(tmp_path, capsys):
+    """``cosim tune --overlay identified.yaml``: the study scores the base with the overlay (before its own
+    set:), best.yaml carries it, and the study resumes only with the same overlay."""
+    f = tune_file(tmp_path, DETUNED)
+    model = tmp_path / "identified.yaml"
+    model.write_text("controller:\n  model:\n    parameters: {F_c1: 0.004}\n")
+    out = tmp_path / "out"
+    r = cosim.tune(f, trials=1, workers=1, out=out, overlay=model)
+    assert r.complete == 1
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["controller.model.parameters.F_c1"] == 0.004 and best["duration"] == 1.5
+    run = next((out / "runs").iterdir())
+    scored = yaml.safe_load((run / "scenario.resolved.yaml").read_text())
+    assert scored["controller"]["model"]["parameters"] == {"F_c1": 0.004}
+    other = tmp_path / "other.yaml"
+    other.write_text("controller.model.parameters.F_c1: 0.005\n")
+    assert main(["tune", str(f), "--trials", "2", "--workers", "1", "--out", str(out), "--overlay", str(other)]) == 2
+    assert "was run with --overlay" in capsys.readouterr().err
+    assert main(["tune", str(f), "--trials", "1", "--workers", "1", "--out", str(out), "--quiet"]) == 2
