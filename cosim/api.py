@@ -75,11 +75,12 @@ def _commissioned(scn: Scenario, notify=None) -> Scenario:
     return scn
 
 
-def default_out(scn: Scenario, root: str | Path = "results") -> Path:
+def default_out(scn: Scenario, root: str | Path = "results", suffix: str = "") -> Path:
     """Where ``cosim run`` writes a scenario's results without ``--out``: ``results/<name>``, or
-    ``results/<name>+<8 hex digits>`` when the run has overrides, so it never lands on the file's own run."""
+    ``results/<name>+<8 hex digits>`` when the run has overrides, so it never lands on the file's own run.
+    ``suffix`` follows the name (``cosim identify``: ``.identify``)."""
     overrides = scn.source().get("overrides") or {}
-    name = scn.name + (f"+{overrides_tag(overrides)}" if overrides else "")
+    name = scn.name + suffix + (f"+{overrides_tag(overrides)}" if overrides else "")
     return Path(root) / name
 
 

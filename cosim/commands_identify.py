@@ -17,14 +17,9 @@ CODES = (
 
 def _cmd_identify(args: argparse.Namespace) -> int:
     from . import api
-    from .scenario_files import overrides_tag
 
     scn = api.load_scenario(args.scenario, set=args.set, overlay=args.overlay)
-    if args.out:
-        out = Path(args.out)
-    else:
-        overrides = scn.source().get("overrides") or {}
-        out = Path("results") / (f"{scn.name}.identify" + (f"+{overrides_tag(overrides)}" if overrides else ""))
+    out = Path(args.out) if args.out else api.default_out(scn, suffix=".identify")
 
     def say(message: str) -> None:
         if not args.quiet:

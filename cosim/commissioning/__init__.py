@@ -41,9 +41,7 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
     from ..runner import resolve_fmu
 
     if scn.controller.model.from_plant:
-        out = scn.model_copy(deep=True)
-        out.controller.model.parameters = {**scn.controller.model.parameters, **scn.plant.parameters}
-        return out
+        return _told(scn, scn.plant.parameters)
     if not scn.controller.model.identify:
         return scn
     src = scn.source()
@@ -59,13 +57,11 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
         "trajectory_start": scn.trajectory.model_dump(mode="json"),
         "code": _code_version(),
     }
-    found: dict = {}
 
     def build():
         ident = identify_scenario(scn, say=say)
         if ident.result is None:
             raise RunAborted(f"identification of the plant failed: {ident.error}")
-        found["ident"] = ident
         names = list(ident.parameters)
         return {
             "values": np.array([ident.parameters[n] for n in names]),
@@ -78,8 +74,16 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
     poor = json.loads(bytes(arrays["poor"]).decode())
     if poor and say is not None:
         say(f"poorly identified, used all the same: {', '.join(poor)}")
+    out = _told(scn, dict(zip(names, map(float, arrays["values"]), strict=True)))
+    out._source = {
+        **scn.source(),
+        "identified": {"parameters": out.controller.model.parameters, "poorly_identified": poor},
+    }
+    return out
+
+
+def _told(scn: Scenario, values: dict) -> Scenario:
+    """A copy of ``scn`` whose controller's model has ``values`` over its own ``controller.model.parameters``."""
     out = scn.model_copy(deep=True)
-    params = {**scn.controller.model.parameters, **dict(zip(names, map(float, arrays["values"]), strict=True))}
-    out.controller.model.parameters = params
-    out._source = {**scn.source(), "identified": {"parameters": params, "poorly_identified": poor}}
+    out.controller.model.parameters = {**scn.controller.model.parameters, **values}
     return out

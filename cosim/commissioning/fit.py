@@ -26,7 +26,7 @@ from controller.closed_loop import simulate_loop
 from controller.model import ScaraParams
 from controller.ukf_model import pack_params
 
-__all__ = ["Experiment", "FitResult", "fit", "simulate", "reference_scale", "default_bounds"]
+__all__ = ["Experiment", "FitResult", "fit", "simulate", "averaged", "reference_scale", "default_bounds"]
 
 _AVERAGE = 2.0e-3  # [s] moving average of the command residual
 _EVERY = 1.0e-3  # [s] residuals taken this often
@@ -97,11 +97,16 @@ def _residual(p: np.ndarray, e: Experiment, sub_steps: int) -> tuple[np.ndarray,
     y, u, done = simulate(p, e, sub_steps)
     if done < e.n:  # the model diverged: a large, finite residual steers the fit back
         y[done:], u[done:] = 1e3, 1e3
-    width = max(1, round(_AVERAGE / e.dt))
     every = max(1, round(_EVERY / e.dt))
-    k = np.ones(width) / width
-    du = np.column_stack([np.convolve(u[:, i] - e.u[:, i], k, "same") for i in range(2)])
+    du = averaged(u - e.u, e.dt)
     return ((y - e.y) / e.q)[::every] / _SIGMA_Y, du[::every] / _SIGMA_U
+
+
+def averaged(u: np.ndarray, dt: float) -> np.ndarray:
+    """Each column of ``u`` (sampled every ``dt``) moving-averaged over 2 ms: a command as the loss sees it."""
+    width = max(1, round(_AVERAGE / dt))
+    k = np.ones(width) / width
+    return np.column_stack([np.convolve(u[:, i], k, "same") for i in range(u.shape[1])])
 
 
 def _params(names, x, scale, nominal: ScaraParams) -> ScaraParams:
@@ -157,7 +162,10 @@ def fit(
     J = sol.jac
     m, n = len(sol.fun), len(names)
     s2 = float(sol.fun @ sol.fun) / max(m - n, 1)
-    tau = _autocorrelation_time(sol.fun, experiments)
+    p_est = pack_params(_params(names, sol.x, scale, nominal), friction="karnopp")
+    p_nom = pack_params(nominal, friction="karnopp")
+    at_estimate = [_residual(p_est, e, sub_steps) for e in experiments]  # the blocks of sol.fun
+    tau = _autocorrelation_time(at_estimate)
     try:
         cov_x = s2 * tau * np.linalg.inv(J.T @ J)
     except np.linalg.LinAlgError:
@@ -166,13 +174,10 @@ def fit(
     with np.errstate(invalid="ignore", divide="ignore"):
         d = np.sqrt(np.diag(cov_x))
         corr = cov_x / np.outer(d, d)
-    p_est = pack_params(_params(names, sol.x, scale, nominal), friction="karnopp")
-    p_nom = pack_params(nominal, friction="karnopp")
     rms = {}
-    for e in experiments:
+    for e, estimate in zip(experiments, at_estimate, strict=True):
         rms[e.name] = {}
-        for label, p in (("estimate", p_est), ("nominal", p_nom)):
-            ry, ru = _residual(p, e, sub_steps)
+        for label, (ry, ru) in (("estimate", estimate), ("nominal", _residual(p_nom, e, sub_steps))):
             rms[e.name][label] = {
                 "y_counts": float(np.sqrt(np.mean((ry * _SIGMA_Y) ** 2))),
                 "u_V": float(np.sqrt(np.mean((ru * _SIGMA_U) ** 2))),
@@ -200,18 +205,15 @@ def _cores() -> int:
         return os.cpu_count() or 1
 
 
-def _autocorrelation_time(r: np.ndarray, experiments: list[Experiment]) -> float:
-    """Integrated autocorrelation time of the residual blocks (1 for white residuals), averaged by length."""
-    taus, weights, start = [], [], 0
-    for e in experiments:
-        every = max(1, round(_EVERY / e.dt))
-        rows = len(range(0, e.n, every))
-        for _ in range(2):  # the angle block, then the command block, each (rows, 2)
-            block = r[start : start + 2 * rows].reshape(rows, 2)
-            start += 2 * rows
-            for c in range(2):
+def _autocorrelation_time(blocks: list[tuple[np.ndarray, np.ndarray]]) -> float:
+    """Integrated autocorrelation time of the residuals (1 for white ones): per experiment's angle and command
+    blocks and per motor, averaged by length."""
+    taus, weights = [], []
+    for pair in blocks:
+        for block in pair:
+            for c in range(block.shape[1]):
                 taus.append(_tau(block[:, c]))
-                weights.append(rows)
+                weights.append(len(block))
     return float(np.average(taus, weights=weights)) if taus else 1.0
 
 

@@ -12,8 +12,13 @@ from .run import RESOLUTION_FLOOR, Identification
 
 __all__ = ["summary", "write_outputs", "markdown", "figures"]
 
-_UNITS = {"F_c1": "N m", "F_c2": "N m", "M_L": "kg", "k1": "N m/rad", "k2": "N m/rad", "d1": "N m s/rad",
-          "d2": "N m s/rad", "bm1": "N m s/rad", "bm2": "N m s/rad", "stiction_ratio": ""}  # fmt: skip
+
+def _unit(name: str) -> str:
+    """The model's unit of a parameter, written as the docs write it (``N m/rad``; a ratio has none)."""
+    from controller.model import ScaraParams
+
+    u = ScaraParams.unit(name)
+    return "" if u == "1" else u.replace(".", " ")
 
 
 def summary(ident: Identification) -> dict:
@@ -42,7 +47,7 @@ def summary(ident: Identification) -> dict:
                 "sigma": r.sigma[n],
                 "interval95": list(r.interval[n]),
                 "nominal": r.nominal[n],
-                "unit": _UNITS.get(n, ""),
+                "unit": _unit(n),
                 "well_identified": n not in ident.poor,
             }
             for n in r.names
@@ -110,7 +115,7 @@ def figures(ident: Identification) -> dict[str, bytes]:
     from controller.ukf_model import pack_params
 
     from ..results.figures import plt_module, to_png
-    from .fit import simulate
+    from .fit import averaged, simulate
 
     if ident.result is None:
         return {}
@@ -124,13 +129,12 @@ def figures(ident: Identification) -> dict[str, bytes]:
     p_nom = pack_params(nominal, friction="karnopp")
     plt = plt_module()
     out = {}
-    for e in experiments_for(scn, ident.data, file):
+    for e in ident.experiments or experiments_for(scn, ident.data, file):
         y_est, u_est, _ = simulate(p_est, e, scn.identify.sub_steps)
         y_nom, u_nom, _ = simulate(p_nom, e, scn.identify.sub_steps)
         t = np.arange(e.n) * e.dt
         fig, axes = plt.subplots(2, 2, figsize=(11, 6), sharex=True)
         ref = e.lti.reference.theta_m[np.minimum(np.arange(e.n), len(e.lti.reference.theta_m) - 1)]
-        k = np.ones(10) / 10
         for m in range(2):
             ax = axes[0, m]
             ax.plot(t, (e.y[:, m] - ref[:, m]) / e.q, lw=0.8, label="measured")
@@ -140,8 +144,8 @@ def figures(ident: Identification) -> dict[str, bytes]:
             ax.set_title(f"motor {m + 1}", fontsize=9)
             ax.legend(fontsize=7)
             ax = axes[1, m]
-            ax.plot(t, np.convolve(e.u[:, m], k, "same"), lw=0.8, label="measured")
-            ax.plot(t, np.convolve(u_est[:, m], k, "same"), lw=0.8, label="model, identified")
+            ax.plot(t, averaged(e.u, e.dt)[:, m], lw=0.8, label="measured")
+            ax.plot(t, averaged(u_est, e.dt)[:, m], lw=0.8, label="model, identified")
             ax.set_ylabel("command, 2 ms mean [V]")
             ax.set_xlabel("t [s]")
         fig.suptitle(f"experiment {e.name}: measured against the simulated loop")

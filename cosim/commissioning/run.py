@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
@@ -39,6 +39,7 @@ class Identification:
     fmu_sha256: str
     experiments_s: float
     wall_s: float
+    experiments: list[Experiment] = field(default_factory=list, repr=False)  # what the fit simulated
 
     @property
     def exit_code(self) -> int:
@@ -157,4 +158,6 @@ def identify_scenario(
     result = fit(experiments, list(cfg.parameters), nominal, dict(cfg.bounds), cfg.sub_steps, progress=tick)
     poor = poorly_identified(result, cfg.tolerance)
     status = "poorly identified" if poor else "identified"
-    return Identification(scn, data, result, poor, status, None, sha, t_exp, time.perf_counter() - t_wall)
+    return Identification(
+        scn, data, result, poor, status, None, sha, t_exp, time.perf_counter() - t_wall, experiments
+    )  # fmt: skip
