@@ -15,13 +15,14 @@ MAGIC = b"SCTRL001"
 _TYPES = {np.dtype(np.float64): 0, np.dtype(np.int32): 1, np.dtype(np.int8): 2, np.dtype(np.uint8): 3}
 
 
-def _records(controller, ratio: int, q: float, zero_offset: float) -> dict[str, np.ndarray]:
+def _records(controller, ratio: int, step: float, q: float, zero_offset: float) -> dict[str, np.ndarray]:
     from .lti import LtiController
     from .mpc import MpcController
 
     rec: dict[str, np.ndarray] = {
         "n_motors": np.array([2], np.int32),
         "ratio": np.array([ratio], np.int32),
+        "plant_step": np.array([step]),
         "encoder.q": np.array([q]),
         "encoder.zero_offset": np.array([zero_offset]),
     }
@@ -63,10 +64,11 @@ def _records(controller, ratio: int, q: float, zero_offset: float) -> dict[str, 
     return rec
 
 
-def write_data(path, controller, ratio: int, q: float, zero_offset: float = 0.0, info=()) -> Path:
-    """Write ``controller``'s data file: its arrays, the plant steps per controller sample ``ratio`` and the encoder
-    (``q`` [rad], ``zero_offset`` [rad]); ``info``: values readable as the FMU's settings (``info0``, ...)."""
-    rec = _records(controller, ratio, q, zero_offset)
+def write_data(path, controller, ratio: int, step: float, q: float, zero_offset: float = 0.0, info=()) -> Path:
+    """Write ``controller``'s data file: its arrays, the plant steps per controller sample ``ratio``, the plant step
+    ``step`` [s] every communication step must equal, and the encoder (``q`` [rad], ``zero_offset`` [rad]);
+    ``info``: values readable as the FMU's settings (``info0``, ...)."""
+    rec = _records(controller, ratio, step, q, zero_offset)
     for i, v in enumerate(info):
         rec[f"info{i}"] = np.array([float(v)])
     path = Path(path)

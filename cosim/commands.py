@@ -461,19 +461,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         sub,
         "export-controller",
         "export a scenario's controller as an FMU other masters run",
-        "Export the scenario's controller (the MPC + UKF or the switched LTI) as an FMI 2.0 Co-Simulation FMU: "
-        "its C sources and build description, the binary for this platform, and everything precomputed in its "
-        "resources. Its communication step is the plant's; inputs count1, count2 (encoder counts) or, with "
-        "use_angles, theta_m1, theta_m2 [rad]; outputs u1, u2 [V], served, status, past_end. Run it beside the "
-        "plant with controller: {kind: fmu, fmu: CTRL.fmu}.",
+        "Export the scenario's controller (the MPC + UKF or the switched LTI) as an FMI 2.0 or FMI 3.0 (--fmi 3) "
+        "Co-Simulation FMU: its C sources with the FMI headers and build description (sources/ builds with a C "
+        "compiler alone), the binary for this platform, and everything precomputed in its resources. Its "
+        "communication step is the plant's, and it refuses any other step or a communication point other than its "
+        "own time (Error, with the expected and the received values logged). Inputs count1, count2 (encoder "
+        "counts) or, with use_angles, theta_m1, theta_m2 [rad]; outputs u1, u2 [V], served, status, past_end. Run "
+        "it beside the plant with controller: {kind: fmu, fmu: CTRL.fmu}.",
         [
             "cosim export-controller scenarios/mpc_ukf_switched_12bit.yaml --out ctrl.fmu",
+            "cosim export-controller scenarios/mpc_ukf_switched_12bit.yaml --out ctrl3.fmu --fmi 3",
             "cosim export-controller scenarios/lti_switched_12bit.yaml --out lti.fmu --set duration=5",
         ],
     )
     x.add_argument("scenario", metavar="SCENARIO.yaml")
     x.add_argument("--out", metavar="CTRL.fmu", required=True, help="the FMU to write")
-    x.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (2; 3 is not built yet)")
+    x.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (2 or 3; default 2)")
     x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
     x.add_argument("--overlay", metavar="FILE", help="a file of dotted-key overrides, applied before --set")
     x.add_argument("--overwrite", action="store_true", help="replace an existing FMU at --out")

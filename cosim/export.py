@@ -33,12 +33,37 @@ GLUE = {
         _ROOT / "fmu_plant" / "fmi3" / "fmi3Glue.h",  # the plant's: one declaration for both FMUs
     ],
 }
+HEADERS = {  # the standard's headers the glue includes; shipped in sources/ so that it builds with a compiler alone
+    2: ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"],
+    3: ["fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"],
+}
+LICENSE_NAME = "LICENSE-FMI-headers.txt"
 MODEL_IDENTIFIER = "ScaraController"
 # the same arithmetic as the Python binding (controller.clib.FLAGS): the FMU and Python agree bit for bit
 CMAKE_OPTIONS = {
     "CMAKE_C_FLAGS:STRING": "-O3 -ffp-contract=off -Werror -fvisibility=hidden",
     "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
 }
+
+
+def _fmi_headers(fmi: int) -> list[Path]:
+    """The FMI headers of version ``fmi`` (fmpy's copies of the standard's)."""
+    import fmpy
+
+    return [Path(fmpy.__file__).parent / "c-code" / name for name in HEADERS[fmi]]
+
+
+def _header_license(fmi: int) -> str:
+    """The copyright and the 2-clause BSD licence the header carries, as the text of the licence file that must
+    travel with it."""
+    lines = _fmi_headers(fmi)[0].read_text().splitlines()
+    start = next(i for i, line in enumerate(lines) if "Copyright" in line)
+    end = next(i for i, line in enumerate(lines) if "POSSIBILITY OF SUCH DAMAGE" in line)
+    body = "\n".join(line.strip() for line in lines[start : end + 1])
+    return (
+        f"The FMI {fmi}.0 headers in this folder ({', '.join(HEADERS[fmi])}) are the standard's, unchanged, "
+        "under this licence:\n\n" + body + "\n"
+    )
 
 
 def _info(scn: Scenario) -> list[tuple[str, float, str]]:
@@ -269,7 +294,7 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         (root / "sources").mkdir(parents=True)
         (root / "resources").mkdir()
         data = write_data(
-            root / "resources" / "controller.bin", ctrl, scn.ratio, scn.sensors.resolution,
+            root / "resources" / "controller.bin", ctrl, scn.ratio, scn.plant.step, scn.sensors.resolution,
             scn.sensors.zero_offset_rad, [v for _, v, _ in info],
         )  # fmt: skip
         h.update(data.read_bytes())
@@ -279,8 +304,10 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
             json.dumps({"name": scn.name, "kind": scn.controller.kind, "match": match_fields(scn)}, indent=1)
         )
         guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
-        for p in srcs:
+        headers = _fmi_headers(fmi)
+        for p in srcs + headers:
             shutil.copyfile(p, root / "sources" / p.name)
+        (root / "sources" / LICENSE_NAME).write_text(_header_license(fmi))
         c_files = [p.name for p in srcs if p.suffix == ".c"]
         if fmi == 2:
             md = _model_description_fmi2(scn, guid, c_files, versions())

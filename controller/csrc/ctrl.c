@@ -27,7 +27,7 @@ struct Ctrl {
     char *blob;
     size_t size;
     int kind, n_motors, ratio;
-    double q, zero_offset;
+    double q, zero_offset, plant_step;
     MpcSetup ms;
     EstSetup es;
     void *mpc, *est, *lti;
@@ -293,9 +293,10 @@ Ctrl *ctrl_open(const char *path, char *err, size_t err_size) {
     c->ratio = (int)ctrl_scalar(c, "ratio", 0);
     c->q = ctrl_scalar(c, "encoder.q", 0.0);
     c->zero_offset = ctrl_scalar(c, "encoder.zero_offset", 0.0);
+    c->plant_step = ctrl_scalar(c, "plant_step", 0.0);
     if (c->n_motors < 1 || c->n_motors > CTRL_MAX_MOTORS || c->ratio < 1 || c->ratio > CTRL_MAX_LATCH ||
-        !(c->q > 0.0)) {
-        snprintf(err, err_size, "controller data: bad motors, rate ratio or encoder resolution");
+        !(c->q > 0.0) || !(c->plant_step > 0.0)) {
+        snprintf(err, err_size, "controller data: bad motors, rate ratio, encoder resolution or plant step");
         ctrl_close(c);
         return NULL;
     }
@@ -373,3 +374,38 @@ int ctrl_past_end(const Ctrl *c) { return c->past_end; }
 int ctrl_status(const Ctrl *c) { return c->status; }
 int ctrl_motors(const Ctrl *c) { return c->n_motors; }
 int ctrl_kind(const Ctrl *c) { return c->kind; }
+long ctrl_ticks(const Ctrl *c) { return c->tick; }
+double ctrl_plant_step(const Ctrl *c) { return c->plant_step; }
+
+/* The shortest of %.15g, %.16g, %.17g that reads back as x: 0.0002, not 0.00020000000000000001. */
+static void shortest(double x, char *out, size_t n) {
+    int p;
+    for (p = 15; p <= 17; p++) {
+        snprintf(out, n, "%.*g", p, x);
+        if (strtod(out, NULL) == x) return;
+    }
+}
+
+int ctrl_check_step(const Ctrl *c, double t, double h, char *msg, size_t msg_size) {
+    double want = (double)c->tick * c->plant_step, tol = 1e-3 * c->plant_step;
+    char a[32], b[32], d[32];
+    shortest(c->plant_step, d, sizeof(d));
+    if (!(fabs(h - c->plant_step) <= tol)) {
+        shortest(h, a, sizeof(a));
+        snprintf(msg, msg_size,
+                 "communication step %s s refused: this controller was exported for steps of %s s (the plant's); "
+                 "step it at that rate or export it again",
+                 a, d);
+        return -1;
+    }
+    if (!(fabs(t - want) <= tol)) {
+        shortest(t, a, sizeof(a));
+        shortest(want, b, sizeof(b));
+        snprintf(msg, msg_size,
+                 "communication point %s s refused: the controller is at %s s (%ld x %s s); a master must "
+                 "not skip, repeat or rewind steps",
+                 a, b, c->tick, d);
+        return -1;
+    }
+    return 0;
+}

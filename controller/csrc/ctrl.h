@@ -40,6 +40,17 @@ int ctrl_status(const Ctrl *c);
 int ctrl_motors(const Ctrl *c);
 int ctrl_kind(const Ctrl *c);
 
+/* The plant steps taken since ctrl_open or ctrl_reset, and the plant step the controller was exported for [s]:
+ * the time a master must be at is ctrl_ticks * ctrl_plant_step. */
+long ctrl_ticks(const Ctrl *c);
+double ctrl_plant_step(const Ctrl *c);
+
+/* Whether a master's communication step (t, h) [s] is the next plant step: h equals the exported step and t
+ * the controller's own time, each within 0.1 % of the step (any other rate is refused; the round-off of a
+ * master that accumulates t += h stays far inside it). Returns 0, or -1 with the expected and the received
+ * values in msg (msg_size bytes); the controller is unchanged either way. */
+int ctrl_check_step(const Ctrl *c, double t, double h, char *msg, size_t msg_size);
+
 /* The UKF's noise levels, tunable (kind MPC): 0 process_std [rad/s^2/sqrt(Hz)], 1 arm_process_std (a negative
  * value: process_std / n), 2 disturbance_std [N m/sqrt(s)], 3 r_scale. Q, Q_fine and R follow at once, by the
  * formulas of controller.ukf.noise_matrices. Returns 0, or -1 (no such level, not an MPC, value out of range). */

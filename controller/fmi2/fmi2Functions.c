@@ -263,11 +263,13 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
-    (void)t;
-    (void)h;
+    char msg[512];
     (void)noSetPrior;
     if (!c) return fmi2Error;
     if (C->mode != M_STEP) return fail(c, "fmi2DoStep outside step mode");
+    /* one call is one plant step of the exported size: any other step would run the controller at a wrong
+     * rate, silently; refuse it and leave the state as it was */
+    if (ctrl_check_step(C->ctrl, t, h, msg, sizeof(msg)) != 0) return fail(c, msg);
     ctrl_step(C->ctrl, C->counts, C->use_angles ? C->angles : NULL);
     return fmi2OK;
 }

@@ -253,11 +253,15 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference vr[], 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
+    char msg[512];
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK();
     if (!C->stepping) return fail(instance, "fmi3DoStep outside step mode");
+    /* as in FMI 2.0: a step of another size or from another time is refused, the state unchanged */
+    if (ctrl_check_step(C->ctrl, currentCommunicationPoint, communicationStepSize, msg, sizeof(msg)) != 0)
+        return fail(instance, msg);
     ctrl_step(C->ctrl, C->counts, C->use_angles ? C->angles : NULL);
-    C->time = currentCommunicationPoint + communicationStepSize;
+    C->time = (double)ctrl_ticks(C->ctrl) * ctrl_plant_step(C->ctrl);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
     if (earlyReturn) *earlyReturn = fmi3False;

@@ -64,22 +64,49 @@ def check_match(scn, path: Path, file: str) -> dict:
 
 
 class _Fmu:
-    """fmpy's FMI 2.0 or 3.0 slave behind one set of calls (the controller FMU's few)."""
+    """fmpy's FMI 2.0 or 3.0 slave behind one set of calls (the controller FMU's few).
 
-    def __init__(self, path: Path, md) -> None:
+    ``log(status, message)``, if given, receives the FMU's log messages (fmpy prints them otherwise); ``unzip``,
+    a folder the FMU is already extracted to (it is removed on close)."""
+
+    def __init__(self, path: Path, md, log=None, unzip: str | None = None) -> None:
         from fmpy import extract
 
-        self.unzip = extract(str(path))
+        self.unzip = unzip or extract(str(path))
         self.v3 = md.fmiVersion.startswith("3")
+        ident = md.coSimulation.modelIdentifier
         if self.v3:
-            from fmpy.fmi3 import FMU3Slave
+            from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
-            self.f = FMU3Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=md.coSimulation.modelIdentifier)
+            self.f = FMU3Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=ident)
+            if log is None:
+                self.f.instantiate()
+            else:
+                self._log = fmi3LogMessageCallback(lambda _env, st, _cat, msg: log(int(st), msg.decode()))
+                self.f.instantiate(logMessage=self._log)
         else:
             from fmpy.fmi2 import FMU2Slave
 
-            self.f = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=md.coSimulation.modelIdentifier)
-        self.f.instantiate()
+            self.f = FMU2Slave(guid=md.guid, unzipDirectory=self.unzip, modelIdentifier=ident)
+            self.f.instantiate(callbacks=None if log is None else self._callbacks2(log))
+
+    def _callbacks2(self, log):
+        from ctypes import byref
+
+        from fmpy.fmi2 import (
+            defaultCallbacks,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+        from fmpy.logging import addLoggerProxy
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(lambda _env, _name, st, _cat, msg: log(int(st), msg.decode()))
+        cb.allocateMemory = defaultCallbacks.allocateMemory
+        cb.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(cb))  # fmpy formats the variadic message in C before our logger sees it
+        self._cb = cb  # the FMU keeps a pointer to it
+        return cb
 
     def start(self) -> None:
         if self.v3:
@@ -168,62 +195,92 @@ class FmuController:
 
 
 def controller_checks(path: Path, md, names: list[str], scn=None, validate: bool = True) -> list[tuple[str, str, str]]:
-    """``cosim check-fmu`` on a controller FMU: ``(name, status, detail)`` rows."""
-    from fmpy import platform
+    """``cosim check-fmu`` on a controller FMU: ``(name, status, detail)`` rows, as for a plant FMU (binary by
+    platform, exported functions, validation, a smoke run in a process of its own) and the step contract."""
+    from .binary import binary_checks
 
     rows = []
     try:
         emb = embedded_scenario(path)
     except InputError as exc:
         return [("embedded scenario", "FAIL", str(exc))]
-    rows.append(("controller FMU", "PASS", f"the {emb.get('kind')} controller of scenario {emb.get('name')}"))
+    rows.append(("controller FMU", "PASS", f"the {emb.get('kind')} controller of scenario {emb.get('name')}, "
+                                           f"FMI {md.fmiVersion}"))  # fmt: skip
     if validate:
         from fmpy.validation import validate_fmu
 
         problems = validate_fmu(str(path))
         rows.append(("validation", "FAIL" if problems else "PASS", "; ".join(problems) or "fmpy validates it"))
     sources = [n for n in names if n.startswith("sources/") and n.endswith(".c")]
-    rows.append(("sources", "PASS" if sources else "WARN", f"{len(sources)} C files (to build it elsewhere)"))
-    binary = f"binaries/{platform}/{md.coSimulation.modelIdentifier}"
-    if not any(n.startswith(binary) for n in names):
-        rows.append(("binary", "FAIL", f"no {binary} for this platform: build it from sources/"))
-        return rows
-    rows.append(("binary", "PASS", binary))
+    headers = [n for n in names if n.startswith("sources/") and n.endswith(".h")]
+    rows.append(("sources", "PASS" if sources else "WARN",
+                 f"{len(sources)} C files and {len(headers)} headers (to build it elsewhere)"))  # fmt: skip
+    rows += binary_checks(path, names, md)
     if scn is not None:
         try:
             check_match(scn, path, "<scenario>")
             rows.append(("scenario match", "PASS", "trajectory, duration, rates, encoder and sharing agree"))
         except InputError as exc:
             rows.append(("scenario match", "FAIL", str(exc)))
-    rows.append(_smoke(path, md, emb))
-    return rows
+    failed = [r[0] for r in rows if r[1] == "FAIL"]
+    if failed:
+        return rows + [("smoke run", "SKIP", f"not run: {', '.join(failed)} failed")]
+    return rows + _smoke(path, md, emb)
 
 
-def _smoke(path: Path, md, emb: dict) -> tuple[str, str, str]:
-    """Two controller samples from counts held at 0, a reset, the same again: finite commands, equal twice."""
+def _smoke(path: Path, md, emb: dict) -> list[tuple[str, str, str]]:
+    """Two controller samples from counts held at 0, a reset, the same again: finite commands, equal twice. In the
+    first pass a step of twice the size and one from a wrong time are offered: both must be refused, and the
+    commands after them must be those of the second pass, which was offered none. In a process of its own, so
+    that a crash of the binary is a FAIL line."""
+    from .supervise import call_isolated
+
     match = emb.get("match", {})
     dt = float(match.get("plant_step", 2e-4))
     ratio = max(int(round(1.0 / (float(match.get("rate_hz", 1000.0)) * dt))), 1)
-    fmu = None
-    try:
-        fmu = _Fmu(path, md)
-        runs = []
-        for _ in range(2):
-            fmu.start()
-            us = []
-            for i in range(2 * ratio + 1):
-                fmu.set_counts([0, 0])
-                fmu.do_step(i * dt, dt)
-                us.append(fmu.command()[0])
-            runs.append(np.array(us))
-            fmu.reset()
-    except Exception as exc:  # noqa: BLE001 - whatever the FMU does wrong is the check's finding
-        return ("smoke run", "FAIL", f"{type(exc).__name__}: {exc}")
-    finally:
-        if fmu is not None:
+    n = 2 * ratio + 1
+
+    def smoke(_trace):
+        fmu = _Fmu(path, md, log=lambda _status, _msg: None)  # the refusals are wanted: not printed
+        try:
+            runs, refused = [], []
+            for k in range(2):
+                fmu.start()
+                us = []
+                for i in range(n):
+                    fmu.set_counts([0, 0])
+                    if k == 0 and i == 1:
+                        for t, h in ((i * dt, 2 * dt), ((i + 1) * dt, dt)):
+                            try:
+                                fmu.do_step(t, h)
+                                refused.append(False)
+                            except Exception:  # noqa: BLE001 - fmpy raises on the Error status wanted here
+                                refused.append(True)
+                    fmu.do_step(i * dt, dt)
+                    us.append(fmu.command()[0])
+                runs.append(np.array(us))
+                fmu.reset()
+            return runs, refused
+        finally:
             fmu.close()
+
+    result = call_isolated(smoke)
+    if result[0] != "ok":
+        return [("smoke run", "FAIL", f"{result[0]}: {result[1]}")]
+    runs, refused = result[1]
     if not np.all(np.isfinite(runs[0])):
-        return ("smoke run", "FAIL", "a command is not finite")
+        return [("smoke run", "FAIL", "a command is not finite")]
+    rows = []
+    if not all(refused):
+        rows.append(("step contract", "FAIL", "a DoStep of another size or from another time was accepted: a master "
+                                              "stepping it at another rate runs it wrong"))  # fmt: skip
+    elif not np.array_equal(runs[0], runs[1]):
+        rows.append(("step contract", "FAIL", "a refused DoStep changed the commands that followed it"))
+    else:
+        rows.append(("step contract", "PASS", f"steps of {dt:g} s from its own time only; a refused step changes "
+                                              "nothing"))  # fmt: skip
     if not np.array_equal(runs[0], runs[1]):
-        return ("smoke run", "FAIL", "after fmi2Reset the same inputs gave other commands")
-    return ("smoke run", "PASS", f"{2 * ratio + 1} steps, reset, the same commands again")
+        rows.append(("smoke run", "FAIL", "after a reset the same inputs gave other commands"))
+    else:
+        rows.append(("smoke run", "PASS", f"{n} steps, reset, the same commands again"))
+    return rows

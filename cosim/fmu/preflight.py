@@ -8,27 +8,13 @@ run fine.
 
 from __future__ import annotations
 
-import ctypes
-import re
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Check", "preflight", "format_checks", "required_functions", "check_fmu_path"]
+from .binary import binary_checks
 
-_ME_ONLY_FMI2 = {
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2GetContinuousStates",
-    "fmi2GetNominalsOfContinuousStates",
-}
-
+__all__ = ["Check", "preflight", "format_checks", "check_fmu_path"]
 
 @dataclass
 class Check:
@@ -52,22 +38,9 @@ def check_fmu_path(path) -> Path:
     return path
 
 
-def required_functions(version: str) -> list[str]:
-    """Every function a Co-Simulation FMU of this version must export (34 in FMI 2, 75 in FMI 3)."""
-    import os
-
-    import fmpy
-
-    header = "fmi2Functions.h" if version == "2.0" else "fmi3Functions.h"
-    text = (Path(os.path.dirname(fmpy.__file__)) / "c-code" / header).read_text()
-    prefix = "fmi2" if version == "2.0" else "fmi3"
-    names = sorted(set(re.findall(rf"FMI[23]_Export\s+{prefix}\w+TYPE\s+({prefix}\w+)\s*;", text)))
-    return [n for n in names if n not in _ME_ONLY_FMI2] if version == "2.0" else names
-
-
 def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> list[Check]:
     """Run the checks; ``scn`` (a :class:`~cosim.scenario.Scenario`) supplies mapping, step and parameters."""
-    from fmpy import platform, platform_tuple, read_model_description
+    from fmpy import read_model_description
 
     from .plant import INPUT_NAMES, OUTPUT_NAMES, REQUIRED_OUTPUTS
     from .units import KIND_OF, UnitProblem, si_factor
@@ -118,25 +91,8 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
     else:
         add("needsExecutionTool", "PASS", "self-contained")
 
-    bindir = platform if md.fmiVersion == "2.0" else platform_tuple
-    lib = f"binaries/{bindir}/{cs.modelIdentifier}.so"
-    if lib not in names:
-        found = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2})
-        src = (
-            " It ships sources: build its binary with fmpy's build tooling."
-            if any(n.startswith("sources/") for n in names)
-            else ""
-        )
-        add("binary for this platform", "FAIL", f"no {lib}; binaries for: {', '.join(found) or 'none'}.{src}")
-    else:
-        add("binary for this platform", "PASS", lib)
-        missing = _missing_exports(path, lib, md.fmiVersion)
-        if missing is None:
-            add("exported functions", "FAIL", "the binary cannot be loaded here")
-        elif missing:
-            add("exported functions", "FAIL", f"{len(missing)} missing: {', '.join(missing)}")
-        else:
-            add("exported functions", "PASS", f"all {len(required_functions(md.fmiVersion))} present")
+    for row in binary_checks(path, names, md):
+        add(*row)
 
     if getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False):
         add("instances per process", "WARN", "only one per process: sweeps run each run in a fresh process")
@@ -265,18 +221,6 @@ def _parameters_check(params: dict, by_name: dict) -> Check:
     if problems:
         return Check("plant.parameters", "FAIL", "; ".join(problems))
     return Check("plant.parameters", "PASS", f"{len(params)} parameter(s) found in the model description")
-
-
-def _missing_exports(path: Path, lib: str, version: str) -> list[str] | None:
-    import tempfile
-
-    with tempfile.TemporaryDirectory() as tmp, zipfile.ZipFile(path) as z:
-        z.extract(lib, tmp)
-        try:
-            dll = ctypes.CDLL(str(Path(tmp) / lib), mode=ctypes.RTLD_LOCAL)
-        except OSError:
-            return None
-        return [f for f in required_functions(version) if not hasattr(dll, f)]
 
 
 def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
