@@ -155,6 +155,19 @@ def test_libcosim_runs_the_two_fmus_as_cosim_run_with_a_one_step_delay(exported,
     assert np.max(np.abs(lc[1:, 2:4] - at_once[["theta_m1", "theta_m2"]].to_numpy()[1:])) > 0.0
 
 
+def test_libcosim_at_the_controller_rate_is_refused_not_run_wrong(exported):
+    """A libcosim master stepping the controller at 1 ms (its rate, not the exported plant step): the first step fails
+    (the FMU answers Error), where it used to run one plant step per call, silently wrong."""
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    for step_ns, ok in ((1_000_000, False), (200_000, True)):
+        ex = CosimExecution.from_step_size(step_size=step_ns)
+        ex.add_local_slave(CosimLocalSlave(fmu_path=str(exported["lti_switched_12bit"]), instance_name="controller"))
+        assert ex.step(1) is ok
+
+
 def test_check_fmu_recognises_a_controller_fmu(exported, capsys):
     path = str(exported["lti_switched_12bit"])
     assert main(["check-fmu", path]) == 0
