@@ -3,8 +3,8 @@
 - ``fast``: the C library's exact enumeration over ``S`` with pruning, or branch and bound (:mod:`controller.qp`);
 - ``cvxpy_enum``: one CVXPY QP per sequence of ``S`` (the reference);
 - ``cvxpy``: one Boolean MIQP through CVXPY (``solver``: SCIP, GUROBI or
-  CPLEX), scaled per instance, its ``sigma`` confirmed by re-solving that
-  sequence's QP exactly (:mod:`controller.miqp`).
+  CPLEX), scaled per instance, its service pattern per step confirmed by
+  re-solving that sequence's QP exactly (:mod:`controller.miqp`).
 
 All give the same optimum; ties (exact costs within ``TIE_REL`` of the
 minimum) go to the first sequence of ``S`` in its fixed order.
@@ -25,7 +25,7 @@ __all__ = ["Solution", "FastBackend", "CvxpyEnumBackend", "CvxpyMiqpBackend", "m
 
 @dataclass
 class Solution:
-    z: np.ndarray  # (2N,) input deviations u~ over the horizon
+    z: np.ndarray  # (K N,) input deviations u~ over the horizon
     seq_index: int  # row of S; -1 when the solver did not return one
     cost: float
     n_qp: int
@@ -39,32 +39,33 @@ class FastBackend:
     def __init__(self, data: MpcData) -> None:
         self.data = data
         opts = data.opts
-        self.z = np.zeros(2 * data.N)
-        self.full = opts.sharing and opts.Ns == opts.N
-        n_seq = 2 ** (opts.Ns + 1) if opts.sharing else 1  # |S(N, Ns)| <= 2^(Ns + 1)
-        self.qp = ExactQp(data.N, opts.sharing, 1 if self.full else min(n_seq, 2**data.N), self.full)
+        t = self.topology = opts.topology
+        self.n = t.K * data.N
+        self.z = np.zeros(self.n)
+        self.full = opts.full
+        self.qp = ExactQp(data.N, t, 1 if self.full else t.n_pat**opts.Ns, self.full)
         self.last_row = -1
         self.n_nodes = 0
         self._ptrs = None
 
-    def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
+    def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d, qp, lib = self.data, self.qp, self.qp.lib
         # the arrays' addresses once, the instance's by offset: numpy's .ctypes costs microseconds a call
         if self._ptrs is None:
             zfix = -d.u_star_stack  # the unserved inputs' deviations: 0 V in total
             self._arrays = [np.ascontiguousarray(a, dtype=np.float64) for a in (d.H, d.lb, d.ub, zfix)]
-            self._f = np.zeros(2 * d.N)
+            self._f = np.zeros(self.n)
             self._ptrs = [a.ctypes.data for a in (*self._arrays, self._f, self.z)]
         H, lb, ub, zf, fp, zo = self._ptrs
-        n = 2 * d.N
+        n = self.n
         self._f[:] = f
         Hk, lbk, ubk, zp = H + 8 * n * n * k, lb + 8 * n * k, ub + 8 * n * k, zf + 8 * n * k
         r = qp.res
-        if self.full and len(seqs) == 2**d.N:
-            N = d.N
+        if self.full:
+            t, N = self.topology, d.N
             hint = -1
-            if self.last_row >= 0:  # previous plan shifted: drop sigma_k, alternate at the end
-                hint = (self.last_row % 2 ** (N - 1)) * 2 + (1 - self.last_row % 2)
+            if self.last_row >= 0:  # previous plan shifted: drop its first step, the successor at the end
+                hint = (self.last_row % t.n_pat ** (N - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
             lib.qp_solve_full(qp.work, Hk, fp, float(const), lbk, ubk, zp, hint, zo, qp._res)
             self.n_nodes = int(r.n_nodes)
             if r.status != 0 or r.index < 0:
@@ -79,7 +80,7 @@ class FastBackend:
 
 def _reduce(d: MpcData, k: int, f: np.ndarray, const: float, seq: np.ndarray):
     zfix = -d.u_star_stack[k]
-    Ha, ga, ia, cs = reduce_sequence(d.H[k], f, const, zfix, seq, d.opts.sharing)
+    Ha, ga, ia, cs = reduce_sequence(d.H[k], f, const, zfix, seq, d.opts.topology)
     return Ha, ga, ia, cs, zfix
 
 
@@ -111,7 +112,7 @@ class CvxpyEnumBackend:
             raise ValueError(
                 f"QP solver {self.solver} is not installed; installed: {', '.join(cp.installed_solvers())}"
             )
-        na = data.N if data.opts.sharing else 2 * data.N
+        na = data.N * data.opts.topology.n_amp  # one served input per amplifier and step
         self.z = cp.Variable(na)
         self.F = cp.Parameter((na, na))
         self.h = cp.Parameter(na)
@@ -144,11 +145,12 @@ class CvxpyEnumBackend:
         z[ia] = za
         return z, cost
 
-    def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
+    def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         plans = [self.solve_one(k, f, const, seq) for seq in seqs]
         costs = np.array([cost for _, cost in plans])
         if not np.isfinite(costs).any():
-            return Solution(np.zeros(2 * self.data.N), -1, np.inf, len(seqs), SolverStatus.FAILED)
+            n = self.data.opts.topology.K * self.data.N
+            return Solution(np.zeros(n), -1, np.inf, len(seqs), SolverStatus.FAILED)
         s = int(np.flatnonzero(costs <= tie_band(costs.min()))[0])
         return Solution(plans[s][0], s, float(costs[s]), len(seqs), SolverStatus.OPTIMAL)
 
@@ -156,9 +158,9 @@ class CvxpyEnumBackend:
 class CvxpyMiqpBackend:
     """Problem (28) as one Boolean MIQP through CVXPY, scaled per instance (:mod:`controller.miqp`).
 
-    ``solver``: SCIP (open, the default), GUROBI or CPLEX. The returned ``sigma``
-    is confirmed by re-solving its sequence's QP exactly, so the unserved input
-    is exactly 0 V; ties follow the enumeration's rule.
+    ``solver``: SCIP (open, the default), GUROBI or CPLEX. The returned sequence of
+    patterns is confirmed by re-solving its QP exactly, so every unserved input is
+    exactly 0 V; ties follow the enumeration's rule.
     """
 
     def __init__(self, data: MpcData, solver: str | None = None) -> None:
@@ -167,13 +169,13 @@ class CvxpyMiqpBackend:
         self.data = data
         opts = data.opts
         self.solver = (solver or "SCIP").upper()
-        self.miqp = MiqpFormulation(opts.N, opts.Ns, opts.sharing, self.solver)
-        self.z = np.zeros(2 * opts.N)
+        self.miqp = MiqpFormulation(opts.N, opts.Ns, opts.topology, self.solver)
+        self.z = np.zeros(opts.topology.K * opts.N)
 
-    def solve(self, k, f, const, c, u_prev, seqs, last_sigma) -> Solution:
+    def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d = self.data
         row, cost, n_qp, status = self.miqp.solve(
-            d.H[k], f, const, d.lb[k], d.ub[k], -d.u_star_stack[k], seqs, last_sigma, self.z
+            d.H[k], f, const, d.lb[k], d.ub[k], -d.u_star_stack[k], seqs, last_pattern, self.z
         )
         return Solution(self.z.copy(), row, cost, n_qp, status)
 

@@ -128,10 +128,16 @@ def _declare(lib: ctypes.CDLL) -> None:
     d, i, p = ctypes.c_double, ctypes.c_int, ctypes.c_void_p
     dp = ctypes.POINTER(ctypes.c_double)
     lib.lti_size.argtypes, lib.lti_size.restype = [i, i], ctypes.c_size_t
-    lib.lti_init.argtypes, lib.lti_init.restype = [p, i, i, dp, dp, d, d, i], i
+    lib.lti_init.argtypes, lib.lti_init.restype = [p, i, i, dp, dp, d, d, p], i
     lib.lti_reset.argtypes, lib.lti_reset.restype = [p], None
-    lib.lti_step.argtypes = [p, ctypes.c_long, dp, dp, dp, dp, ctypes.POINTER(i)]
+    lib.lti_step.argtypes = [p, dp, dp, dp, dp, ctypes.POINTER(i)]
     lib.lti_step.restype = None
+    lib.lti_serves.argtypes, lib.lti_serves.restype = [p, i, i], i
+    lg = ctypes.c_long
+    lib.topo_check.argtypes, lib.topo_check.restype = [p], i
+    lib.topo_serves.argtypes, lib.topo_serves.restype = [p, i, i], i
+    lib.topo_set_rows.argtypes, lib.topo_set_rows.restype = [p, i, i, lg], lg
+    lib.topo_switching_set.argtypes, lib.topo_switching_set.restype = [p, i, i, i, lg, p], lg
     sz = ctypes.c_size_t
     lib.qp_size.argtypes, lib.qp_size.restype = [i, i, i, i, i], sz
     lib.qp_init.argtypes, lib.qp_init.restype = [p, i, i, i, p, i, i], i
@@ -166,6 +172,5 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_P.argtypes, lib.est_P.restype = [p], p
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None
-    lg = ctypes.c_long
     lib.ident_simulate.argtypes = [p, p, p, lg, d, i, p, p, d, d, i, p, d, d, p, p]
     lib.ident_simulate.restype = lg

@@ -21,7 +21,7 @@ __all__ = ["Excited", "simulate_loop"]
 
 
 class Excited:
-    """``inner``'s command plus ``exc[j]`` on the served motor (both without sharing), clipped to the amplifier.
+    """``inner``'s command plus ``exc[j]`` on the motors its pattern serves, clipped to the amplifier.
 
     The LTI must run at the plant rate, so that controller sample ``j`` is plant step ``j`` as in
     :func:`simulate_loop`.
@@ -39,11 +39,11 @@ class Excited:
         cmd = self.inner.step(j, meas)
         if j < len(self.exc):
             u = cmd.u.copy()
+            served = self.inner.topology.patterns[cmd.pattern]
             for i in range(len(u)):
-                served = cmd.sigma is None or i == (0 if cmd.sigma == 1 else 1)
-                if served:
+                if served[i]:
                     u[i] = min(max(u[i] + self.exc[j, i], self.lo), self.hi)
-            cmd = Command(u=u, sigma=cmd.sigma, info=cmd.info)
+            cmd = Command(u=u, pattern=cmd.pattern, info=cmd.info)
         return cmd
 
     def close(self) -> None:
@@ -73,6 +73,8 @@ def simulate_loop(
     lib = library()
     if lti.impl != "c":
         raise ValueError("simulate_loop drives the LTI's C workspace: make it with impl='c'")
+    if lti.topology.K != 2:
+        raise ValueError("simulate_loop runs the two-motor process model")
     lti.reset()
     ref = lti.ref
     last = len(ref.theta_m) - 1

@@ -15,29 +15,27 @@ import numpy as np
 from .clib import library
 from .mpc_data import MpcData
 from .status import SolverStatus
-from .switching import switching_set
+from .topology import CTopology
 
-__all__ = ["CompiledMpc", "patterns", "pattern_sets"]
+__all__ = ["CompiledMpc"]
 
-MAX_PAT = 64  # MPC_MAX_PAT in mpc.h
 _dp = ctypes.c_void_p
 
 
 class MpcSetup(ctypes.Structure):
+    """``MpcSetup`` of ``csrc/mpc.h``."""
+
     _fields_ = [
         ("nx", ctypes.c_int),
         ("nu", ctypes.c_int),
         ("ny", ctypes.c_int),
         ("N", ctypes.c_int),
+        ("Ns", ctypes.c_int),
         ("n_samples", ctypes.c_long),
         ("velocity", ctypes.c_int),
-        ("sharing", ctypes.c_int),
         ("full", ctypes.c_int),
-        ("n_pat", ctypes.c_int),
-        ("patterns", _dp),
         ("first_pattern", ctypes.c_int),
-        ("n_seq", ctypes.c_int * MAX_PAT),
-        ("sets", _dp * MAX_PAT),
+        ("topo", CTopology),
         ("u_min", ctypes.c_double),
         ("u_max", ctypes.c_double),
         *[(name, _dp) for name in ("G", "SzQ", "H", "DRE", "Qbar", "R0", "Q0", "C", "lb", "ub", "u_star_stack")],
@@ -48,6 +46,8 @@ class MpcSetup(ctypes.Structure):
 
 
 class MpcInfo(ctypes.Structure):
+    """``MpcInfo`` of ``csrc/mpc.h``."""
+
     _fields_ = [
         ("cost", ctypes.c_double),
         ("status", ctypes.c_int),
@@ -58,19 +58,6 @@ class MpcInfo(ctypes.Structure):
         ("pattern", ctypes.c_int),
         ("quiet", ctypes.c_int),
     ]
-
-
-def patterns(sharing: bool) -> np.ndarray:
-    """The service patterns of two motors: one amplifier serves motor 1 (``sigma = 1``, pattern 0) or motor 2
-    (pattern 1); without sharing one pattern serves both."""
-    return np.array([[1, 0], [0, 1]] if sharing else [[1, 1]], np.int8)
-
-
-def pattern_sets(N: int, Ns: int, sharing: bool) -> list[np.ndarray]:
-    """Per previous pattern, its switching set as pattern indices (``switching_set`` with ``sigma = 1 - p``)."""
-    if not sharing:
-        return [np.zeros((1, N), np.int32)]
-    return [np.ascontiguousarray(1 - switching_set(N, Ns, last_sigma=1 - p), dtype=np.int32) for p in (0, 1)]
 
 
 class CompiledMpc:
@@ -94,20 +81,15 @@ class CompiledMpc:
             "u_star_stack": f64(data.u_star_stack), "x_star": f64(data.x_star), "u_star": f64(data.u_star),
         }  # fmt: skip
         self.quiet = np.ascontiguousarray(quiet, dtype=np.uint8)
-        self.patterns = patterns(o.sharing)
-        self.sets = pattern_sets(o.N, o.Ns, o.sharing)
+        self.topology = t = o.topology
         n_samples = data.H.shape[0]
         s = MpcSetup()
-        s.nx, s.nu, s.ny, s.N = data.C.shape[1], 2, data.C.shape[0], o.N
+        s.nx, s.nu, s.ny, s.N, s.Ns = data.C.shape[1], t.K, data.C.shape[0], o.N, o.Ns
         s.n_samples = n_samples
-        s.velocity, s.sharing = int(o.form == "velocity"), int(o.sharing)
-        s.full = int(o.sharing and o.Ns == o.N)
-        s.n_pat = len(self.patterns)
-        s.patterns = self.patterns.ctypes.data
-        s.first_pattern = 1 if o.sharing else 0  # sigma_{-1} = 0: the first sample may serve motor 1
-        for i, st in enumerate(self.sets):
-            s.n_seq[i] = len(st)
-            s.sets[i] = st.ctypes.data
+        s.velocity = int(o.form == "velocity")
+        s.full = int(o.full)
+        s.first_pattern = t.first_pattern  # so that the first sample with Ns = 0 serves every first motor
+        s.topo = t.to_c()
         s.u_min, s.u_max = float(p.u_m), float(p.u_M)
         for name, a in self.arrays.items():
             setattr(s, name, a.ctypes.data)
@@ -122,9 +104,9 @@ class CompiledMpc:
         self.work = (ctypes.addressof(self._work) + 7) & ~7
         if self.lib.mpc_init(self.work, ctypes.byref(s)) != 0:
             raise ValueError("MPC: the C library refused the setup")
-        self.n = 2 * o.N
+        self.n = t.K * o.N
         self.x = np.zeros(s.nx)
-        self.u = np.zeros(2)
+        self.u = np.zeros(t.K)
         self._x, self._u = self.x.ctypes.data, self.u.ctypes.data
         self.info = MpcInfo()
         self._info = ctypes.byref(self.info)
@@ -140,18 +122,17 @@ class CompiledMpc:
         return self.u.copy(), self.info
 
     def plan(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """The last plan (input deviations over the horizon) and its sequence as ``sigma`` rows, or ``None``."""
+        """The last plan (input deviations over the horizon) and its sequence of patterns, or ``None``."""
         z, seq = np.zeros(self.n), np.zeros(self.setup.N, np.int32)
         if not self.lib.mpc_plan(self.work, z.ctypes.data, seq.ctypes.data):
             return None, None
-        sigma = (1 - seq) if self.setup.sharing else np.ones_like(seq)
-        return z, sigma.astype(np.int8)
+        return z, seq
 
     def last_instance(self) -> tuple[int, np.ndarray, float, int]:
-        """The last QP solved: ``(k, f, const, last_sigma)``."""
+        """The last QP solved: ``(k, f, const, last_pattern)`` (the pattern its switching set followed)."""
         f, c, prev = np.zeros(self.n), ctypes.c_double(), ctypes.c_int()
         k = self.lib.mpc_last_instance(self.work, f.ctypes.data, ctypes.byref(c), ctypes.byref(prev))
-        return int(k), f, float(c.value), (1 - prev.value) if self.setup.sharing else 0
+        return int(k), f, float(c.value), int(prev.value)
 
     def inject_failures(self, n: int) -> None:
         """Make the next ``n`` solves fail as a crashed solver would (tests of the fallbacks)."""

@@ -19,12 +19,20 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
     from .lti import LtiController
     from .mpc import MpcController
 
+    topo = controller.topology
+    t = topo.to_c()
     rec: dict[str, np.ndarray] = {
-        "n_motors": np.array([2], np.int32),
+        "n_motors": np.array([topo.K], np.int32),
         "ratio": np.array([ratio], np.int32),
         "plant_step": np.array([step]),
         "encoder.q": np.array([q]),
         "encoder.zero_offset": np.array([zero_offset]),
+        # the service topology as controller.topology fills its C mirror (csrc/topology.h)
+        "topo.dims": np.array([t.K, t.n_amp, t.n_pat], np.int32),
+        "topo.amp_of": np.array(t.amp_of[: t.K], np.int32),
+        "topo.size": np.array(t.size[: t.n_amp], np.int32),
+        "topo.served": np.array(t.served[: t.n_pat * t.K], np.int8),
+        "topo.successor": np.array(t.successor[: t.n_pat], np.int32),
     }
     if isinstance(controller, MpcController):
         cm, est = controller.compiled, getattr(controller.estimator, "kf", None)
@@ -32,13 +40,10 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
             raise ValueError("only the MPC with backend fast and its UKF with impl compiled can be exported")
         s, e = cm.setup, est.setup
         rec["kind"] = np.array([KINDS["mpc"]], np.int32)
-        dims = [s.nx, s.nu, s.ny, s.N, s.velocity, s.sharing, s.full, s.n_pat, s.first_pattern]
+        dims = [s.nx, s.nu, s.ny, s.N, s.Ns, s.velocity, s.full, s.first_pattern]
         rec["mpc.dims"] = np.array(dims, np.int32)
         rec["mpc.n_samples"] = np.array([float(s.n_samples)])
         rec["mpc.u_range"] = np.array([s.u_min, s.u_max])
-        rec["mpc.patterns"] = cm.patterns.astype(np.int8)
-        for i, st in enumerate(cm.sets):
-            rec[f"mpc.set{i}"] = st.astype(np.int32)
         for name, a in cm.arrays.items():
             rec[f"mpc.{name}"] = a
         rec["mpc.quiet"] = cm.quiet.astype(np.uint8)
@@ -49,11 +54,11 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
         o, prm = controller.estimator.opts, controller.estimator.params
         arm = -1.0 if o.arm_process_std is None else o.arm_process_std  # < 0: process_std / n
         rec["est.noise"] = np.array([o.process_std, arm, o.disturbance_std, o.r_scale])
-        rec["est.gear"] = np.array([prm.n1, prm.n2])
+        rec["est.gear"] = np.array([prm.n1, prm.n2])  # the process model's reductions, motor by motor
     elif isinstance(controller, LtiController):
         rec["kind"] = np.array([KINDS["lti"]], np.int32)
         n, k = len(controller.loops), len(controller.loops[0].bl)
-        rec["lti.dims"] = np.array([n, k, int(controller.sharing)], np.int32)
+        rec["lti.dims"] = np.array([n, k], np.int32)
         rec["lti.b"] = np.array([loop.bl for loop in controller.loops], float).ravel()
         rec["lti.a"] = np.array([loop.al for loop in controller.loops], float).ravel()
         rec["lti.u_range"] = np.array(controller.u_limits, float)

@@ -6,8 +6,11 @@ Per joint, on the motor error ``e = theta_m* - y``::
 
 each section discretised on its own with Tustin (the notch pre-warped at its
 centre), because one high-order realisation is ill-conditioned. The command
-is ``u* + C e``. With sharing, both loops run every sample and the served
-motor gets ``2 (u* + C e)``, the other exactly 0, alternating every sample.
+is ``u* + C e``. On shared amplifiers every loop runs every sample; each
+amplifier takes turns among its motors by the topology's default successor
+(pattern 0 first), and a served motor gets its amplifier's size times its
+command, ``m (u* + C e)`` for ``m`` motors on it (the amplifier is its for
+``1/m`` of the time), the others exactly 0 V.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 
 from .base import Command, Measurement
 from .reference import ReferenceTable
+from .topology import Topology
 
 __all__ = ["LtiTuning", "LtiController", "tustin", "controller_sections"]
 
@@ -110,15 +114,16 @@ class _Cascade:
 
 
 class LtiController:
-    """Two SISO loops on the motor angles plus feed-forward ``u*``.
+    """One SISO loop per motor on its motor angle, plus feed-forward ``u*``.
 
     Parameters
     ----------
     ref : ReferenceTable
         The reference at the controller's own rate (``ref.dt == 1 / rate_hz``).
     tuning : LtiTuning
-    sharing : bool
-        Periodic switching: the served motor gets twice its command.
+    topology : Topology
+        Who is served; periodic switching by the default successor (the module docstring). Default: one
+        amplifier per motor.
     u_limits : (float, float)
         Amplifier limits the command is clipped to.
     impl : {"c", "python"}
@@ -130,7 +135,7 @@ class LtiController:
         self,
         ref: ReferenceTable,
         tuning: LtiTuning | None = None,
-        sharing: bool = False,
+        topology: Topology | None = None,
         u_limits: tuple[float, float] = (-10.0, 10.0),
         impl: str = "c",
     ) -> None:
@@ -139,13 +144,17 @@ class LtiController:
         self.ref = ref
         self.rate_hz = 1.0 / ref.dt
         self.tuning = tuning or LtiTuning()
-        self.sharing = sharing
+        self.topology = topology or Topology.from_sharing(False, len(self.tuning.kp))
+        if self.topology.K != len(self.tuning.kp):
+            raise ValueError(f"kp: {len(self.tuning.kp)} gains for {self.topology.K} motors")
         self.u_limits = u_limits
+        self._gain = [float(g) for g in self.topology.share_sizes]
         self.impl = impl
         self.loops = [_Cascade(controller_sections(self.tuning, kp, ref.dt)) for kp in self.tuning.kp]
         self._theta_m = ref.theta_m.tolist()
         self._u_star = ref.u_star.tolist()
         self._last = len(self._theta_m) - 1
+        self.pattern = self.topology.first_pattern  # the last applied: pattern 0 comes first
         if impl == "c":
             self._c_init()
 
@@ -160,16 +169,19 @@ class LtiController:
         a = np.array([loop.al for loop in self.loops], dtype=float).ravel()
         self._work = ctypes.create_string_buffer(lib.lti_size(n, k))  # the workspace, for the controller's life
         dp = ctypes.POINTER(ctypes.c_double)
-        if lib.lti_init(self._work, n, k, b.ctypes.data_as(dp), a.ctypes.data_as(dp), *self.u_limits, self.sharing):
+        self._topo = self.topology.to_c()
+        args = (b.ctypes.data_as(dp), a.ctypes.data_as(dp), *self.u_limits, ctypes.byref(self._topo))
+        if lib.lti_init(self._work, n, k, *args):
             raise ValueError(f"the C LTI takes 1-64 motors and sections, got {n} and {k}")
         arr = ctypes.c_double * n
         self._tm, self._us, self._y, self._u = arr(), arr(), arr(), arr()
-        self._served = ctypes.c_int()
-        self._served_ref = ctypes.byref(self._served)
+        self._pattern = ctypes.c_int()
+        self._pattern_ref = ctypes.byref(self._pattern)
 
     def reset(self) -> None:
         for loop in self.loops:
             loop.reset()
+        self.pattern = self.topology.first_pattern  # the last applied: pattern 0 comes first
         if self.impl == "c":
             self._lib.lti_reset(self._work)
 
@@ -181,23 +193,17 @@ class LtiController:
         tm, us = self._theta_m[r], self._u_star[r]
         y = meas.y
         lo, hi = self.u_limits
-        v1 = us[0] + self.loops[0](tm[0] - float(y[0]))
-        v2 = us[1] + self.loops[1](tm[1] - float(y[1]))
-        if self.sharing:
-            sigma = 1 if j % 2 == 0 else 0
-            u = np.array([min(max(2.0 * v1, lo), hi), 0.0] if sigma else [0.0, min(max(2.0 * v2, lo), hi)])
-        else:
-            sigma = None
-            u = np.array([min(max(v1, lo), hi), min(max(v2, lo), hi)])
-        return Command(u=u, sigma=sigma, info={"solve_time_s": time.perf_counter() - t0})
+        v = [us[m] + self.loops[m](tm[m] - float(y[m])) for m in range(len(self.loops))]
+        p = self.pattern = self.topology.successor(self.pattern)
+        served = self.topology.patterns[p]
+        u = np.array([min(max(g * vm, lo), hi) if s else 0.0 for vm, g, s in zip(v, self._gain, served, strict=True)])
+        return Command(u=u, pattern=p, info={"solve_time_s": time.perf_counter() - t0})
 
     def _c_step(self, j: int, meas: Measurement, t0: float) -> Command:
         r = min(j, self._last)
         tm, us, y = self._theta_m[r], self._u_star[r], meas.y
         for i in range(len(tm)):
             self._tm[i], self._us[i], self._y[i] = tm[i], us[i], float(y[i])
-        self._lib.lti_step(self._work, j, self._tm, self._us, self._y, self._u, self._served_ref)
+        self._lib.lti_step(self._work, self._tm, self._us, self._y, self._u, self._pattern_ref)
         u = np.array(self._u[:])
-        # sigma: 1 when the amplifier serves motor 1 (index 0), 0 for motor 2
-        sigma = None if self._served.value < 0 else (1 if self._served.value == 0 else 0)
-        return Command(u=u, sigma=sigma, info={"solve_time_s": time.perf_counter() - t0})
+        return Command(u=u, pattern=int(self._pattern.value), info={"solve_time_s": time.perf_counter() - t0})

@@ -2,8 +2,10 @@
 
 The cost of (28) is a quadratic form in the stacked input deviations ``z``
 (``J(z) = z'Hz + 2f'z + const``, ``H = Sz' Qbar Sz + D' Rbar D``, see
-:mod:`controller.mpc_data`); ``sigma_i = 1`` serves motor 1 at step ``i``,
-and an unserved input is exactly 0 V (``z = zfix = -u*``).
+:mod:`controller.mpc_data`). A Boolean ``b[i, m]`` per step ``i`` and motor
+``m`` says whether ``m`` is served; each amplifier serves exactly one of its
+motors per step, the steps after the first ``Ns`` follow the topology's
+default successor, and an unserved input is exactly 0 V (``z = zfix = -u*``).
 
 Why it needs care: at start-up and at standstill the costs are ~1e-10 and
 the commands ~1e-3 V. With the voltage limits as big-M, a solver's
@@ -25,8 +27,8 @@ rewritten before the solve:
 3. Big-M per input from that bound: ``M`` is at most 2 whenever 0 V is
    reachable; where it is not, the solver sees that the input must be served.
 
-The solver's ``sigma`` is rounded and its sequence re-solved exactly by the
-compiled QP. Ties: the enumeration's rule is the lowest row of ``S`` among
+The solver's ``b`` is rounded, read as a sequence of patterns and re-solved
+exactly by the compiled QP. Ties: the enumeration's rule is the lowest row of ``S`` among
 the exact costs within ``TIE_REL`` of the minimum. A row for which the
 optimal plan is feasible too ties exactly, and the lowest such row is
 returned. Two other ways were tried and dropped: asking the solver for the
@@ -42,6 +44,7 @@ import numpy as np
 
 from .qp import TIE_REL, solve_sequences
 from .status import SolverStatus
+from .topology import Topology
 
 __all__ = ["MiqpFormulation", "solver_options", "MIQP_SOLVERS"]
 
@@ -80,69 +83,70 @@ def solver_options(name: str) -> dict:
 
 
 class MiqpFormulation:
-    """The scaled MIQP for fixed ``N``, ``Ns`` and sharing, built once (DPP) and solved per instance.
+    """The scaled MIQP for fixed ``N``, ``Ns`` and topology, built once (DPP) and solved per instance.
 
     Parameters
     ----------
     N, Ns : int
         Horizon and switch horizon (``S(N, Ns)``).
-    sharing : bool
-        One amplifier; without sharing ``sigma`` is unused and the problem is a QP.
+    topology : Topology
+        Who is served; with one pattern the Booleans are all fixed at 1 and the problem is a QP.
     solver : str
         A CVXPY MIQP solver (``SCIP``, ``GUROBI``, ``CPLEX``).
     """
 
-    def __init__(self, N: int, Ns: int, sharing: bool, solver: str) -> None:
+    def __init__(self, N: int, Ns: int, topology: Topology, solver: str) -> None:
         import cvxpy as cp
 
-        self.N, self.Ns, self.sharing, self.solver = N, Ns, sharing, solver.upper()
+        self.N, self.Ns, self.topology, self.solver = N, Ns, topology, solver.upper()
         if self.solver not in cp.installed_solvers():
             raise ValueError(
                 f"MIQP solver {self.solver} is not installed (pip install 'scara-cosim[miqp]' for GUROBI and "
                 f"CPLEX; SCIP comes with pyscipopt); installed: {', '.join(cp.installed_solvers())}"
             )
-        n2 = 2 * N
-        self.w = cp.Variable(n2)
-        self.sigma = cp.Variable(N, boolean=True)
-        self.F = cp.Parameter((n2, n2))
-        self.wlo, self.whi, self.a = cp.Parameter(n2), cp.Parameter(n2), cp.Parameter(n2)
-        self.Mlo, self.Mhi = cp.Parameter(n2, nonpos=True), cp.Parameter(n2, nonneg=True)
-        self.last = cp.Parameter()
-        P = np.zeros((n2, N))
-        P[0::2] = np.eye(N)
-        P[1::2] = -np.eye(N)
-        q = np.tile([0.0, 1.0], N)
-        served = P @ self.sigma + q  # 1 where the entry's motor is served
+        K = topology.K
+        n = K * N
+        self.w = cp.Variable(n)
+        self.b = cp.Variable((N, K), boolean=True)  # b[i, m]: motor m served at step i
+        self.F = cp.Parameter((n, n))
+        self.wlo, self.whi, self.a = cp.Parameter(n), cp.Parameter(n), cp.Parameter(n)
+        self.Mlo, self.Mhi = cp.Parameter(n, nonpos=True), cp.Parameter(n, nonneg=True)
+        self.last = cp.Parameter(K)  # the motors the last applied pattern served
+        served = cp.reshape(self.b, (n,), order="C")  # step-major, as z
         cons = [self.w >= self.wlo, self.w <= self.whi]
-        if sharing:
+        if topology.shares:
             cons += [self.w - self.a >= cp.multiply(self.Mlo, served), self.w - self.a <= cp.multiply(self.Mhi, served)]
-            start = max(Ns - 1, 0)
-            cons += [self.sigma[i + 1] == 1 - self.sigma[i] for i in range(start, N - 1)]
+            for amp in topology.amplifiers:
+                idx = [m - 1 for m in amp]
+                cons.append(cp.sum(self.b[:, idx], axis=1) == 1)  # one served motor per amplifier and step
+            # the default successor: every amplifier hands over to its next motor
+            nxt = [(m - 1, amp[(j + 1) % len(amp)] - 1) for amp in topology.amplifiers for j, m in enumerate(amp)]
+            for i in range(max(Ns - 1, 0), N - 1):
+                cons += [self.b[i + 1, q] == self.b[i, m] for m, q in nxt]
             if Ns == 0:
-                cons.append(self.sigma[0] == 1 - self.last)
+                cons += [self.b[0, q] == self.last[m] for m, q in nxt]
         else:
-            cons.append(self.sigma == 1)
-        self.nfree = Ns if sharing else 0
+            cons.append(self.b == 1)
+        self.nfree = Ns if topology.shares else 0
         self.prob = cp.Problem(cp.Minimize(cp.sum_squares(self.F @ self.w)), cons)
         self.kwargs = solver_options(self.solver)
+        self._index = {tuple(row): p for p, row in enumerate(topology.patterns.tolist())}
+
+    def _served(self, seqs: np.ndarray) -> np.ndarray:
+        """``(rows, K N)`` booleans: the entries of ``z`` each sequence serves."""
+        return self.topology.patterns[np.asarray(seqs)].reshape(len(seqs), -1).astype(bool)
 
     def _scale(self, H, f, lb, ub, zfix, seqs):
-        n = H.shape[0]
         L = np.linalg.cholesky(H)
         z0 = -np.linalg.solve(H, f)
         Hinv_diag = np.diag(np.linalg.inv(H))
         # incumbent: z0 projected on each sequence; its excess over the unconstrained optimum
-        served = np.empty((seqs.shape[0], n), bool)
-        served[:, 0::2] = seqs == 1
-        served[:, 1::2] = seqs == 0
-        if not self.sharing:
-            served[:] = True
-        Z = np.where(served, np.clip(z0, lb, ub), zfix)
+        Z = np.where(self._served(seqs), np.clip(z0, lb, ub), zfix)
         D = Z - z0
         excess = np.einsum("si,ij,sj->s", D, H, D)
         return L, z0, Hinv_diag, float(excess.min())
 
-    def solve(self, H, f, const, lb, ub, zfix, seqs, last_sigma, z_out):
+    def solve(self, H, f, const, lb, ub, zfix, seqs, last_pattern, z_out):
         """``(row, cost, n_qp, status)`` like the enumeration; ``z_out`` receives the plan."""
         L, z0, hd, excess = self._scale(H, f, lb, ub, zfix, seqs)
         J0 = float(const + f @ z0)
@@ -156,7 +160,7 @@ class MiqpFormulation:
         self.wlo.value, self.whi.value, self.a.value = wlo, whi, a
         self.Mlo.value = np.minimum(wlo - a, 0.0)
         self.Mhi.value = np.maximum(whi - a, 0.0)
-        self.last.value = float(last_sigma)
+        self.last.value = self.topology.patterns[int(last_pattern)].astype(float)
         row = self._solve(seqs)
         if row < 0:
             return -1, np.inf, 1, SolverStatus.FAILED
@@ -169,7 +173,7 @@ class MiqpFormulation:
 
     def _exact(self, H, f, const, lb, ub, zfix, seqs, row, z_out):
         """The compiled QP of one row: the exact cost and plan (the unserved input exactly 0 V)."""
-        _, cost, n_qp, st = solve_sequences(H, f, const, lb, ub, zfix, seqs[row : row + 1], self.sharing, z_out)
+        _, cost, n_qp, st = solve_sequences(H, f, const, lb, ub, zfix, seqs[row : row + 1], self.topology, z_out)
         return (cost if st == 0 else np.inf), n_qp + 1
 
     def _lowest_tied_row(self, seqs, row, z_plan, zfix):
@@ -181,9 +185,7 @@ class MiqpFormulation:
         are left to the solver's gap (``TIE_REL`` too).
         """
         at_zero = np.abs(z_plan - zfix) <= 1e-12 * max(float(np.abs(z_plan).max()), 1e-300)
-        unserved = np.empty((row, 2 * self.N), bool)
-        unserved[:, 0::2] = seqs[:row] == 0
-        unserved[:, 1::2] = seqs[:row] == 1
+        unserved = ~self._served(seqs[:row])
         ok = np.flatnonzero(~(unserved & ~at_zero).any(axis=1))
         return int(ok[0]) if ok.size else row
 
@@ -194,10 +196,13 @@ class MiqpFormulation:
             prob.solve(solver=self.solver, **(kwargs or self.kwargs))
         except Exception:
             return -1
-        if prob.status not in ("optimal", "optimal_inaccurate") or self.sigma.value is None:
+        if prob.status not in ("optimal", "optimal_inaccurate") or self.b.value is None:
             return -1
-        if not self.sharing:
+        if not self.topology.shares:
             return 0
-        sig = np.round(self.sigma.value).astype(np.int8)
-        match = np.flatnonzero((seqs == sig).all(axis=1))
+        flags = np.round(self.b.value).astype(np.int8)
+        seq = [self._index.get(tuple(row)) for row in flags.tolist()]
+        if any(p is None for p in seq):
+            return -1  # not one served motor per amplifier: no pattern
+        match = np.flatnonzero((seqs == np.array(seq)).all(axis=1))
         return int(match[0]) if match.size else -1

@@ -1,11 +1,12 @@
-"""Offset-free velocity-form LTV MPC for one shared amplifier (paper section 3).
+"""Offset-free velocity-form LTV MPC for shared amplifiers (paper section 3).
 
 At each sample ``k`` the controller takes the state estimate ``x_k`` (true
 state or UKF), forms ``x~_k = x_k - x*_k``, the velocity-form features
 ``[x~_k - x~_{k-1}, x~_{k-1}, u~_{k-1}, y~_k]`` (or ``x~_k`` for the
-standard form), solves the MIQP over the switching set ``S(N, Ns)`` with
-the configured backend, and applies the first input and ``sigma``
-(receding horizon, eq. 29) with the unserved input exactly 0 V.
+standard form), solves the MIQP over the switching set ``S(N, Ns)`` of its
+service topology with the configured backend, and applies the first input
+and its pattern (receding horizon, eq. 29) with every unserved input
+exactly 0 V.
 
 A solver failure never crashes a run: the step falls back to the previous
 plan shifted by one sample, or else to the feed-forward on the first
@@ -24,7 +25,6 @@ from .model import ScaraParams
 from .mpc_data import MpcData, MpcOptions
 from .reference import ReferenceTable
 from .status import SolverStatus
-from .switching import switching_set
 
 __all__ = ["MpcController", "FullStateEstimator"]
 
@@ -94,12 +94,16 @@ class MpcController:
         self.precompute_s = time.perf_counter() - t0
         self.estimator = estimator or FullStateEstimator()
         self.n_samples = n_samples
-        N = opts.N
-        if opts.sharing:
-            self.sets = {last: switching_set(N, opts.Ns, last) for last in (0, 1)}
-        else:
-            self.sets = {0: np.ones((1, N), np.int8), 1: np.ones((1, N), np.int8)}
+        self.topology = opts.topology
+        self._sets = None  # built at first use: the C builds its own (and the full set is n_pat^N rows)
         self.reset()
+
+    @property
+    def sets(self) -> list[np.ndarray]:
+        """Per last applied pattern, the switching set ``S(N, Ns)`` as rows of pattern indices."""
+        if self._sets is None:
+            self._sets = self.topology.switching_sets(self.opts.N, self.opts.Ns)
+        return self._sets
 
     @staticmethod
     def _quiet_samples(ref: ReferenceTable, opts: MpcOptions, n_samples: int) -> np.ndarray:
@@ -132,10 +136,11 @@ class MpcController:
     def reset(self) -> None:
         if self.compiled is not None:
             self.compiled.reset()
+        K = self.topology.K
         self.xt_prev = None
-        self.ut_prev = np.zeros(2)
-        self.u_prev = np.zeros(2)
-        self.last_sigma = 0  # so that Ns = 0 starts by serving motor 1
+        self.ut_prev = np.zeros(K)
+        self.u_prev = np.zeros(K)
+        self.last_pattern = self.topology.first_pattern  # so that Ns = 0 starts with pattern 0
         self.plan = None
         self.plan_seq = None
         self.estimator.reset()
@@ -158,28 +163,29 @@ class MpcController:
         if self.quiet[k]:
             return self._quiet_step(k, xt, t0)
         c, f, const = d.linear_term(k, v, self.ut_prev, e_k)
-        seqs = self.sets[self.last_sigma]
+        # the branch and bound searches the full set itself: its n_pat^N rows are never built for it
+        seqs = None if (self.opts.full and self.opts.backend == "fast") else self.sets[self.last_pattern]
+        K = self.topology.K
         try:
-            sol = self.backend.solve(k, f, const, c, self.ut_prev, seqs, self.last_sigma)
+            sol = self.backend.solve(k, f, const, c, self.ut_prev, seqs, self.last_pattern)
         except Exception:  # a backend bug or solver crash must not end the run
-            sol = Solution(np.zeros(2 * d.N), -1, np.inf, 0, SolverStatus.FAILED)
+            sol = Solution(np.zeros(K * d.N), -1, np.inf, 0, SolverStatus.FAILED)
         solver_status = sol.status
         if sol.status != SolverStatus.OPTIMAL:
             sol = self._fallback(k, seqs)
-        seq = seqs[sol.seq_index] if sol.seq_index >= 0 else self.plan_seq
-        u = d.u_star[k] + sol.z[:2]
-        if self.opts.sharing:
-            sigma = int(seq[0])
-            u[sigma] = 0.0  # sigma = 1 serves motor 1, so u2 (index 1) is exactly 0 V, and vice versa
+        if sol.seq_index < 0:
+            seq = self.plan_seq
         else:
-            sigma = None
+            seq = seqs[sol.seq_index] if seqs is not None else self.topology.sequence(sol.seq_index, d.N)
+        u = d.u_star[k] + sol.z[:K]
+        pattern = int(seq[0])
+        u[self.topology.unserved_masks[pattern]] = 0.0  # every unserved motor at exactly 0 V
         u = np.clip(u, d.params.u_m, d.params.u_M)
         self.plan, self.plan_seq = sol.z, seq
         self.xt_prev = xt
         self.ut_prev = u - d.u_star[k]
         self.u_prev = u
-        if sigma is not None:
-            self.last_sigma = sigma
+        self.last_pattern = pattern
         info = {
             "solve_time_s": time.perf_counter() - t0,
             "cost": sol.cost,
@@ -190,13 +196,12 @@ class MpcController:
             "seq": sol.seq_index,
         }
         info.update(self.estimator.info())
-        return Command(u=u, sigma=sigma, info=info)
+        return Command(u=u, pattern=pattern, info=info)
 
     def _compiled_step(self, j: int, meas: Measurement, t0: float) -> Command:
         x = self.estimator.update(j, meas, self.u_prev)
         u, ci = self.compiled.step(j, x)
         self.u_prev = u
-        sigma = (1 - ci.pattern) if self.opts.sharing else None
         info = {
             "solve_time_s": time.perf_counter() - t0,
             "cost": ci.cost,
@@ -207,18 +212,16 @@ class MpcController:
             "seq": ci.seq_index,
         }
         info.update(self.estimator.info())
-        return Command(u=u, sigma=sigma, info=info)
+        return Command(u=u, pattern=int(ci.pattern), info=info)
 
     def _quiet_step(self, k: int, xt: np.ndarray, t0: float) -> Command:
         """Standstill: the feed-forward alone (``u*``, 0 V at rest), so a loop at rest inside an encoder
         code does not hunt; the estimator keeps running on the commands applied."""
         d = self.data
         u = np.clip(d.u_star[k].copy(), d.params.u_m, d.params.u_M)
-        sigma = None
-        if self.opts.sharing:
-            sigma = 1 - self.last_sigma  # keep alternating: the unserved input is exactly 0 V
-            u[sigma] = 0.0
-            self.last_sigma = sigma
+        pattern = self.topology.successor(self.last_pattern)  # the service goes on by the default successor
+        u[self.topology.unserved_masks[pattern]] = 0.0
+        self.last_pattern = pattern
         self.plan, self.plan_seq = None, None
         self.xt_prev = xt
         self.ut_prev = u - d.u_star[k]
@@ -233,15 +236,16 @@ class MpcController:
             "seq": -1,
         }
         info.update(self.estimator.info())
-        return Command(u=u, sigma=sigma, info=info)
+        return Command(u=u, pattern=pattern, info=info)
 
     def _fallback(self, k: int, seqs: np.ndarray) -> Solution:
         d = self.data
+        K = self.topology.K
         if self.plan is not None and self.plan_seq is not None:
-            z = np.concatenate([self.plan[2:], self.plan[-2:]])
-            seq = np.concatenate([self.plan_seq[1:], [1 - self.plan_seq[-1]]])
-            self.plan_seq = seq.astype(np.int8)
+            z = np.concatenate([self.plan[K:], self.plan[-K:]])
+            seq = np.concatenate([self.plan_seq[1:], [self.topology.successor(self.plan_seq[-1])]])
+            self.plan_seq = seq.astype(np.int32)
             return Solution(np.clip(z, d.lb[k], d.ub[k]), -1, np.nan, 0, SolverStatus.FALLBACK_SHIFTED)
-        self.plan_seq = seqs[0]
-        z = np.clip(np.zeros(2 * d.N), d.lb[k], d.ub[k])  # feed-forward only: always feasible
+        self.plan_seq = seqs[0] if seqs is not None else np.zeros(d.N, np.int32)  # the first row of S
+        z = np.clip(np.zeros(K * d.N), d.lb[k], d.ub[k])  # feed-forward only: always feasible
         return Solution(z, 0, np.nan, 0, SolverStatus.FALLBACK_CANDIDATE)

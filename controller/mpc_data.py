@@ -19,6 +19,7 @@ import numpy as np
 
 from .model import ScaraParams
 from .reference import ReferenceTable
+from .topology import Topology
 
 __all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
 
@@ -53,7 +54,7 @@ class MpcOptions:
     P: tuple[float, float] = (100.0, 80.0)
     R: tuple[float, float] = (7.0e-5, 8.0e-5)
     Q_arm: tuple[float, float] = (0.0, 0.0)  # on n_i (theta_i - theta_i*), stage and terminal: damps the arms
-    sharing: bool = True
+    topology: Topology = Topology.from_sharing(True)  # who is served: the switching sets are its S(N, Ns)
     quiet_after_s: float | None = None  # standstill handling: see MpcController
 
     def __post_init__(self):
@@ -67,12 +68,20 @@ class MpcOptions:
             raise ValueError(f"backend: expected one of {BACKENDS}, got {self.backend!r}")
         if self.quiet_after_s is not None and not self.quiet_after_s > 0:
             raise ValueError(f"quiet_after_s: expected a positive time or none, got {self.quiet_after_s!r}")
+        if not isinstance(self.topology, Topology):
+            raise ValueError(f"topology: expected a controller.topology.Topology, got {self.topology!r}")
+        K = self.topology.K
         for name in ("Q", "P", "R"):
             v = getattr(self, name)
-            if len(v) != 2 or not all(x > 0 for x in v):
-                raise ValueError(f"{name}: expected two positive weights, got {v!r}")
-        if len(self.Q_arm) != 2 or not all(x >= 0 for x in self.Q_arm):
-            raise ValueError(f"Q_arm: expected two weights >= 0, got {self.Q_arm!r}")
+            if len(v) != K or not all(x > 0 for x in v):
+                raise ValueError(f"{name}: expected {K} positive weights (one per motor), got {v!r}")
+        if len(self.Q_arm) != K or not all(x >= 0 for x in self.Q_arm):
+            raise ValueError(f"Q_arm: expected {K} weights >= 0, got {self.Q_arm!r}")
+
+    @property
+    def full(self) -> bool:
+        """Whether the switching set is every sequence with patterns to choose (the branch and bound)."""
+        return self.Ns == self.N and self.topology.shares
 
 
 class MpcData:

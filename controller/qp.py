@@ -10,9 +10,9 @@ enumeration over a set of sequences prunes by the unconstrained optimum of
 each candidate, a lower bound on its cost, so it stays exact; the full set
 is searched by branch and bound (:meth:`ExactQp.solve_full`).
 
-A sequence here is a row of ``sigma`` (1: motor 1 served) as in
-:func:`controller.switching.switching_set`; the C takes service patterns,
-generic in the number of motors. Status codes are those of
+A sequence is a row of pattern indices of a :class:`~controller.topology.Topology` (its
+:meth:`~controller.topology.Topology.switching_set`), one per step of the horizon; the C takes the
+topology's service patterns, generic in motors and amplifiers. Status codes are those of
 :class:`controller.status.SolverStatus`.
 """
 
@@ -24,6 +24,7 @@ import functools
 import numpy as np
 
 from .clib import library
+from .topology import Topology
 
 __all__ = ["ExactQp", "solve_sequences", "solve_full", "reduce_sequence", "tie_band", "TIE_REL", "TIE_ABS"]
 
@@ -55,47 +56,45 @@ def _f64(a) -> np.ndarray:
 
 
 class ExactQp:
-    """One workspace of the C solver for horizon ``N`` with two motors.
+    """One workspace of the C solver for horizon ``N`` and a service topology.
 
     Parameters
     ----------
     N : int
-        Horizon (steps); the input vector is ``2N`` long, ``u~1, u~2`` per step.
-    sharing : bool
-        One amplifier: a step serves motor 1 (``sigma = 1``) or motor 2; otherwise every input is free.
+        Horizon (steps); the input vector is ``K N`` long, step-major (``u~1 .. u~K`` per step).
+    topology : Topology
+        Who is served: a sequence's step serves the motors of its pattern; the others stay at ``zfix``.
     n_seq_max : int
         The largest set :meth:`solve_sequences` is given.
     full : bool
-        Also allocate the branch and bound over all ``2^N`` sequences (:meth:`solve_full`).
+        Also allocate the branch and bound over all ``n_pat^N`` sequences (:meth:`solve_full`).
     """
 
-    def __init__(self, N: int, sharing: bool = True, n_seq_max: int = 1, full: bool = False) -> None:
+    def __init__(self, N: int, topology: Topology, n_seq_max: int = 1, full: bool = False) -> None:
         self.lib = library()
-        self.N, self.sharing, self.n_seq_max = N, bool(sharing), max(int(n_seq_max), 1)
-        self.full = bool(full) and self.sharing
-        patterns = np.array([[1, 0], [0, 1]] if self.sharing else [[1, 1]], np.int8)
-        size = self.lib.qp_size(2, N, len(patterns), self.n_seq_max, int(self.full))
+        self.N, self.topology, self.n_seq_max = N, topology, max(int(n_seq_max), 1)
+        self.K = topology.K
+        self.full = bool(full) and topology.shares
+        patterns = np.ascontiguousarray(topology.patterns)
+        self._patterns = patterns
+        n_pat = len(patterns)
+        size = self.lib.qp_size(self.K, N, n_pat, self.n_seq_max, int(self.full))
         if size == 0:
             raise ValueError(f"exact QP: dimensions out of range (N = {N}, {self.n_seq_max} sequences)")
         self._work = ctypes.create_string_buffer(size + 8)
         self.work = (ctypes.addressof(self._work) + 7) & ~7  # aligned for doubles
-        if self.lib.qp_init(self.work, 2, N, len(patterns), _ptr(patterns), self.n_seq_max, int(self.full)) != 0:
+        if self.lib.qp_init(self.work, self.K, N, n_pat, _ptr(patterns), self.n_seq_max, int(self.full)) != 0:
             raise ValueError(f"exact QP: could not set up N = {N}")
         self.res = QpResult()
         self._res = ctypes.byref(self.res)
         self._seq_cache: dict[int, tuple[np.ndarray, np.ndarray, int]] = {}
 
-    def patterns_of(self, seqs: np.ndarray) -> np.ndarray:
-        """Rows of ``sigma`` as the C's pattern indices (pattern 0 serves motor 1), cached per array."""
-        return self.patterns_ptr(seqs)[0]
-
     def patterns_ptr(self, seqs: np.ndarray) -> tuple[np.ndarray, int]:
-        """:meth:`patterns_of` and the address of its data."""
+        """``seqs`` as contiguous int32 pattern rows and the address of its data, cached per array."""
         hit = self._seq_cache.get(id(seqs))
         if hit is not None and hit[0] is seqs:
             return hit[1], hit[2]
-        s = np.asarray(seqs)
-        p = np.ascontiguousarray((1 - s) if self.sharing else np.zeros_like(s), dtype=np.int32)
+        p = np.ascontiguousarray(seqs, dtype=np.int32)
         if len(p) > self.n_seq_max:
             raise ValueError(f"exact QP: {len(p)} sequences, set up for at most {self.n_seq_max}")
         if len(self._seq_cache) > 8:
@@ -105,7 +104,7 @@ class ExactQp:
 
     def solve_sequences(self, H, f, const, lb, ub, zfix, seqs, z_out) -> tuple[int, float, int, int]:
         """Exact minimum over the rows of ``seqs``: ``(row, cost, n_qp, status)``; the plan in ``z_out``."""
-        p = self.patterns_of(seqs)
+        p = self.patterns_ptr(seqs)[0]
         H, f, lb, ub, zfix = _f64(H), _f64(f), _f64(lb), _f64(ub), _f64(zfix)
         self.lib.qp_solve_sequences(
             self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), _ptr(p), len(p), _ptr(z_out),
@@ -115,10 +114,10 @@ class ExactQp:
         return int(r.index), float(r.cost), int(r.n_qp), int(r.status)
 
     def solve_full(self, H, f, const, lb, ub, zfix, hint_row, z_out) -> tuple[int, float, int, int, int]:
-        """Exact minimum over all ``2^N`` sequences: ``(row, cost, n_qp, n_nodes, status)``.
+        """Exact minimum over all ``n_pat^N`` sequences: ``(row, cost, n_qp, n_nodes, status)``.
 
-        ``row`` is the optimum's row in ``switching_set(N, N)``; ``hint_row`` a row solved first (the
-        previous plan shifted), or -1.
+        ``row`` is the optimum's row in ``topology.switching_set(N, N)`` (its pattern number); ``hint_row`` a
+        row solved first (the previous plan shifted), or -1.
         """
         if not self.full:
             raise ValueError("exact QP: set up without the full set (full=False)")
@@ -132,10 +131,10 @@ class ExactQp:
 
     def reduce(self, H, f, const, zfix, seq) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
         """The reduced problem of one sequence: ``(Ha, ga, served indices, constant)``."""
-        n = 2 * self.N
+        n = self.K * self.N
         Ha, ga, idx = np.empty(n * n), np.empty(n), np.empty(n, np.int32)
         na = ctypes.c_int()
-        p = self.patterns_of(np.asarray(seq).reshape(1, -1))
+        p = self.patterns_ptr(np.asarray(seq).reshape(1, -1))[0]
         H, f, zfix = _f64(H), _f64(f), _f64(zfix)
         cs = self.lib.qp_reduce(
             self.work, _ptr(H), _ptr(f), float(const), _ptr(zfix), _ptr(p), _ptr(Ha), _ptr(ga), _ptr(idx),
@@ -146,27 +145,27 @@ class ExactQp:
 
 
 @functools.lru_cache(maxsize=16)
-def _solver(N: int, sharing: bool, n_seq_max: int, full: bool) -> ExactQp:
-    return ExactQp(N, sharing, n_seq_max, full)
+def _solver(N: int, topology: Topology, n_seq_max: int, full: bool) -> ExactQp:
+    return ExactQp(N, topology, n_seq_max, full)
 
 
 def _pow2(n: int) -> int:
     return 1 << max(n - 1, 0).bit_length()
 
 
-def solve_sequences(H, f, const, lb, ub, zfix, seqs, sharing, z_out) -> tuple[int, float, int, int]:
+def solve_sequences(H, f, const, lb, ub, zfix, seqs, topology, z_out) -> tuple[int, float, int, int]:
     """:meth:`ExactQp.solve_sequences` on a shared workspace (for tests and reference paths, not a loop)."""
     seqs = np.asarray(seqs)
-    return _solver(seqs.shape[1], bool(sharing), _pow2(len(seqs)), False).solve_sequences(
+    return _solver(seqs.shape[1], topology, _pow2(len(seqs)), False).solve_sequences(
         H, f, const, lb, ub, zfix, seqs, z_out
     )
 
 
-def solve_full(H, f, const, lb, ub, zfix, N, hint_row, z_out) -> tuple[int, float, int, int, int]:
+def solve_full(H, f, const, lb, ub, zfix, N, topology, hint_row, z_out) -> tuple[int, float, int, int, int]:
     """:meth:`ExactQp.solve_full` on a shared workspace."""
-    return _solver(int(N), True, 1, True).solve_full(H, f, const, lb, ub, zfix, hint_row, z_out)
+    return _solver(int(N), topology, 1, True).solve_full(H, f, const, lb, ub, zfix, hint_row, z_out)
 
 
-def reduce_sequence(H, f, const, zfix, seq, sharing) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+def reduce_sequence(H, f, const, zfix, seq, topology) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """:meth:`ExactQp.reduce` on a shared workspace."""
-    return _solver(len(seq), bool(sharing), 1, False).reduce(H, f, const, zfix, seq)
+    return _solver(len(seq), topology, 1, False).reduce(H, f, const, zfix, seq)

@@ -34,14 +34,14 @@ def make_controller(
     if c.kind == "lti":
         cfg = c.lti.model_dump()
         tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"])})
-        return LtiController(ref, tuning, sharing=c.sharing, u_limits=(params.u_m, params.u_M))
+        return LtiController(ref, tuning, topology=scn.topology, u_limits=(params.u_m, params.u_M))
     from controller.mpc import FullStateEstimator, MpcController
     from controller.mpc_data import MpcOptions
 
     try:
         m = c.mpc.model_dump()
         weights = {name: tuple(m[name]) for name in ("Q", "P", "R", "Q_arm")}
-        opts = MpcOptions(**{**m, **weights}, sharing=c.sharing)
+        opts = MpcOptions(**{**m, **weights}, topology=scn.topology)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.mpc") from None
     n_samples = scn.n_ticks // scn.ratio + 1

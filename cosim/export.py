@@ -75,7 +75,7 @@ def _info(scn: Scenario) -> list[tuple[str, float, str]]:
         ("duration", scn.duration, "the precomputed reference's length [s]; past it the final pose is held"),
         ("encoder_resolution", scn.sensors.resolution, "encoder code width [rad]"),
         ("encoder_zero_offset", scn.sensors.zero_offset_rad, "encoder code offset [rad]"),
-        ("sharing", float(c.sharing), "1: one amplifier for both motors"),
+        ("n_patterns", float(scn.topology.n_pat), f"service patterns of the wiring {scn.topology}"),
     ]
     if c.kind == "mpc":
         m = c.mpc
@@ -119,8 +119,8 @@ def _variables(scn: Scenario) -> list[dict]:
              desc="motor 1 encoder count"),
         dict(name="count2", vr=11, causality="input", variability="discrete", type="Integer", start=0,
              desc="motor 2 encoder count"),
-        dict(name="served", vr=12, causality="output", variability="discrete", type="Integer", initial="exact",
-             start=0, desc="the motor the amplifier serves (1, 2; 0 without sharing)"),
+        dict(name="pattern", vr=12, causality="output", variability="discrete", type="Integer", initial="exact",
+             start=0, desc="the service pattern applied: which motor each amplifier serves (0 with one pattern)"),
         dict(name="status", vr=13, causality="output", variability="discrete", type="Integer", initial="exact",
              start=0, desc="0 optimal, 1 previous plan shifted, 2 feed-forward candidate, 3 solver failed, "
              "-1 estimator failed"),

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from controller.base import Controller, Measurement
+from controller.topology import Topology
 
 from .errors import CosimError, RunAborted
 from .fmu.plant import CALL_CONTROLLER, FmuPlant
@@ -30,10 +31,10 @@ class Recording:
     """Everything a run recorded, up to where it stopped."""
 
     t: np.ndarray
-    x: np.ndarray  # (rows, 8) true state, contract order
-    y: np.ndarray  # (rows, 2) quantised motor angles seen at the last controller tick
-    u: np.ndarray  # (rows, 2) applied command
-    sigma: np.ndarray  # (rows,) NaN when not sharing
+    x: np.ndarray  # (rows, n_states) true state, contract order
+    y: np.ndarray  # (rows, K) quantised motor angles seen at the last controller tick
+    u: np.ndarray  # (rows, K) applied command
+    pattern: np.ndarray  # (rows,) the service pattern applied (NaN before any command)
     rows: int  # rows actually recorded
     ctrl_t: list = field(default_factory=list)
     ctrl_info: list = field(default_factory=list)
@@ -49,22 +50,24 @@ class Recording:
         n = self.rows
         steps = self.step_time_s[: len(self.ctrl_t)] if self.step_time_s is not None else None
         return dataclasses.replace(
-            self, t=self.t[:n], x=self.x[:n], y=self.y[:n], u=self.u[:n], sigma=self.sigma[:n], step_time_s=steps
+            self, t=self.t[:n], x=self.x[:n], y=self.y[:n], u=self.u[:n], pattern=self.pattern[:n], step_time_s=steps
         )
 
 
-def new_recording(n_ticks: int, ratio: int, buffers: dict[str, np.ndarray] | None = None) -> Recording:
-    """An empty recording for ``n_ticks`` plant steps, in ``buffers`` (e.g. shared memory) if given."""
+def recording_shapes(n_ticks: int, ratio: int, n_states: int, K: int) -> dict[str, tuple[int, ...]]:
+    """The shape of every array of a recording (what shared memory for one is allocated with)."""
     rows = n_ticks + 1
-    n_ctrl = n_ticks // ratio + 1
-    b = buffers or {
-        "x": np.empty((rows, 8)),
-        "y": np.empty((rows, 2)),
-        "u": np.empty((rows, 2)),
-        "sigma": np.empty(rows),
-        "step_time_s": np.empty(n_ctrl),
-    }
-    for name in ("x", "y", "u", "sigma"):
+    return {"x": (rows, n_states), "y": (rows, K), "u": (rows, K), "pattern": (rows,),
+            "step_time_s": (n_ticks // ratio + 1,)}  # fmt: skip
+
+
+def new_recording(
+    n_ticks: int, ratio: int, n_states: int, K: int, buffers: dict[str, np.ndarray] | None = None
+) -> Recording:
+    """An empty recording for ``n_ticks`` plant steps of a plant with ``n_states`` states and ``K`` motors, in
+    ``buffers`` (e.g. shared memory) if given."""
+    b = buffers or {name: np.empty(shape) for name, shape in recording_shapes(n_ticks, ratio, n_states, K).items()}
+    for name in ("x", "y", "u", "pattern"):
         b[name][...] = np.nan
     b["step_time_s"][...] = 0.0
     return Recording(
@@ -72,7 +75,7 @@ def new_recording(n_ticks: int, ratio: int, buffers: dict[str, np.ndarray] | Non
         x=b["x"],
         y=b["y"],
         u=b["u"],
-        sigma=b["sigma"],
+        pattern=b["pattern"],
         rows=0,
         step_time_s=b["step_time_s"],
     )
@@ -86,7 +89,7 @@ def simulate(
     dt: float,
     ratio: int,
     full_state: bool = False,
-    sharing: bool = False,
+    topology: Topology | None = None,
     fatal_sharing_violation: bool = False,
     command_delay: bool | str = False,
     hold_on_overrun: bool = False,
@@ -108,26 +111,33 @@ def simulate(
     one plant step late, as a master does that exchanges values once per communication step with every
     FMU stepping from the values of the step before (libcosim's fixed-step algorithm).
 
+    ``topology`` (default: one amplifier per motor) is checked at every command applied: each motor the
+    command's pattern leaves unserved at exactly 0 V, or with no pattern declared, no amplifier driving two
+    motors. A sample that breaks it is counted in ``sharing_violations``, or with ``fatal_sharing_violation``
+    ends the run.
+
     ``rec`` and ``counters`` (rows recorded, controller steps done) may live in
     memory shared with a supervising process, which then sees every row up to
     a crash; ``rec.ctrl_info`` may be any object with ``append``.
     """
     period = ratio * dt
     rows = n_ticks + 1
-    rec = rec if rec is not None else new_recording(n_ticks, ratio)
+    measured = plant.measured_index  # the motor angles' columns of the state
+    K = plant.K
+    topology = topology or Topology.from_sharing(False, K)
+    rec = rec if rec is not None else new_recording(n_ticks, ratio, len(plant.outputs), K)
     rec.t = np.arange(rows) * dt
     C = counters if counters is not None else np.zeros(2, dtype=np.int64)
     trace = plant.trace
     bar = _progress(progress, rows, label)
-    u1 = u2 = 0.0  # the command applied over the coming step
     pending = None  # command waiting one sample (command_delay)
     sample_delay = command_delay is True or command_delay == "sample"
     step_delay = command_delay == "step"
-    k1 = k2 = p1 = p2 = 0.0  # the command as it stands, and as it stood at the previous tick
-    k_sigma = p_sigma = np.nan
-    sigma = np.nan
-    y = np.full(2, np.nan)
-    X, Y, U, S = rec.x, rec.y, rec.u, rec.sigma
+    u = held = before = np.zeros(K)  # applied over the coming step; as it stands; as it stood at the previous tick
+    k_pat = p_pat = None
+    pattern = None
+    y = np.full(K, np.nan)
+    X, Y, U, S = rec.x, rec.y, rec.u, rec.pattern
     perf = time.perf_counter
     tick_t = np.arange(rows) * dt  # the latched samples' times, sliced per controller tick
     tick_t.flags.writeable = False  # handed out as views: a controller cannot change them
@@ -147,7 +157,7 @@ def simulate(
             if i % ratio == 0:
                 j = i // ratio
                 first = max(i - ratio + 1, 0)
-                samples_y = encoder(X[first : i + 1, 2:4])  # latched since the previous call
+                samples_y = encoder(X[first : i + 1, measured])  # latched since the previous call
                 y = samples_y[-1]
                 samples_t = tick_t[first : i + 1]
                 meas = Measurement(t, y, x.copy() if full_state else None, samples_t, samples_y)
@@ -165,23 +175,23 @@ def simulate(
                 if sample_delay:
                     cmd, pending = pending, cmd  # apply the previous sample's command now
                 if cmd is not None:
-                    k1, k2 = float(cmd.u[0]), float(cmd.u[1])
-                    k_sigma = np.nan if cmd.sigma is None else float(cmd.sigma)
+                    held = np.array(cmd.u, dtype=float).reshape(K)  # a copy: the controller may reuse its array
+                    k_pat = cmd.pattern
             if step_delay:  # over this step, the command as it stood at the previous tick
-                u1, u2, sigma = p1, p2, p_sigma
-                p1, p2, p_sigma = k1, k2, k_sigma
+                u, pattern = before, p_pat
+                before, p_pat = held, k_pat
             else:
-                u1, u2, sigma = k1, k2, k_sigma
+                u, pattern = held, k_pat
             if i % ratio == 0 or step_delay:
-                if sharing and u1 != 0.0 and u2 != 0.0:
+                why = topology.violation(u, pattern)
+                if why is not None:
                     rec.sharing_violations += 1
                     if fatal_sharing_violation:
-                        raise RunAborted(f"sharing violation at t = {t:.6g} s: u1 = {u1:g} V and u2 = {u2:g} V")
-                plant.set_inputs(u1, u2)
+                        raise RunAborted(f"sharing violation at t = {t:.6g} s: {why}")
+                plant.set_inputs(u)
             Y[i] = y
-            U[i, 0] = u1
-            U[i, 1] = u2
-            S[i] = sigma
+            U[i] = u
+            S[i] = np.nan if pattern is None else pattern
             C[0] = i + 1
             if i < n_ticks:
                 plant.do_step(t, dt)

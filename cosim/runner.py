@@ -289,7 +289,7 @@ def loop_options(ctx: RunContext) -> dict:
         full_state=ctx.plant.mapping is not None
         and scn.controller.kind == "mpc"
         and scn.controller.estimator.kind == "full_state",
-        sharing=scn.controller.sharing,
+        topology=scn.topology,
         fatal_sharing_violation=scn.options.fatal_sharing_violation,
         command_delay=scn.controller.command_delay,
         hold_on_overrun=scn.options.hold_on_overrun,

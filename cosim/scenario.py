@@ -310,7 +310,7 @@ class ModelCfg(Strict):
 
 
 class ControllerCfg(Strict):
-    """The controller: kind, rate, amplifier sharing, and its block."""
+    """The controller: kind, rate, who the amplifiers serve, and its block."""
 
     kind: Literal["lti", "mpc", "fmu"] = Field(
         description="lti: the industrial baseline; mpc: the offset-free MPC; fmu: an exported controller FMU"
@@ -323,12 +323,22 @@ class ControllerCfg(Strict):
     fmu: str | None = Field(
         None,
         description="kind: fmu: the controller FMU (`cosim export-controller`), relative to this file; its "
-        "embedded scenario must match this one's trajectory, duration, rates, encoder and sharing",
+        "embedded scenario must match this one's trajectory, duration, rates, encoder and amplifiers",
     )
     rate_hz: PosFloat | None = Field(
         None, description="controller rate; divides the plant rate (default: 5000 for lti, 1000 for mpc)"
     )
-    sharing: bool = Field(False, description="one amplifier for both motors: at every instant u1 = 0 or u2 = 0")
+    amplifiers: list[list[int]] | None = Field(
+        None,
+        description="the wiring: a partition of the plant's motors (numbered from 1) into amplifiers, each serving "
+        "one of its motors at a time (the others at exactly 0 V), e.g. [[1, 2]]: one amplifier shared by both "
+        "motors; default: one amplifier per motor",
+    )
+    sharing: bool | None = Field(
+        None,
+        description="the older form of amplifiers on a two-motor plant: true means [[1, 2]], false [[1], [2]]; "
+        "read into amplifiers (give one of the two)",
+    )
     lti: LtiCfg | None = Field(None, description="the LTI's tuning (kind: lti)")
     mpc: MpcCfg | None = Field(None, description="the MPC's options (kind: mpc)")
     estimator: EstimatorCfg | None = Field(None, description="where the MPC's state comes from (kind: mpc)")
@@ -398,7 +408,8 @@ class OptionsCfg(Strict):
 
     fatal_sharing_violation: bool = Field(
         False,
-        description="abort the run at the first instant with u1 != 0 and u2 != 0 while sharing (else they are counted)",
+        description="abort the run at the first sample where a motor its amplifier does not serve is not at exactly "
+        "0 V, or an amplifier drives two motors (else such samples are counted)",
     )
     hold_on_overrun: bool = Field(
         False,
@@ -444,6 +455,30 @@ class Scenario(Strict):
                         f"t = {pt.t:g} s lies after duration = {self.duration:g} s: the run would end before it "
                         "(lengthen duration or drop the waypoint)",
                     )
+        return self
+
+    @model_validator(mode="after")
+    def _amplifiers(self):
+        """``amplifiers`` as a partition of the plant's motors; ``sharing`` read into it, then dropped, so that the
+        two spellings of one wiring resolve (and hash) the same."""
+        from controller.topology import Topology, TopologyError
+
+        c = self.controller
+        K = plant_motors(self)
+        if c.sharing is not None and K != 2:
+            raise KeyedError("controller.sharing", f"sharing names the wiring of two motors; this plant has {K}: give "
+                             "controller.amplifiers")  # fmt: skip
+        said = None if c.sharing is None else Topology.from_sharing(c.sharing, K).as_list()
+        if c.amplifiers is None:
+            c.amplifiers = said or Topology.from_sharing(False, K).as_list()
+        try:
+            Topology.of(c.amplifiers, K)
+        except TopologyError as exc:
+            raise KeyedError("controller.amplifiers", str(exc)) from None
+        if said is not None and said != c.amplifiers:
+            raise KeyedError("controller.sharing", f"sharing: {str(c.sharing).lower()} means amplifiers {said}, but "
+                             f"controller.amplifiers is {c.amplifiers}: give one of the two")  # fmt: skip
+        c.sharing = None
         return self
 
     @model_validator(mode="after")
@@ -502,6 +537,13 @@ class Scenario(Strict):
     def ratio(self) -> int:
         return round((1.0 / self.plant.step) / self.controller.rate_hz)
 
+    @property
+    def topology(self):
+        """Who is served: :class:`controller.topology.Topology` of ``controller.amplifiers``."""
+        from controller.topology import Topology
+
+        return Topology.of(self.controller.amplifiers, plant_motors(self))
+
     def resolved(self) -> dict[str, Any]:
         """Every key with its default filled in, as plain data."""
         return self.model_dump(mode="json")
@@ -509,6 +551,11 @@ class Scenario(Strict):
     def source(self) -> dict[str, Any]:
         """Where the scenario came from: ``file``, ``base_dir``, ``overlay``, ``set`` and the flat ``overrides``."""
         return dict(self._source)
+
+
+def plant_motors(scn) -> int:
+    """The number of motors of the scenario's plant: those of the plant contract (two arm motors)."""
+    return 2
 
 
 def _check_params(params: dict, key: str) -> None:

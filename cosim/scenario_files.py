@@ -18,6 +18,11 @@ from .validation import yaml_loader as _Loader
 __all__ = ["apply_overrides", "load_scenario", "derive", "overrides_tag", "load_overlay"]
 
 
+# two spellings of one setting: an override of either replaces the other (a variant with ``sharing: false`` on a
+# base that says ``amplifiers: [[1, 2]]`` rewires it, as it did before amplifiers existed)
+_SPELLINGS = {"controller.sharing": "controller.amplifiers", "controller.amplifiers": "controller.sharing"}
+
+
 def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str = "--set") -> dict:
     """Apply ``key.sub=value`` overrides (values parsed as YAML) to a copy of ``data``.
 
@@ -41,6 +46,9 @@ def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str
                 raise InputError(f"cannot set inside a {type(node).__name__}", file=file, key=key)
             if last:
                 node[part] = value
+                other = _SPELLINGS.get(key)
+                if other is not None and isinstance(node, dict):
+                    node.pop(other.rsplit(".", 1)[1], None)
                 break
             child = node[part] if isinstance(node, list) else node.get(part)
             if child is None and parts[depth + 1].isdigit():

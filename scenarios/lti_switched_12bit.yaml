@@ -7,7 +7,7 @@ trajectory: {kind: extend_retract, alpha_retracted_deg: 70, alpha_extended_deg: 
 controller:
   kind: lti
   rate_hz: 5000          # the paper's sampling rate, for which the tuning holds
-  sharing: true
+  amplifiers: [[1, 2]]    # one amplifier shared by both motors
   lti: {kp: [1.26, 0.81], integrator_hz: 2.5, lead_zero_hz: 3.0, lead_pole_hz: 75.0,
         notch_hz: 48.5, notch_zeta_zero: 0.05, notch_zeta_pole: 0.3, lowpass_hz: 150.0, lowpass_zeta: 0.7}
 specs:

@@ -7,7 +7,7 @@ trajectory: {kind: extend_retract, alpha_retracted_deg: 70, alpha_extended_deg: 
 controller:
   kind: mpc
   rate_hz: 1000
-  sharing: true
+  amplifiers: [[1, 2]]    # one amplifier shared by both motors
   mpc: {N: 10, Ns: 10, form: velocity, backend: fast, Q: [100, 80], P: [100, 80], R: [7.0e-5, 8.0e-5]}
   estimator: {kind: full_state}
 specs:

@@ -1,5 +1,5 @@
 name: mpc_ukf_switched_12bit
-description: "Offset-free MPC fed by the UKF on 12-bit motor encoders (paper 4.2, Figs. 8-9); sharing: true."
+description: "Offset-free MPC fed by the UKF on 12-bit motor encoders (paper 4.2, Figs. 8-9); one amplifier shared by both motors."
 duration: 3.0
 plant: {fmu: builtin, step: 2.0e-4, parameters: {F_c1: 0.003, F_c2: 0.003}}
 sensors: {encoder_bits: 12, zero_offset_rad: 0.0}
@@ -7,7 +7,7 @@ trajectory: {kind: extend_retract, alpha_retracted_deg: 70, alpha_extended_deg: 
 controller:
   kind: mpc
   rate_hz: 1000
-  sharing: true
+  amplifiers: [[1, 2]]    # one amplifier shared by both motors
   mpc: {N: 10, Ns: 3, form: velocity, backend: fast, Q: [100, 80], P: [100, 80], R: [7.0e-5, 8.0e-5],
         Q_arm: [50, 50]}   # the arms in the cost: damps them through sticking motors
   estimator:

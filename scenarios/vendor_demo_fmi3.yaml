@@ -13,7 +13,7 @@ trajectory: {kind: extend_retract, alpha_retracted_deg: 70, alpha_extended_deg: 
 controller:
   kind: lti
   rate_hz: 5000
-  sharing: true
+  amplifiers: [[1, 2]]    # one amplifier shared by both motors
 specs:
   - {name: line_error, signal: e_line, abs_max: 1.0e-3}
   - {name: abs_error_extended, signal: e_abs, window: [0.9, 1.4], max: 1.0e-5}

@@ -38,10 +38,11 @@ struct Ctrl {
     int n_latched;
     long tick0;
     double u[CTRL_MAX_MOTORS], u_prev[CTRL_MAX_MOTORS], xhat[UKF_NX];
-    int served, status, past_end;
+    int pattern, status, past_end;
+    Topology topo;
     double noise[4];   /* process_std, arm_process_std (< 0: process_std / n), disturbance_std, r_scale */
-    double *Q, *Q_fine, R[4]; /* the filter's noise, in the (writable) data */
-    double gear[2];
+    double *Q, *Q_fine, R[CTRL_MAX_MOTORS * CTRL_MAX_MOTORS]; /* the filter's noise, in the (writable) data */
+    double gear[CTRL_MAX_MOTORS];
 };
 
 static const size_t type_size[4] = {8, 4, 1, 1};
@@ -98,42 +99,62 @@ double ctrl_scalar(const Ctrl *c, const char *name, double def) {
     return ((const unsigned char *)r.data)[0];
 }
 
+/* The service topology, as controller.topology.Topology.to_c filled it at export. */
+static int read_topology(Ctrl *c, char *err, size_t n) {
+    Topology *t = &c->topo;
+    const int32_t *d = i32(c, "topo.dims", 3, err, n), *amp, *size, *succ;
+    Rec served;
+    int i;
+    if (!d) return -1;
+    memset(t, 0, sizeof(*t));
+    t->K = d[0];
+    t->n_amp = d[1];
+    t->n_pat = d[2];
+    if (t->K != c->n_motors || t->n_amp < 1 || t->n_amp > TOPO_MAX_MOTORS || t->n_pat < 1 || t->n_pat > TOPO_MAX_PAT) {
+        snprintf(err, n, "controller data: bad service topology");
+        return -1;
+    }
+    amp = i32(c, "topo.amp_of", t->K, err, n);
+    size = i32(c, "topo.size", t->n_amp, err, n);
+    succ = i32(c, "topo.successor", t->n_pat, err, n);
+    served = find(c, "topo.served");
+    if (!amp || !size || !succ || served.type != 2 || served.count < (int64_t)t->n_pat * t->K) {
+        if (!err[0]) snprintf(err, n, "controller data: topo.served missing or too short");
+        return -1;
+    }
+    for (i = 0; i < t->K; i++) t->amp_of[i] = amp[i];
+    for (i = 0; i < t->n_amp; i++) t->size[i] = size[i];
+    for (i = 0; i < t->n_pat; i++) t->successor[i] = succ[i];
+    memcpy(t->served, served.data, (size_t)(t->n_pat * t->K));
+    if (topo_check(t) != 0) {
+        snprintf(err, n, "controller data: inconsistent service topology");
+        return -1;
+    }
+    return 0;
+}
+
 static int setup_mpc(Ctrl *c, char *err, size_t n) {
     MpcSetup *s = &c->ms;
     EstSetup *e = &c->es;
-    const int32_t *d = i32(c, "mpc.dims", 9, err, n), *ed = i32(c, "est.dims", 4, err, n);
+    const int32_t *d = i32(c, "mpc.dims", 8, err, n), *ed = i32(c, "est.dims", 4, err, n);
     const double *sc = f64(c, "est.scalars", 4, err, n), *ur = f64(c, "mpc.u_range", 2, err, n);
-    Rec pat = find(c, "mpc.patterns"), quiet = find(c, "mpc.quiet");
-    int p;
+    Rec quiet = find(c, "mpc.quiet");
     size_t bytes;
-    char key[32];
-    if (!d || !ed || !sc || !ur || !pat.data) return -1;
+    if (!d || !ed || !sc || !ur) return -1;
     memset(s, 0, sizeof(*s));
     s->nx = d[0];
     s->nu = d[1];
     s->ny = d[2];
     s->N = d[3];
-    s->velocity = d[4];
-    s->sharing = d[5];
+    s->Ns = d[4];
+    s->velocity = d[5];
     s->full = d[6];
-    s->n_pat = d[7];
-    s->first_pattern = d[8];
+    s->first_pattern = d[7];
     s->n_samples = (long)ctrl_scalar(c, "mpc.n_samples", 0);
-    s->patterns = (const signed char *)pat.data;
-    if (s->n_pat < 1 || s->n_pat > MPC_MAX_PAT || pat.count < (int64_t)s->n_pat * s->nu || s->nu != c->n_motors) {
-        snprintf(err, n, "controller data: bad service patterns");
+    s->topo = c->topo;
+    if (s->nu != c->n_motors) {
+        snprintf(err, n, "controller data: the MPC's inputs are not the controller's motors");
         return -1;
-    }
-    for (p = 0; p < s->n_pat; p++) {
-        Rec r;
-        snprintf(key, sizeof(key), "mpc.set%d", p);
-        r = find(c, key);
-        if (!r.data || r.type != 1 || r.count < s->N) {
-            snprintf(err, n, "controller data: %s missing", key);
-            return -1;
-        }
-        s->sets[p] = (const int *)r.data;
-        s->n_seq[p] = (int)(r.count / s->N);
     }
     s->u_min = ur[0];
     s->u_max = ur[1];
@@ -164,7 +185,7 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     e->Wm = f64(c, "est.Wm", 2 * e->nz + 1, err, n);
     e->Wc = f64(c, "est.Wc", 2 * e->nz + 1, err, n);
     e->Q = f64(c, "est.Q", (int64_t)e->nz * e->nz, err, n);
-    e->R = f64(c, "est.R", 4, err, n);
+    e->R = f64(c, "est.R", (int64_t)c->n_motors * c->n_motors, err, n);
     e->P0 = f64(c, "est.P0", (int64_t)e->nz * e->nz, err, n);
     e->p = f64(c, "est.p", UKF_NP, err, n);
     e->x_star = f64(c, "est.x_star", -1, err, n);
@@ -190,13 +211,13 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     }
     c->n_ref = s->n_samples;
     {
-        const double *nz = f64(c, "est.noise", 4, err, n), *g = f64(c, "est.gear", 2, err, n);
+        const double *nz = f64(c, "est.noise", 4, err, n), *g = f64(c, "est.gear", c->n_motors, err, n);
         if (!nz || !g) return -1;
         memcpy(c->noise, nz, sizeof(c->noise));
-        memcpy(c->gear, g, sizeof(c->gear));
+        memcpy(c->gear, g, sizeof(double) * (size_t)c->n_motors);
         c->Q = (double *)e->Q; /* the blob is this instance's own copy: tuning writes into it */
         c->Q_fine = (double *)e->Q_fine;
-        memcpy(c->R, e->R, sizeof(c->R));
+        memcpy(c->R, e->R, sizeof(double) * (size_t)(c->n_motors * c->n_motors));
     }
     return 0;
 }
@@ -204,15 +225,16 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
 /* The process noise over a step of T (controller.ukf.noise_matrices): white acceleration of density
  * process_std on each motor and arm_process_std (or process_std / n) on each arm, with the exact discrete
  * position-rate covariance s^2 [[T^3/3, T^2/2], [T^2/2, T]], and a random walk of disturbance_std on each
- * disturbance torque; the friction-level and payload entries are left as exported. */
+ * disturbance torque; the friction-level and payload entries are left as exported. The state of K motors:
+ * arm angles, motor angles, arm rates, motor rates (K each), then the K disturbance torques. */
 static void process_noise(const Ctrl *c, double *Q, double T) {
-    int nz = c->es.nz, i, a, b;
+    int nz = c->es.nz, K = c->n_motors, i, a, b;
     double block[4], dens;
     block[0] = pow(T, 3) / 3;
     block[1] = block[2] = pow(T, 2) / 2;
     block[3] = T;
-    for (i = 0; i < 2; i++) {
-        int idx[2][2] = {{i, 4 + i}, {2 + i, 6 + i}};
+    for (i = 0; i < K; i++) {
+        int idx[2][2] = {{i, 2 * K + i}, {K + i, 3 * K + i}};
         int k;
         for (k = 0; k < 2; k++) {
             dens = k == 0 ? (c->noise[1] >= 0.0 ? c->noise[1] : c->noise[0] / c->gear[i]) : c->noise[0];
@@ -220,7 +242,7 @@ static void process_noise(const Ctrl *c, double *Q, double T) {
                 for (b = 0; b < 2; b++) Q[idx[k][a] * nz + idx[k][b]] = pow(dens, 2) * block[a * 2 + b];
         }
     }
-    Q[8 * nz + 8] = Q[9 * nz + 9] = pow(c->noise[2], 2) * T;
+    for (i = 0; i < K; i++) Q[(4 * K + i) * nz + 4 * K + i] = pow(c->noise[2], 2) * T;
 }
 
 int ctrl_set_noise(Ctrl *c, int which, double value) {
@@ -230,9 +252,11 @@ int ctrl_set_noise(Ctrl *c, int which, double value) {
     c->noise[which] = value;
     process_noise(c, c->Q, c->es.Ts);
     if (c->Q_fine) process_noise(c, c->Q_fine, c->es.dt_fine);
-    c->R[0] = c->noise[3] * pow(c->es.q, 2) / 12.0;
-    c->R[3] = c->R[0];
-    c->R[1] = c->R[2] = 0.0;
+    {
+        int K = c->n_motors, i, j;
+        for (i = 0; i < K; i++)
+            for (j = 0; j < K; j++) c->R[i * K + j] = i == j ? c->noise[3] * pow(c->es.q, 2) / 12.0 : 0.0;
+    }
     est_set_R(c->est, c->R);
     return 0;
 }
@@ -240,7 +264,7 @@ int ctrl_set_noise(Ctrl *c, int which, double value) {
 double ctrl_noise(const Ctrl *c, int which) { return (which >= 0 && which < 4) ? c->noise[which] : 0.0; }
 
 static int setup_lti(Ctrl *c, char *err, size_t n) {
-    const int32_t *d = i32(c, "lti.dims", 3, err, n);
+    const int32_t *d = i32(c, "lti.dims", 2, err, n);
     const double *ur = f64(c, "lti.u_range", 2, err, n);
     const double *b, *a;
     size_t bytes;
@@ -255,7 +279,7 @@ static int setup_lti(Ctrl *c, char *err, size_t n) {
         return -1;
     }
     c->lti = malloc(bytes);
-    if (!c->lti || lti_init(c->lti, d[0], d[1], b, a, ur[0], ur[1], d[2]) != 0) {
+    if (!c->lti || lti_init(c->lti, d[0], d[1], b, a, ur[0], ur[1], &c->topo) != 0) {
         snprintf(err, n, "controller: could not set up the LTI");
         return -1;
     }
@@ -300,7 +324,8 @@ Ctrl *ctrl_open(const char *path, char *err, size_t err_size) {
         ctrl_close(c);
         return NULL;
     }
-    if ((c->kind == CTRL_MPC ? setup_mpc(c, err, err_size) : c->kind == CTRL_LTI ? setup_lti(c, err, err_size) : -1)) {
+    if (read_topology(c, err, err_size) != 0 ||
+        (c->kind == CTRL_MPC ? setup_mpc(c, err, err_size) : c->kind == CTRL_LTI ? setup_lti(c, err, err_size) : -1)) {
         if (!err[0]) snprintf(err, err_size, "controller data: unknown kind %d", c->kind);
         ctrl_close(c);
         return NULL;
@@ -327,7 +352,7 @@ void ctrl_reset(Ctrl *c) {
     c->tick0 = 0;
     memset(c->u, 0, sizeof(c->u));
     memset(c->u_prev, 0, sizeof(c->u_prev));
-    c->served = 0;
+    c->pattern = 0;
     c->status = 0;
     c->past_end = 0;
 }
@@ -354,14 +379,12 @@ int ctrl_step(Ctrl *c, const int *counts, const double *angles) {
         } else {
             mpc_step(c->mpc, j, c->xhat, c->u, &info);
             c->status = info.status;
-            c->served = c->ms.sharing ? info.pattern + 1 : 0; /* pattern p serves motor p + 1 */
+            c->pattern = info.pattern;
             memcpy(c->u_prev, c->u, sizeof(double) * (size_t)nm);
         }
     } else {
         long r = j < c->n_ref ? j : c->n_ref - 1;
-        int who;
-        lti_step(c->lti, j, c->lti_theta_m + r * nm, c->lti_u_star + r * nm, c->y, c->u, &who);
-        c->served = who + 1;
+        lti_step(c->lti, c->lti_theta_m + r * nm, c->lti_u_star + r * nm, c->y, c->u, &c->pattern);
         c->status = 0;
     }
     c->n_latched = 0;
@@ -369,7 +392,7 @@ int ctrl_step(Ctrl *c, const int *counts, const double *angles) {
 }
 
 const double *ctrl_command(const Ctrl *c) { return c->u; }
-int ctrl_served(const Ctrl *c) { return c->served; }
+int ctrl_pattern(const Ctrl *c) { return c->pattern; }
 int ctrl_past_end(const Ctrl *c) { return c->past_end; }
 int ctrl_status(const Ctrl *c) { return c->status; }
 int ctrl_motors(const Ctrl *c) { return c->n_motors; }

@@ -31,10 +31,11 @@ void ctrl_reset(Ctrl *c);
  * estimator failed (the command is then held). */
 int ctrl_step(Ctrl *c, const int *counts, const double *angles);
 
-/* The command held now [V] (n_motors), which motor the amplifier serves (1-based, 0 without sharing),
- * whether the run is past the end of the precomputed reference (the final pose held). */
+/* The command held now [V] (n_motors), the service pattern it applies (controller.topology: which motor
+ * each amplifier serves; 0 with one pattern), whether the run is past the end of the precomputed reference
+ * (the final pose held). */
 const double *ctrl_command(const Ctrl *c);
-int ctrl_served(const Ctrl *c);
+int ctrl_pattern(const Ctrl *c);
 int ctrl_past_end(const Ctrl *c);
 int ctrl_status(const Ctrl *c);
 int ctrl_motors(const Ctrl *c);

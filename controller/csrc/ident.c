@@ -14,14 +14,14 @@ long ident_simulate(void *lti_work, const double *p, const double *x0, long n_st
     static const double zero[UKF_NZ0] = {0.0};
     double s[UKF_NZ0], next[UKF_NZ0], y[2], u[2];
     long k;
-    int i, served;
+    int i, pattern;
     for (i = 0; i < UKF_NZ0; i++) s[i] = i < UKF_NX ? x0[i] : 0.0;
     for (k = 0; k < n_steps; k++) {
         for (i = 0; i < 2; i++) y[i] = quantise ? q * nearbyint((s[2 + i] - z) / q) + z : s[2 + i];
-        lti_step(lti_work, k, theta_m_ref + 2 * k, u_star + 2 * k, y, u, &served);
+        lti_step(lti_work, theta_m_ref + 2 * k, u_star + 2 * k, y, u, &pattern);
         if (exc) {
             for (i = 0; i < 2; i++)
-                if (served < 0 || i == served) u[i] = num_clip(u[i] + exc[2 * k + i], u_lo, u_hi);
+                if (lti_serves(lti_work, pattern, i)) u[i] = num_clip(u[i] + exc[2 * k + i], u_lo, u_hi);
         }
         for (i = 0; i < 2; i++) {
             y_out[2 * k + i] = y[i];

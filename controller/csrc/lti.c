@@ -5,8 +5,9 @@
 #define LTI_MAX 64 /* motors, and sections per motor */
 
 typedef struct {
-    int n_motors, n_sections, sharing;
+    int n_motors, n_sections, pattern; /* pattern: the last applied */
     double u_lo, u_hi;
+    Topology topo;
     /* then n_motors * n_sections of: b[3], a[3], z[2] */
 } LtiHead;
 
@@ -22,14 +23,14 @@ size_t lti_size(int n_motors, int n_sections) {
 }
 
 int lti_init(void *work, int n_motors, int n_sections, const double *b, const double *a, double u_lo, double u_hi,
-             int sharing) {
+             const Topology *topo) {
     LtiHead *h = (LtiHead *)work;
     Section *s;
     int k, c;
-    if (lti_size(n_motors, n_sections) == 0) return -1;
+    if (lti_size(n_motors, n_sections) == 0 || topo_check(topo) != 0 || topo->K != n_motors) return -1;
     h->n_motors = n_motors;
     h->n_sections = n_sections;
-    h->sharing = sharing != 0;
+    h->topo = *topo;
     h->u_lo = u_lo;
     h->u_hi = u_hi;
     s = sections(h);
@@ -43,10 +44,19 @@ int lti_init(void *work, int n_motors, int n_sections, const double *b, const do
     return 0;
 }
 
+/* The pattern before pattern 0, from which the schedule starts. */
+static int first_pattern(const Topology *t) {
+    int p;
+    for (p = 0; p < t->n_pat; p++)
+        if (t->successor[p] == 0) return p;
+    return 0;
+}
+
 void lti_reset(void *work) {
     LtiHead *h = (LtiHead *)work;
     Section *s = sections(h);
     int k;
+    h->pattern = first_pattern(&h->topo);
     for (k = 0; k < h->n_motors * h->n_sections; k++) s[k].z[0] = s[k].z[1] = 0.0;
 }
 
@@ -63,20 +73,18 @@ static double cascade(Section *s, int n, double e) {
     return x;
 }
 
-void lti_step(void *work, long j, const double *theta_m_ref, const double *u_star, const double *y, double *u,
-              int *served) {
+void lti_step(void *work, const double *theta_m_ref, const double *u_star, const double *y, double *u, int *pattern) {
     LtiHead *h = (LtiHead *)work;
     Section *s = sections(h);
-    int i, n = h->n_motors, who;
-    /* both (all) loops run every sample, served or not */
+    const Topology *t = &h->topo;
+    int i, n = h->n_motors, p = t->successor[h->pattern];
+    /* every loop runs every sample, served or not */
     for (i = 0; i < n; i++) u[i] = u_star[i] + cascade(s + i * h->n_sections, h->n_sections, theta_m_ref[i] - y[i]);
-    if (!h->sharing) {
-        for (i = 0; i < n; i++) u[i] = num_clip(u[i], h->u_lo, h->u_hi);
-        *served = -1;
-        return;
-    }
-    /* one amplifier: the served motor, in turn, gets n times its command, the others exactly 0 V */
-    who = (int)(j % n);
-    for (i = 0; i < n; i++) u[i] = (i == who) ? num_clip((double)n * u[i], h->u_lo, h->u_hi) : 0.0;
-    *served = who;
+    /* the served motor gets its amplifier's size times its command, the others exactly 0 V */
+    for (i = 0; i < n; i++)
+        u[i] = topo_serves(t, p, i) ? num_clip((double)t->size[t->amp_of[i]] * u[i], h->u_lo, h->u_hi) : 0.0;
+    h->pattern = p;
+    *pattern = p;
 }
+
+int lti_serves(const void *work, int p, int m) { return topo_serves(&((const LtiHead *)work)->topo, p, m); }

@@ -10,22 +10,28 @@
 
 #include <stddef.h>
 
+#include "topology.h"
+
 /* Bytes of workspace for n_motors loops of n_sections sections each. */
 size_t lti_size(int n_motors, int n_sections);
 
 /* Set up the workspace. b and a: n_motors x n_sections x 3 coefficients (a[.][.][0] == 1, unused),
- * sections in the order they are applied. sharing: one amplifier for all motors, served in turn.
- * Returns 0, or -1 for dimensions out of range. */
+ * sections in the order they are applied. topo: who is served (copied; topo->K == n_motors): every sample the
+ * service moves on by the default successor, starting with pattern 0. Returns 0, or -1 for dimensions out
+ * of range. */
 int lti_init(void *work, int n_motors, int n_sections, const double *b, const double *a, double u_lo, double u_hi,
-             int sharing);
+             const Topology *topo);
 
-/* Zero every section's state. */
+/* Zero every section's state; the schedule starts again at pattern 0. */
 void lti_reset(void *work);
 
-/* One controller sample j: the motor angle references theta_m_ref, the feed-forward u_star and the
- * measured motor angles y (n_motors each) give the commands u (n_motors). With sharing, *served is the
- * index of the motor the amplifier serves (the others get exactly 0 V); without, -1. */
-void lti_step(void *work, long j, const double *theta_m_ref, const double *u_star, const double *y, double *u,
-              int *served);
+/* One controller sample (the next after the last, or the first after lti_reset): the motor angle references
+ * theta_m_ref, the feed-forward u_star and the measured motor angles y (n_motors each) give the commands u
+ * (n_motors). Every loop runs every sample; a served motor gets its amplifier's size times its command (the
+ * amplifier is its for that share of the time), an unserved one exactly 0 V. *pattern: the pattern applied. */
+void lti_step(void *work, const double *theta_m_ref, const double *u_star, const double *y, double *u, int *pattern);
+
+/* Whether pattern p of the LTI's topology serves motor m (0-based). */
+int lti_serves(const void *work, int p, int m);
 
 #endif

@@ -11,6 +11,7 @@
 #define MPC_MAX_NX 32
 #define MPC_MAX_NU 16
 #define MPC_MAX_NY 32
+#define MPC_MAX_SET_ROWS 65536 /* rows of a switching set S(N, Ns), Ns < N */
 
 typedef struct {
     MpcSetup s;
@@ -18,6 +19,9 @@ typedef struct {
     void *qp;                   /* the QP workspace, inside this one */
     double *xt, *xt_prev, *ut_prev, *v, *c, *f, *zfix, *z, *plan, *e;
     int *plan_seq;
+    int *sets;                  /* the switching sets: per previous pattern (Ns = 0) or one (Ns > 0) */
+    int n_sets;
+    long set_rows;              /* rows of each set */
     int has_prev, has_plan, last_pattern, inject;
     long last_row;              /* the previous branch-and-bound optimum (the warm start), or -1 */
     long inst_k;                /* the last solved instance */
@@ -25,25 +29,25 @@ typedef struct {
     int inst_prev;
 } MpcWork;
 
-static int n_seq_max(const MpcSetup *s) {
-    int p, m = 1;
-    for (p = 0; p < s->n_pat; p++)
-        if (s->n_seq[p] > m) m = s->n_seq[p];
-    return m;
+/* Rows of S(N, Ns), and how many sets there are: one per previous pattern at Ns = 0, else one. */
+static long set_rows(const MpcSetup *s) {
+    return s->full ? 1 : topo_set_rows(&s->topo, s->N, s->Ns, MPC_MAX_SET_ROWS);
 }
+static int n_sets(const MpcSetup *s) { return s->full ? 0 : (s->Ns == 0 ? s->topo.n_pat : 1); }
 
 static int valid(const MpcSetup *s) {
-    int p;
     if (s->nx < 1 || s->nx > MPC_MAX_NX || s->nu < 1 || s->nu > MPC_MAX_NU || s->ny < 1 || s->ny > MPC_MAX_NY)
         return 0;
-    if (s->N < 1 || s->N > MPC_MAX_N || s->n_samples < 1 || s->n_pat < 1 || s->n_pat > MPC_MAX_PAT) return 0;
-    if (s->first_pattern < 0 || s->first_pattern >= s->n_pat) return 0;
-    for (p = 0; p < s->n_pat; p++)
-        if (s->n_seq[p] < 1 || s->sets[p] == NULL) return 0;
-    return 1;
+    if (s->N < 1 || s->N > MPC_MAX_N || s->n_samples < 1 || topo_check(&s->topo) != 0 || s->topo.K != s->nu)
+        return 0;
+    if (s->first_pattern < 0 || s->first_pattern >= s->topo.n_pat || s->Ns < 0 || s->Ns > s->N) return 0;
+    if (s->full != (s->Ns == s->N && s->topo.n_pat > 1)) return 0;
+    return set_rows(s) > 0;
 }
 
-static size_t qp_bytes(const MpcSetup *s) { return qp_size(s->nu, s->N, s->n_pat, n_seq_max(s), s->full); }
+static size_t qp_bytes(const MpcSetup *s) {
+    return qp_size(s->nu, s->N, s->topo.n_pat, (int)set_rows(s), s->full);
+}
 
 size_t mpc_size(const MpcSetup *s) {
     int n, nv;
@@ -52,7 +56,7 @@ size_t mpc_size(const MpcSetup *s) {
     nv = s->velocity ? 2 * s->nx + s->nu + s->ny : s->nx;
     return num_round8(sizeof(MpcWork)) + num_round8(qp_bytes(s)) +
            sizeof(double) * (size_t)(3 * s->nx + s->nu + nv + s->N * s->ny + 5 * n + s->ny) +
-           sizeof(int) * (size_t)s->N;
+           sizeof(int) * (size_t)s->N + sizeof(int) * (size_t)(n_sets(s) * set_rows(s) * s->N);
 }
 
 int mpc_init(void *work, const MpcSetup *s) {
@@ -64,9 +68,11 @@ int mpc_init(void *work, const MpcSetup *s) {
     w->n = s->nu * s->N;
     w->nv = s->velocity ? 2 * s->nx + s->nu + s->ny : s->nx;
     w->nc = s->N * s->ny;
-    w->n_seq_max = n_seq_max(s);
+    w->set_rows = set_rows(s);
+    w->n_sets = n_sets(s);
+    w->n_seq_max = (int)w->set_rows;
     w->qp = (char *)work + num_round8(sizeof(MpcWork));
-    if (qp_init(w->qp, s->nu, s->N, s->n_pat, s->patterns, w->n_seq_max, s->full) != 0) return -1;
+    if (qp_init(w->qp, s->nu, s->N, s->topo.n_pat, s->topo.served, w->n_seq_max, s->full) != 0) return -1;
     d = (double *)(void *)((char *)w->qp + num_round8(qp_bytes(s)));
     w->xt = d;
     d += s->nx;
@@ -90,6 +96,14 @@ int mpc_init(void *work, const MpcSetup *s) {
     d += s->ny;
     d += s->nx + w->n; /* spare: keeps the byte count of mpc_size */
     w->plan_seq = (int *)(void *)d;
+    w->sets = w->plan_seq + s->N;
+    {
+        int p;
+        for (p = 0; p < w->n_sets; p++) /* at Ns > 0 one set serves every previous pattern */
+            if (topo_switching_set(&s->topo, s->N, s->Ns, p, w->set_rows, w->sets + (size_t)p * w->set_rows * s->N) !=
+                w->set_rows)
+                return -1;
+    }
     mpc_reset(work);
     return 0;
 }
@@ -148,7 +162,7 @@ static void command(MpcWork *w, long k, const double *z, int p, double *u) {
     int m;
     for (m = 0; m < s->nu; m++) {
         u[m] = s->u_star[k * s->nu + m] + z[m];
-        if (s->sharing && !s->patterns[p * s->nu + m]) u[m] = 0.0; /* unserved: exactly 0 V */
+        if (!topo_serves(&s->topo, p, m)) u[m] = 0.0; /* unserved: exactly 0 V */
         u[m] = num_clip(u[m], s->u_min, s->u_max);
     }
 }
@@ -163,8 +177,9 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
     MpcWork *w = (MpcWork *)work;
     const MpcSetup *s = &w->s;
     long k = j < s->n_samples ? j : s->n_samples - 1;
-    int i, r, nx = s->nx, nu = s->nu, n = w->n, N = s->N, p_prev = w->last_pattern, served;
-    const int *set = s->sets[p_prev];
+    int i, r, nx = s->nx, nu = s->nu, n = w->n, N = s->N, p_prev = w->last_pattern, served, n_pat = s->topo.n_pat;
+    const int *set = w->n_sets ? w->sets + (size_t)(w->n_sets > 1 ? p_prev : 0) * (size_t)w->set_rows * (size_t)N
+                               : NULL;
     const double *lb = s->lb + (size_t)k * (size_t)n, *ub = s->ub + (size_t)k * (size_t)n;
     const double *H = s->H + (size_t)k * (size_t)n * (size_t)n;
     QpResult res;
@@ -182,9 +197,9 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
     info->n_nodes = 0;
     info->quiet = 0;
     if (s->quiet && s->quiet[k]) {
-        /* standstill: the feed-forward alone, the service still alternating, so a loop at rest inside an
-         * encoder code does not hunt */
-        int p = s->sharing ? (p_prev + 1) % s->n_pat : p_prev;
+        /* standstill: the feed-forward alone, the service going on by the default successor, so a loop at
+         * rest inside an encoder code does not hunt */
+        int p = s->topo.successor[p_prev];
         for (i = 0; i < n; i++) w->z[i] = 0.0;
         command(w, k, w->z, p, u);
         w->last_pattern = p;
@@ -194,7 +209,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
         info->status = info->solver_status = MPC_OPTIMAL;
         info->n_qp = 0;
         info->seq_index = -1;
-        info->pattern = s->sharing ? p : -1;
+        info->pattern = p;
         info->quiet = 1;
         return;
     }
@@ -221,28 +236,27 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
         res.status = QP_FAILED;
     } else if (s->full) {
         long hint = -1;
-        if (w->last_row >= 0) { /* the previous plan shifted: drop its first step, the next pattern at the end */
+        if (w->last_row >= 0) { /* the previous plan shifted: drop its first step, the successor at the end */
             long top = 1;
-            for (i = 0; i < N - 1; i++) top *= s->n_pat;
-            hint = (w->last_row % top) * s->n_pat + (w->last_row % s->n_pat + 1) % s->n_pat;
+            for (i = 0; i < N - 1; i++) top *= n_pat;
+            hint = (w->last_row % top) * n_pat + s->topo.successor[w->last_row % n_pat];
         }
         qp_solve_full(w->qp, H, w->f, cst, lb, ub, w->zfix, hint, w->z, &res);
         if (res.status == QP_OPTIMAL && res.index >= 0) w->last_row = res.index;
     } else {
-        qp_solve_sequences(w->qp, H, w->f, cst, lb, ub, w->zfix, set, s->n_seq[p_prev], w->z, &res);
+        qp_solve_sequences(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, w->z, &res);
     }
     info->solver_status = (res.status == QP_OPTIMAL && res.index >= 0) ? MPC_OPTIMAL : MPC_FAILED;
     info->n_nodes = res.n_nodes;
     if (info->solver_status == MPC_OPTIMAL) {
-        const int *seq = set + (size_t)res.index * (size_t)N;
         if (s->full) { /* the full set's row r is the pattern number r */
             long code = res.index;
             for (i = N - 1; i >= 0; i--) {
-                w->plan_seq[i] = (int)(code % s->n_pat);
-                code /= s->n_pat;
+                w->plan_seq[i] = (int)(code % n_pat);
+                code /= n_pat;
             }
         } else {
-            memcpy(w->plan_seq, seq, sizeof(int) * (size_t)N);
+            memcpy(w->plan_seq, set + (size_t)res.index * (size_t)N, sizeof(int) * (size_t)N);
         }
         info->status = MPC_OPTIMAL;
         info->cost = res.cost;
@@ -254,7 +268,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
             w->z[i] = num_clip(zi, lb[i], ub[i]);
         }
         for (i = 0; i < N - 1; i++) w->plan_seq[i] = w->plan_seq[i + 1];
-        w->plan_seq[N - 1] = (w->plan_seq[N - 1] + 1) % s->n_pat;
+        w->plan_seq[N - 1] = s->topo.successor[w->plan_seq[N - 1]];
         info->status = MPC_FALLBACK_SHIFTED;
         info->cost = NAN;
         info->n_qp = 0;
@@ -275,8 +289,8 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
     command(w, k, w->z, served, u);
     memcpy(w->plan, w->z, sizeof(double) * (size_t)n);
     w->has_plan = 1;
-    if (s->sharing) w->last_pattern = served;
-    info->pattern = s->sharing ? served : -1;
+    w->last_pattern = served;
+    info->pattern = served;
     finish(w, k, u);
 }
 

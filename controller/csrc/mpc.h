@@ -16,7 +16,7 @@
 
 #include <stddef.h>
 
-#define MPC_MAX_PAT 64
+#include "topology.h"
 
 /* Status codes, as controller.status.SolverStatus. */
 #define MPC_OPTIMAL 0
@@ -26,15 +26,12 @@
 
 typedef struct {
     int nx, nu, ny, N;
+    int Ns;          /* the switching horizon: S(N, Ns) of the topology (topology.h) */
     long n_samples;  /* controller samples with data (k = min(j, n_samples - 1)) */
     int velocity;    /* 1: velocity form, 0: standard form */
-    int sharing;     /* 0: every input free in every step (one pattern, all served) */
-    int full;        /* the sets are the full set: branch and bound */
-    int n_pat;
-    const signed char *patterns; /* n_pat x nu */
+    int full;        /* Ns = N with patterns to choose: branch and bound over all n_pat^N sequences */
     int first_pattern;           /* the pattern taken to precede sample 0 */
-    int n_seq[MPC_MAX_PAT];      /* per previous pattern: the size of its switching set */
-    const int *sets[MPC_MAX_PAT]; /* per previous pattern: n_seq x N pattern indices, in the set's order */
+    Topology topo;               /* who is served (topo.K == nu); the switching sets are built from it */
     double u_min, u_max;         /* the amplifier's voltage range [V] */
     const double *G;             /* n_samples x (N ny) x nv */
     const double *SzQ;           /* n_samples x (nu N) x (N ny) */
@@ -57,11 +54,11 @@ typedef struct {
     int solver_status; /* what the exact solver returned */
     int n_qp, n_nodes;
     long seq_index;    /* row of the set, or -1 */
-    int pattern;       /* the pattern applied (which motors the amplifiers serve), -1 without sharing */
+    int pattern;       /* the pattern applied (which motors the amplifiers serve; 0 with one pattern) */
     int quiet;         /* 1 on a standstill sample */
 } MpcInfo;
 
-/* Bytes of workspace for this setup; 0 if out of range. */
+/* Bytes of workspace for this setup (its switching sets included); 0 if out of range. */
 size_t mpc_size(const MpcSetup *s);
 
 /* Copy the setup (not the arrays it points to) into the workspace; 0, or -1 if out of range. */

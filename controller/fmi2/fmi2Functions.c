@@ -185,7 +185,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         if (vr[i] == 10 || vr[i] == 11) {
             value[i] = C->counts[vr[i] - 10];
         } else if (vr[i] == 12) {
-            value[i] = ctrl_served(C->ctrl);
+            value[i] = ctrl_pattern(C->ctrl);
         } else if (vr[i] == 13) {
             value[i] = ctrl_status(C->ctrl);
         } else {

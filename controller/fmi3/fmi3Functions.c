@@ -198,7 +198,7 @@ fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference vr[], si
         if (vr[i] == 10 || vr[i] == 11) {
             values[i] = C->counts[vr[i] - 10];
         } else if (vr[i] == 12) {
-            values[i] = ctrl_served(C->ctrl);
+            values[i] = ctrl_pattern(C->ctrl);
         } else if (vr[i] == 13) {
             values[i] = ctrl_status(C->ctrl);
         } else {

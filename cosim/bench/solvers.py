@@ -29,13 +29,14 @@ def tail_breakdown(times, results) -> dict:
 
 
 def bench_daqp(data, calls, expected, Ns: int, repeat: int):
-    """DAQP's MIQP (:mod:`cosim.bench.daqp`) on recorded calls: its solve times and agreement with fast."""
+    """DAQP's MIQP (:mod:`cosim.bench.daqp`, two motors on one amplifier, in the paper's sigma) on recorded calls:
+    its solve times and agreement with fast."""
     from .daqp import DaqpMiqp
 
     m = DaqpMiqp(data.N, Ns)
     probs = []
-    for k, f, _c0, _c, _up, _seqs, last in calls:
-        probs.append(m.build(data.H[k], f, data.lb[k], data.ub[k], -data.u_star_stack[k], last))
+    for k, f, _c0, _c, _up, _seqs, last in calls:  # last: the pattern; sigma = 1 - pattern
+        probs.append(m.build(data.H[k], f, data.lb[k], data.ub[k], -data.u_star_stack[k], 1 - last))
     passes, agree = [], 0
     for r in range(repeat):
         times = np.empty(len(probs))
@@ -43,7 +44,12 @@ def bench_daqp(data, calls, expected, Ns: int, repeat: int):
             sig, times[i], _ = m.solve(*p)
             if r == 0:
                 seqs = calls[i][5]
-                agree += bool(expected[i].seq_index >= 0 and (seqs[expected[i].seq_index] == sig).all())
+                if seqs is None:  # the full set, not built: its row r is the pattern number r
+                    seqs = data.opts.topology.sequence(expected[i].seq_index, data.N)[None, :]
+                    row = 0
+                else:
+                    row = expected[i].seq_index
+                agree += bool(expected[i].seq_index >= 0 and (1 - seqs[row] == sig).all())
         passes.append(stats(times))
     merged = {k: float(np.median([p[k] for p in passes])) for k in ("p50_us", "p99_us", "max_us")}
     merged["n"] = len(probs)

@@ -25,7 +25,7 @@ class _NullController:
     def __init__(self):
         from controller.base import Command
 
-        self.cmd = Command(u=np.zeros(2), sigma=None)
+        self.cmd = Command(u=np.zeros(2), pattern=0)
 
     def reset(self):
         pass
@@ -77,7 +77,7 @@ def bench_plant_step(fmu_path=None, blocks: int = 40, block: int = 500) -> dict:
     for _ in range(blocks):
         t0 = time.perf_counter()
         for _ in range(block):
-            p.set_inputs(0.0, 0.0)
+            p.set_inputs((0.0, 0.0))
             p.do_step(t, dt)
             p.read()
             t += dt
@@ -189,7 +189,6 @@ def run_bench(
     from controller.backends import CvxpyEnumBackend, FastBackend
     from controller.base import Measurement
     from controller.mpc_data import MpcData, MpcOptions
-    from controller.switching import switching_set
     from controller.ukf import UkfEstimator, UkfOptions
 
     from ..versions import versions
@@ -218,8 +217,7 @@ def run_bench(
     t1 = time.perf_counter()
     opts_full = MpcOptions(N=10, Ns=10)
     data_full = MpcData(ctx.ref_ctrl, ctx.params, opts_full, data3.H.shape[0])
-    full_seqs = switching_set(10, 10)
-    calls_full = [(k, f, c0, c, up, full_seqs, last) for (k, f, c0, c, up, _s, last) in calls]
+    calls_full = [(k, f, c0, c, up, None, last) for (k, f, c0, c, up, _s, last) in calls]  # B&B: no set built
     fast_full = FastBackend(data_full)
     fast_full.solve(*calls_full[0])
     out["compile_s"]["mpc_full_setup"] = time.perf_counter() - t1

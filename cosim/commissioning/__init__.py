@@ -53,7 +53,7 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
         "sensors": scn.sensors.model_dump(mode="json"),
         "identify": scn.identify.model_dump(mode="json"),
         "start": scn.controller.model.parameters,
-        "sharing": scn.controller.sharing,
+        "amplifiers": scn.controller.amplifiers,
         "trajectory_start": scn.trajectory.model_dump(mode="json"),
         "code": _code_version(),
     }

@@ -54,7 +54,7 @@ def experiment_scenario(scn: Scenario, exp: ExperimentCfg, file: str = "<scenari
     data["controller"] = {
         "kind": "lti",
         "rate_hz": 1.0 / scn.plant.step,
-        "sharing": scn.controller.sharing,
+        "amplifiers": scn.controller.amplifiers,
         "model": model,
     }
     out = parse_scenario(data, file=file)

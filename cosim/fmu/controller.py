@@ -20,7 +20,7 @@ from ..errors import InputError
 
 __all__ = ["FmuController", "embedded_scenario", "check_match"]
 
-VR_U, VR_COUNT, VR_SERVED, VR_STATUS, VR_PAST_END = (1, 2), (10, 11), 12, 13, 21
+VR_U, VR_COUNT, VR_PATTERN, VR_STATUS, VR_PAST_END = (1, 2), (10, 11), 12, 13, 21
 
 
 def embedded_scenario(path: Path) -> dict:
@@ -42,7 +42,7 @@ def match_fields(scn) -> dict:
         "rate_hz": scn.controller.rate_hz,
         "encoder_resolution": scn.sensors.resolution,
         "encoder_zero_offset": scn.sensors.zero_offset_rad,
-        "sharing": scn.controller.sharing,
+        "amplifiers": scn.controller.amplifiers,
     }
 
 
@@ -128,8 +128,8 @@ class _Fmu:
     def command(self) -> tuple[list, int, int, bool]:
         f = self.f
         u = (f.getFloat64 if self.v3 else f.getReal)(list(VR_U))
-        served, status = (f.getInt32 if self.v3 else f.getInteger)([VR_SERVED, VR_STATUS])
-        return u, served, status, bool(f.getBoolean([VR_PAST_END])[0])
+        pattern, status = (f.getInt32 if self.v3 else f.getInteger)([VR_PATTERN, VR_STATUS])
+        return u, pattern, status, bool(f.getBoolean([VR_PAST_END])[0])
 
     def reset(self) -> None:
         self.f.reset()
@@ -186,9 +186,8 @@ class FmuController:
             f.set_counts([int(np.round((y[0] - self.z) / self.q)), int(np.round((y[1] - self.z) / self.q))])
             f.do_step(self.tick * self.dt, self.dt)
             self.tick += 1
-        u, served, status, past_end = f.command()
-        sigma = None if served == 0 else (1 if served == 1 else 0)
-        return Command(u=np.array(u), sigma=sigma, info={"status": int(status), "past_end": past_end})
+        u, pattern, status, past_end = f.command()
+        return Command(u=np.array(u), pattern=int(pattern), info={"status": int(status), "past_end": past_end})
 
     def close(self) -> None:
         self.fmu.close()
@@ -219,7 +218,7 @@ def controller_checks(path: Path, md, names: list[str], scn=None, validate: bool
     if scn is not None:
         try:
             check_match(scn, path, "<scenario>")
-            rows.append(("scenario match", "PASS", "trajectory, duration, rates, encoder and sharing agree"))
+            rows.append(("scenario match", "PASS", "trajectory, duration, rates, encoder and amplifiers agree"))
         except InputError as exc:
             rows.append(("scenario match", "FAIL", str(exc)))
     failed = [r[0] for r in rows if r[1] == "FAIL"]

@@ -32,7 +32,7 @@ import time
 
 import numpy as np
 
-from ..master import Recording, new_recording, simulate
+from ..master import Recording, new_recording, recording_shapes, simulate
 from .plant import CALL_NONE
 from .supervise import emit_to, messages, quiet_faults, signame
 
@@ -124,17 +124,11 @@ class CtrlTable:
 class _Shared:
     """One anonymous shared mapping carved into the recording's arrays."""
 
-    def __init__(self, n_ticks: int, ratio: int) -> None:
-        rows, n_ctrl = n_ticks + 1, n_ticks // ratio + 1
-        shapes = {
-            "counters": ((8,), np.int64),
-            "x": ((rows, 8), np.float64),
-            "y": ((rows, 2), np.float64),
-            "u": ((rows, 2), np.float64),
-            "sigma": ((rows,), np.float64),
-            "step_time_s": ((n_ctrl,), np.float64),
-            "ctrl": ((n_ctrl, _MAX_COLS), np.float64),
-        }
+    def __init__(self, n_ticks: int, ratio: int, n_states: int, K: int) -> None:
+        n_ctrl = n_ticks // ratio + 1
+        shapes = {"counters": ((8,), np.int64)}
+        shapes.update({k: (v, np.float64) for k, v in recording_shapes(n_ticks, ratio, n_states, K).items()})
+        shapes["ctrl"] = ((n_ctrl, _MAX_COLS), np.float64)
         size = sum(int(np.prod(s)) * 8 for s, _ in shapes.values())
         self.mm = mmap.mmap(-1, max(size, 8))  # MAP_SHARED | MAP_ANONYMOUS: seen by parent and child
         self.arrays: dict[str, np.ndarray] = {}
@@ -172,7 +166,8 @@ def _child(ctx, sh: _Shared, emit, instantiate, options: dict) -> None:
     plant = ctx.plant
     plant.trace = C[_CALL : _CALL + 1]
     plant.log_lines = _LogTee(emit)
-    rec = new_recording(ctx.scn.n_ticks, ctx.scn.ratio, {k: a[k] for k in ("x", "y", "u", "sigma", "step_time_s")})
+    rec = new_recording(ctx.scn.n_ticks, ctx.scn.ratio, *a["x"].shape[1:], a["u"].shape[1],
+                        {k: a[k] for k in ("x", "y", "u", "pattern", "step_time_s")})  # fmt: skip
     rec.ctrl_info = CtrlTable(a["ctrl"], emit)
     try:
         try:
@@ -206,7 +201,7 @@ def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, wh
         on the other core meanwhile); a failure in it is ignored.
     """
     scn = ctx.scn
-    sh = _Shared(scn.n_ticks, scn.ratio)
+    sh = _Shared(scn.n_ticks, scn.ratio, len(ctx.plant.outputs), ctx.plant.K)
     log = tempfile.TemporaryFile(prefix="cosim-run-")
     alive_r, alive_w = os.pipe()  # closes when the child ends, however it ends
     sys.stdout.flush()
@@ -306,7 +301,7 @@ def _collect(ctx, sh: _Shared, msgs: list, status: int, killed: str | None) -> R
         x=a["x"][:rows].copy(),
         y=a["y"][:rows].copy(),
         u=a["u"][:rows].copy(),
-        sigma=a["sigma"][:rows].copy(),
+        pattern=a["pattern"][:rows].copy(),
         rows=rows,
         ctrl_t=[(j * ratio) * dt for j in range(n_ctrl)],
         ctrl_info=CtrlTable.decode(a["ctrl"], n_ctrl, cols, strings),

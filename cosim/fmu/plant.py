@@ -27,6 +27,7 @@ __all__ = ["FmuPlant", "PlantError", "INPUT_NAMES", "OUTPUT_NAMES", "REQUIRED_OU
 INPUT_NAMES = ("u1", "u2")
 OUTPUT_NAMES = STATE_NAMES
 REQUIRED_OUTPUTS = STATE_NAMES[:4]
+MEASURED_NAMES = ("theta_m1", "theta_m2")  # what the encoders read
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 # Codes of the last call made into the plant (or the controller), written to ``FmuPlant.trace[0]``
@@ -118,14 +119,19 @@ class FmuPlant:
 
         vr_in = [self.by_name[self.mapping[c]].valueReference for c in INPUT_NAMES]
         vr_out = [self.by_name[self.mapping[c]].valueReference for c in self.out_names]
-        self._vr_in = (ctypes.c_uint * 2)(*vr_in)
-        self._u = (ctypes.c_double * 2)()
+        self.K = len(INPUT_NAMES)
+        self._vr_in = (ctypes.c_uint * self.K)(*vr_in)
+        self._u = (ctypes.c_double * self.K)()
         self._vr_out = (ctypes.c_uint * len(vr_out))(*vr_out)
         self._y = (ctypes.c_double * len(vr_out))()
         self._y_np = np.ctypeslib.as_array(self._y)
         self.outputs = np.zeros(len(OUTPUT_NAMES))  # contract order; NaN where absent
         self._out_index = np.array([OUTPUT_NAMES.index(c) for c in self.out_names])
         self._f_in = [self.units[c][0] for c in INPUT_NAMES]
+        idx = [OUTPUT_NAMES.index(c) for c in MEASURED_NAMES]
+        contiguous = idx == list(range(idx[0], idx[0] + len(idx)))
+        # the motor angles' columns of ``outputs``: a slice where they are adjacent (a view, not a copy)
+        self.measured_index = slice(idx[0], idx[-1] + 1) if contiguous else np.array(idx)
         self._f_out = np.array([self.units[c][0] for c in self.out_names])
         self._y_si = np.empty(len(self.out_names))  # scratch: no allocation per step
         # the last call into the FMU (codes in cosim.master); a supervisor may put this in shared memory
@@ -309,16 +315,19 @@ class FmuPlant:
         self.terminate()
 
     # -- hot path --------------------------------------------------------
-    def set_inputs(self, u1: float, u2: float) -> None:
+    def set_inputs(self, u) -> None:
+        """The commands ``u`` [V], one per motor (``u1 .. uK``)."""
         self.trace[0] = CALL_SET_INPUTS
-        self._u[0] = u1 / self._f_in[0]
-        self._u[1] = u2 / self._f_in[1]
+        K = self.K
+        for m in range(K):
+            self._u[m] = u[m] / self._f_in[m]
         if self.v3:
-            status = self._set_real(self._c, self._vr_in, 2, self._u, 2)
+            status = self._set_real(self._c, self._vr_in, K, self._u, K)
         else:
-            status = self._set_real(self._c, self._vr_in, 2, self._u)
+            status = self._set_real(self._c, self._vr_in, K, self._u)
         if status > 1:
-            raise PlantError(self._with_log(f"setting u1={u1}, u2={u2} returned {_STATUS[min(status, 5)]}"))
+            shown = ", ".join(f"u{m + 1}={float(u[m])}" for m in range(K))
+            raise PlantError(self._with_log(f"setting {shown} returned {_STATUS[min(status, 5)]}"))
 
     def do_step(self, t: float, h: float) -> None:
         self.trace[0] = CALL_DO_STEP

@@ -247,7 +247,7 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
             p.trace = trace
             p.instantiate(parameters=params)
             for i in range(10):
-                p.set_inputs(0.0, 0.0)
+                p.set_inputs((0.0, 0.0))
                 p.do_step(i * step, step)
                 y = p.read()
             shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(p.out_names, y[:4], strict=False))

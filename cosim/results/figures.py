@@ -238,14 +238,31 @@ def _limits(r: RunData) -> tuple[float, float] | None:
     return tuple(lim) if lim else None
 
 
+def _pattern_labels(r: RunData) -> list[str] | None:
+    """Per pattern of the run's wiring, the motors it serves ("1", "2"; "1+3"), or ``None`` with one pattern."""
+    amps = (r.summary.get("run") or {}).get("amplifiers")
+    if not amps:
+        return None
+    from controller.topology import Topology
+
+    t = Topology.of(amps, sum(len(a) for a in amps))
+    if not t.shares:
+        return None
+    return ["+".join(str(m) for m in sorted(t.serving(p))) for p in range(t.n_pat)]
+
+
 def commands_fig(runs: list[RunData]):
     plt = plt_module()
-    fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), gridspec_kw={"height_ratios": [3, 3, 1.6]})
+    from .metrics import input_columns
+
+    inputs = input_columns(runs[0].ts)
+    K = len(inputs)
+    fig, axes = plt.subplots(K + 1, 1, figsize=(10, 2.6 * K + 2.6), gridspec_kw={"height_ratios": [3] * K + [1.6]})
     fig.subplots_adjust(left=0.09, right=0.98, top=0.95, bottom=0.08, hspace=0.55)
     colours = _colours(len(runs))
-    peak = max(float(np.nanmax(np.abs(r.ts[["u1", "u2"]].to_numpy()))) if len(r.ts) else 0.0 for r in runs)
+    peak = max(float(np.nanmax(np.abs(r.ts[inputs].to_numpy()))) if len(r.ts) else 0.0 for r in runs)
     limits = _limits(runs[0])
-    for k, u in enumerate(("u1", "u2")):
+    for k, u in enumerate(inputs):
         ax = axes[k]
         for c, r in zip(colours, runs, strict=True):
             ax.plot(*_env(r.ts["t"], r.ts[u]), color=c, lw=0.6, label=r.label)
@@ -264,22 +281,26 @@ def commands_fig(runs: list[RunData]):
         ax.set_title(f"amplifier command to motor {k + 1}", fontsize=9)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7)
-    ax = axes[2]
+    ax = axes[K]
     t0 = float(runs[0].ts["t"].iloc[len(runs[0].ts) // 3]) if len(runs[0].ts) else 0.0
+    labels = _pattern_labels(runs[0])
     shown = False
-    for i, (c, r) in enumerate(zip(colours, runs, strict=True)):
-        m = (r.ts["t"] >= t0) & (r.ts["t"] <= t0 + 0.02)
-        if np.isfinite(r.ts["sigma"][m]).any():
-            ax.step(r.ts["t"][m], r.ts["sigma"][m] + 1.5 * i, where="post", color=c, lw=0.9, label=r.label)
-            shown = True
+    if labels is not None:
+        gap = len(labels) + 0.5
+        for i, (c, r) in enumerate(zip(colours, runs, strict=True)):
+            m = (r.ts["t"] >= t0) & (r.ts["t"] <= t0 + 0.02)
+            if "pattern" in r.ts and np.isfinite(r.ts["pattern"][m]).any():
+                ax.step(r.ts["t"][m], r.ts["pattern"][m] + gap * i, where="post", color=c, lw=0.9, label=r.label)
+                shown = True
     if shown:
-        ticks = [v + 1.5 * i for i in range(len(runs)) for v in (0, 1)]
-        ax.set_yticks(ticks, ["motor 2", "motor 1"] * len(runs), fontsize=7)
-        ax.set_title(f"served motor (sigma), 20 ms from t = {t0:.3f} s", fontsize=9)
+        ticks = [p + gap * i for i in range(len(runs)) for p in range(len(labels))]
+        ax.set_yticks(ticks, [f"motors {lab}" for lab in labels] * len(runs), fontsize=7)
+        ax.set_title(f"served motors (the service pattern), 20 ms from t = {t0:.3f} s", fontsize=9)
     else:
-        ax.text(0.5, 0.5, "no sharing: both amplifiers active", ha="center", va="center", transform=ax.transAxes)
+        ax.text(0.5, 0.5, "one amplifier per motor: every motor served", ha="center", va="center",
+                transform=ax.transAxes)  # fmt: skip
         ax.set_yticks([])
-        ax.set_title("served motor", fontsize=9)
+        ax.set_title("served motors", fontsize=9)
     ax.set_xlabel("t [s]")
     return fig
 

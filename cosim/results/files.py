@@ -13,7 +13,14 @@ from controller.model import STATE_NAMES
 from ..master import Recording
 from ..scenario import scenario_hash
 from ..versions import versions
-from .metrics import at_bound_fraction, count_switches, evaluate_specs, load_errors, motor_moving_fraction
+from .metrics import (
+    at_bound_fraction,
+    count_switches,
+    evaluate_specs,
+    input_columns,
+    load_errors,
+    motor_moving_fraction,
+)
 
 __all__ = ["timeseries_frame", "controller_frame", "summarise", "load_run"]
 
@@ -25,10 +32,17 @@ def timeseries_frame(ctx, rec: Recording) -> pd.DataFrame:
     for i, name in enumerate(STATE_NAMES):
         cols[name] = rec.x[:, i]
     cols["theta1_ref"], cols["theta2_ref"] = ref.theta[:n, 0], ref.theta[:n, 1]
-    cols["theta_m1_ref"], cols["theta_m2_ref"] = ref.theta_m[:n, 0], ref.theta_m[:n, 1]
-    cols["y1"], cols["y2"] = rec.y[:, 0], rec.y[:, 1]
-    cols["u1"], cols["u2"] = rec.u[:, 0], rec.u[:, 1]
-    cols["sigma"] = rec.sigma
+    K = rec.u.shape[1]
+    for m in range(K):
+        cols[f"theta_m{m + 1}_ref"] = ref.theta_m[:n, m]
+    for m in range(K):
+        cols[f"y{m + 1}"] = rec.y[:, m]
+    for m in range(K):
+        cols[f"u{m + 1}"] = rec.u[:, m]
+    cols["pattern"] = rec.pattern
+    if K == 2:  # deprecated: the paper's sigma (1 serves motor 1), for readers of the older column
+        shared = ctx.scn.topology.shares
+        cols["sigma"] = 1.0 - rec.pattern if shared else np.full(n, np.nan)
     cols.update(load_errors(rec.x[:, 0], rec.x[:, 1], ref.theta[:n, 0], ref.theta[:n, 1], ctx.params.L, ctx.params.E))
     return pd.DataFrame(cols)
 
@@ -89,9 +103,9 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
             "abs_error_max_m": float(ts["e_abs"].max()) if len(ts) else None,
             "line_error_max_m": float(ts["e_line"].abs().max()) if len(ts) else None,
             "sharing_violations": int(rec.sharing_violations),
-            "switches": count_switches(ts["sigma"].to_numpy()[:: scn.ratio]),
+            "switches": count_switches(ts["pattern"].to_numpy()[:: scn.ratio]),
             "solver_fallbacks": int(fallbacks),
-            "u_abs_max_v": float(np.nanmax(np.abs(ts[["u1", "u2"]].to_numpy()))) if len(ts) else None,
+            "u_abs_max_v": float(np.nanmax(np.abs(ts[input_columns(ts)].to_numpy()))) if len(ts) else None,
             "u_at_bound_fraction": at_bound_fraction(ts, scn.ratio, ctx.params),
             "motor_moving_fraction": motor_moving_fraction(ts, scn.specs, scn.sensors.resolution),
         },
@@ -124,7 +138,7 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
 
 
 def what_was_run(ctx) -> dict:
-    """What a report says was run: controller, estimator, encoders, payload, sharing, FMU, changed parameters."""
+    """What a report says was run: controller, estimator, encoders, payload, amplifiers, FMU, changed parameters."""
     from controller.model import ScaraParams
 
     scn = ctx.scn
@@ -139,7 +153,7 @@ def what_was_run(ctx) -> dict:
         "trajectory": scn.trajectory.kind,
         "controller": c.kind,
         "rate_hz": c.rate_hz,
-        "sharing": c.sharing,
+        "amplifiers": c.amplifiers,
         "command_delay": c.command_delay,
         "encoder_bits": scn.sensors.encoder_bits,
         "encoder_resolution_rad": scn.sensors.resolution,
@@ -179,7 +193,8 @@ def what_was_run(ctx) -> dict:
 
 
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
-    """Read back a results directory: its summary and time series."""
+    """Read back a results directory: its summary and time series (a folder written before the service pattern
+    was recorded is read as one: its ``sigma`` column becomes ``pattern``, its ``sharing`` the amplifiers)."""
     run_dir = Path(run_dir)
     from ..errors import InputError
 
@@ -187,4 +202,19 @@ def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
         raise InputError("not a results directory (no summary.json)", file=str(run_dir))
     summary = json.loads((run_dir / "summary.json").read_text())
     ts = pd.read_parquet(run_dir / "timeseries.parquet")
+    return upgrade(summary, ts)
+
+
+def upgrade(summary: dict, ts: pd.DataFrame) -> tuple[dict, pd.DataFrame]:
+    """An older run's summary and time series in today's form (see :func:`load_run`); today's unchanged."""
+    run = summary.get("run")
+    shared = None
+    if isinstance(run, dict) and "amplifiers" not in run and "sharing" in run:
+        shared = bool(run.get("sharing"))
+        run["amplifiers"] = [[1, 2]] if shared else [[1], [2]]
+    if "pattern" not in ts.columns and "sigma" in ts.columns:
+        sigma = ts["sigma"].to_numpy(dtype=float)
+        if shared is None:
+            shared = bool(np.isfinite(sigma).any())
+        ts = ts.assign(pattern=1.0 - sigma if shared else np.where(np.isfinite(ts["u1"].to_numpy()), 0.0, np.nan))
     return summary, ts

@@ -92,9 +92,23 @@ def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: 
     return out
 
 
-def count_switches(sigma: np.ndarray) -> int:
-    """Changes of the served motor between consecutive controller samples."""
-    s = np.asarray(sigma, dtype=float)
+def numbered(ts, prefix: str) -> list[str]:
+    """The columns ``prefix1 .. prefixK`` of a time series, in motor order (``u`` gives ``u1 .. uK``)."""
+    out, m = [], 1
+    while f"{prefix}{m}" in ts.columns:
+        out.append(f"{prefix}{m}")
+        m += 1
+    return out
+
+
+def input_columns(ts) -> list[str]:
+    """The commands' columns ``u1 .. uK``."""
+    return numbered(ts, "u")
+
+
+def count_switches(pattern: np.ndarray) -> int:
+    """Changes of the service pattern between consecutive controller samples."""
+    s = np.asarray(pattern, dtype=float)
     s = s[np.isfinite(s)]
     return int(np.count_nonzero(np.diff(s) != 0)) if s.size > 1 else 0
 
@@ -105,7 +119,7 @@ def motor_moving_fraction(ts, specs, resolution: float) -> dict[str, list[float]
     a settled one does not). A window the run did not reach is left out."""
     out = {}
     t = ts["t"].to_numpy()
-    th = ts[["theta_m1", "theta_m2"]].to_numpy()
+    th = ts[numbered(ts, "theta_m")].to_numpy()
     for s in specs:
         if s.window is None:
             continue
@@ -122,7 +136,7 @@ def at_bound_fraction(ts, ratio: int, params) -> float | None:
     """Fraction of controller samples with an input at the controller's voltage limit (u_m or u_M)."""
     if not len(ts) or params is None:
         return None
-    u = ts[["u1", "u2"]].to_numpy()[::ratio]
+    u = ts[input_columns(ts)].to_numpy()[::ratio]
     tol = 1e-9 * max(abs(params.u_m), abs(params.u_M))
     hit = (u >= params.u_M - tol) | (u <= params.u_m + tol)
     return float(hit.any(axis=1).mean())

@@ -57,6 +57,17 @@ def _esc(text) -> str:
     return html.escape(str(text), quote=False).replace("|", "\\|").replace("\n", " ")
 
 
+def _wiring(w: dict) -> str:
+    """The wiring in words: ``[[1, 2]]`` is one amplifier shared by motors 1 and 2 (older summaries: ``sharing``)."""
+    amps = w.get("amplifiers")
+    if amps is None:
+        amps = [[1, 2]] if w.get("sharing") else [[1], [2]]
+    if all(len(a) == 1 for a in amps):
+        return f"one per motor {amps}"
+    parts = [f"motors {', '.join(map(str, a))} share one" if len(a) > 1 else f"motor {a[0]} has its own" for a in amps]
+    return f"{len(amps)} for {sum(map(len, amps))} motors {amps}: " + "; ".join(parts)
+
+
 def _what_rows(s: dict) -> list[str]:
     w = s.get("run") or {}
     if not w:
@@ -90,7 +101,7 @@ def _what_rows(s: dict) -> list[str]:
     late = {True: ", each command one sample late", "sample": ", each command one sample late",
             "step": ", each command one plant step late"}.get(delay, "")  # fmt: skip
     rows.append(("rate", f"{w['rate_hz']:g} Hz" + late))
-    rows.append(("amplifier", "one, shared by both motors" if w["sharing"] else "one per motor"))
+    rows.append(("amplifiers", _wiring(w)))
     bits = w.get("encoder_bits")
     enc = f"{bits} bit" if bits else f"{w.get('encoder_resolution_rad'):.4g} rad resolution"
     rows.append(("encoders", f"{enc}, zero offset {w.get('encoder_zero_offset_rad'):.4g} rad"))

@@ -10,6 +10,7 @@ from controller.base import Measurement
 from controller.lti import LtiController, LtiTuning, _Cascade, controller_sections, tustin
 from controller.model import ScaraParams
 from controller.reference import Trajectory, build_reference
+from controller.topology import Topology
 
 T = 2e-4
 
@@ -81,18 +82,18 @@ def test_feedforward_only_when_on_the_reference(ref):
     c = LtiController(ref)
     for j in range(50):
         cmd = c.step(j, Measurement(j * T, ref.theta_m[j]))
-        assert np.allclose(cmd.u, ref.u_star[j], atol=1e-12) and cmd.sigma is None
+        assert np.allclose(cmd.u, ref.u_star[j], atol=1e-12) and cmd.pattern == 0  # the one pattern: both served
 
 
 def test_periodic_switching_doubles_the_served_command(ref):
-    plain, shared = LtiController(ref), LtiController(ref, sharing=True)
+    plain, shared = LtiController(ref), LtiController(ref, topology=Topology.from_sharing(True))
     rng = np.random.default_rng(0)
     for j in range(100):
         y = ref.theta_m[j] + rng.normal(0, 1e-3, 2)
         u = plain.step(j, Measurement(j * T, y)).u
         cmd = shared.step(j, Measurement(j * T, y))
         served = 0 if j % 2 == 0 else 1
-        assert cmd.sigma == (1 if served == 0 else 0)
+        assert cmd.pattern == served  # pattern 0 (motor 1) first, then the default successor
         assert cmd.u[1 - served] == 0.0
         assert cmd.u[served] == pytest.approx(2 * u[served], rel=1e-12)
 
@@ -107,39 +108,47 @@ def test_command_clipped_to_the_amplifier(ref):
 @pytest.mark.parametrize("limits", [(-10.0, 10.0), (-0.005, 0.005)])  # the second: the amplifier bound active
 def test_the_c_library_equals_the_python_reference_bit_for_bit(ref, sharing, limits):
     """Start-up, a noisy move and the bound-active case; after a reset the same again."""
-    c = LtiController(ref, LtiTuning(), sharing=sharing, u_limits=limits, impl="c")
-    py = LtiController(ref, LtiTuning(), sharing=sharing, u_limits=limits, impl="python")
+    topo = Topology.from_sharing(sharing)
+    c = LtiController(ref, LtiTuning(), topology=topo, u_limits=limits, impl="c")
+    py = LtiController(ref, LtiTuning(), topology=topo, u_limits=limits, impl="python")
     rng = np.random.default_rng(3)
     ys = ref.theta_m[:200] + rng.normal(0.0, 2e-3, (200, 2))
     for _ in range(2):
         at_bound = 0
         for j in range(200):
             a, b = c.step(j, Measurement(j * T, ys[j])), py.step(j, Measurement(j * T, ys[j]))
-            assert a.sigma == b.sigma and np.array_equal(a.u, b.u), j
+            assert a.pattern == b.pattern and np.array_equal(a.u, b.u), j
             at_bound += bool(np.any(np.abs(a.u) == limits[1]))
         assert (at_bound > 0) == (limits[1] < 1)
         c.reset()
         py.reset()
 
 
-def test_the_c_library_takes_any_number_of_motors():
-    """Three motors on one amplifier: served in turn, each at three times its command, the others exactly 0 V."""
+@pytest.mark.parametrize("amps", [[[1, 2, 3]], [[1, 2], [3]], [[1], [2], [3]]])
+def test_the_c_library_takes_any_wiring(amps):
+    """Three motors: each amplifier serves its motors in turn (the default successor, pattern 0 first), a served
+    motor at its amplifier's size times its command, the others exactly 0 V; the Python reference the same."""
     import ctypes
 
     from controller.clib import library
 
+    topo = Topology.of(amps, 3)
     lib = library()
     n, k = 3, 1
     b = np.array([[2.0, 0.0, 0.0]] * n).ravel()  # a pure gain of 2 per loop
     a = np.array([[1.0, 0.0, 0.0]] * n).ravel()
     work = ctypes.create_string_buffer(lib.lti_size(n, k))
     dp = ctypes.POINTER(ctypes.c_double)
-    assert lib.lti_init(work, n, k, b.ctypes.data_as(dp), a.ctypes.data_as(dp), -10.0, 10.0, 1) == 0
+    ct = topo.to_c()
+    assert lib.lti_init(work, n, k, b.ctypes.data_as(dp), a.ctypes.data_as(dp), -10.0, 10.0, ctypes.byref(ct)) == 0
     arr = ctypes.c_double * n
-    ref, ustar, y, u, served = arr(0.1, 0.2, 0.3), arr(0.01, 0.02, 0.03), arr(0.0, 0.0, 0.0), arr(), ctypes.c_int()
-    for j in range(6):
-        lib.lti_step(work, j, ref, ustar, y, u, ctypes.byref(served))
-        assert served.value == j % 3
-        expect = [3 * (ustar[i] + 2 * ref[i]) if i == j % 3 else 0.0 for i in range(n)]
-        assert list(u) == pytest.approx(expect, abs=0) and list(u).count(0.0) == n - 1
+    ref, ustar, y, u, pattern = arr(0.1, 0.2, 0.3), arr(0.01, 0.02, 0.03), arr(0.0, 0.0, 0.0), arr(), ctypes.c_int()
+    schedule = topo.schedule(7)
+    assert schedule[0] == 0 and all(schedule[j + 1] == topo.successor(schedule[j]) for j in range(6))
+    for j in range(7):
+        lib.lti_step(work, ref, ustar, y, u, ctypes.byref(pattern))
+        assert pattern.value == schedule[j]
+        served = topo.served(schedule[j])
+        expect = [topo.share_sizes[i] * (ustar[i] + 2 * ref[i]) if served[i] else 0.0 for i in range(n)]
+        assert list(u) == pytest.approx(expect, abs=0) and list(u).count(0.0) == n - served.sum()
     assert lib.lti_size(0, 1) == 0 and lib.lti_size(65, 1) == 0

@@ -14,7 +14,14 @@ import pytest
 
 from controller.miqp import MIQP_SOLVERS, MiqpFormulation
 from controller.qp import TIE_REL, solve_full, solve_sequences, tie_band
-from controller.switching import switching_set
+from controller.topology import Topology
+
+TWO = Topology(((1, 2),), 2)  # the corpus' loops: two motors on one amplifier
+
+
+def switching_set(N, Ns, last_sigma=0):
+    """S(N, Ns) after the corpus' ``last_sigma`` (the paper's notation: 1 served motor 1, so pattern 1 - sigma)."""
+    return TWO.switching_set(N, Ns, 1 - last_sigma)
 
 CORPUS = Path(__file__).resolve().parents[1] / "data" / "miqp_corpus.npz"
 
@@ -45,12 +52,12 @@ def check(c, idx, solver):
     for i in idx:
         Ns = int(c["Ns"][i])
         if Ns not in forms:
-            forms[Ns] = MiqpFormulation(10, Ns, True, solver)
+            forms[Ns] = MiqpFormulation(10, Ns, TWO, solver)
         seqs = switching_set(10, Ns, int(c["last_sigma"][i]))
         z = np.empty(20)
         row, cost, _, st = forms[Ns].solve(
             c["H"][i], c["f"][i], float(c["const"][i]), c["lb"][i], c["ub"][i], c["zfix"][i], seqs,
-            int(c["last_sigma"][i]), z,
+            1 - int(c["last_sigma"][i]), z,
         )  # fmt: skip
         if st != 0 or row != c["row"][i] or abs(cost - c["cost"][i]) > 1e-9 * abs(c["cost"][i]) + 1e-300:
             bad.append(f"{c['source'][i]} ({c['label'][i]}): row {row} cost {cost:.6e}, expected row "
@@ -74,12 +81,12 @@ def test_compiled_paths_reproduce_the_corpus(corpus):
         Ns, last = int(corpus["Ns"][i]), int(corpus["last_sigma"][i])
         args = (corpus["H"][i], corpus["f"][i], float(corpus["const"][i]), corpus["lb"][i], corpus["ub"][i])
         z = np.empty(20)
-        row, cost, _, st = solve_sequences(*args, corpus["zfix"][i], switching_set(10, Ns, last), True, z)
+        row, cost, _, st = solve_sequences(*args, corpus["zfix"][i], switching_set(10, Ns, last), TWO, z)
         assert st == 0 and row == corpus["row"][i], corpus["source"][i]
         assert abs(cost - corpus["cost"][i]) <= 1e-12 * abs(corpus["cost"][i]) + 1e-300, corpus["source"][i]
         if Ns == 10:
             for hint in (-1, 5, row):
-                row_bb, cost_bb, *_ = solve_full(*args, corpus["zfix"][i], 10, hint, z)
+                row_bb, cost_bb, *_ = solve_full(*args, corpus["zfix"][i], 10, TWO, hint, z)
                 assert row_bb == row and abs(cost_bb - cost) <= TIE_REL * abs(cost) + 1e-300
 
 
@@ -111,7 +118,7 @@ def test_commercial_solvers_where_installed(corpus, solver):
 def test_ties_go_to_the_lowest_row():
     """A plan that is optimal for several sequences: every path picks the lowest of their rows.
 
-    At step 0 both inputs want exactly 0 V (as at a start-up sample), so ``sigma_0`` is free: the
+    At step 0 both inputs want exactly 0 V (as at a start-up sample), so the first step's pattern is free: the
     rows that differ only there tie exactly. The MIQP may return either; its tie rule gives the lower.
     """
     rng = np.random.default_rng(7)
@@ -121,20 +128,20 @@ def test_ties_go_to_the_lowest_row():
     f, const = -z0, float(z0 @ z0)  # J = ||z - z0||^2
     lb, ub, zfix = -2 * np.ones(20), 2 * np.ones(20), np.zeros(20)
     z = np.empty(20)
-    for Ns in (2, 3, 10):  # Ns >= 2: sigma_0 can change alone
+    for Ns in (2, 3, 10):  # Ns >= 2: the first step's pattern can change alone
         seqs = switching_set(10, Ns, 0)
-        row, cost, _, st = solve_sequences(H, f, const, lb, ub, zfix, seqs, True, z)
-        assert st == 0 and seqs[row][0] == 1  # sigma_0 = 1 comes first in S's order
+        row, cost, _, st = solve_sequences(H, f, const, lb, ub, zfix, seqs, TWO, z)
+        assert st == 0 and seqs[row][0] == 0  # pattern 0 (motor 1 served) comes first in S's order
         tied = np.flatnonzero(
-            [solve_sequences(H, f, const, lb, ub, zfix, seqs[r : r + 1], True, z)[1] <= tie_band(cost) for r in
+            [solve_sequences(H, f, const, lb, ub, zfix, seqs[r : r + 1], TWO, z)[1] <= tie_band(cost) for r in
              range(len(seqs))]
         )  # fmt: skip
         assert len(tied) >= 2 and tied[0] == row
-        m = MiqpFormulation(10, Ns, True, "SCIP")
-        r2, c2, _, st2 = m.solve(H, f, const, lb, ub, zfix, seqs, 0, z)
+        m = MiqpFormulation(10, Ns, TWO, "SCIP")
+        r2, c2, _, st2 = m.solve(H, f, const, lb, ub, zfix, seqs, 1, z)
         assert (st2, r2) == (0, row) and c2 == pytest.approx(cost, rel=1e-12)
-    row_bb, cost_bb, *_ = solve_full(H, f, const, lb, ub, zfix, 10, 1018, z)  # a warm start that is not the answer
-    assert row_bb == solve_sequences(H, f, const, lb, ub, zfix, switching_set(10, 10), True, z)[0]
+    row_bb, cost_bb, *_ = solve_full(H, f, const, lb, ub, zfix, 10, TWO, 1018, z)  # a warm start not the answer
+    assert row_bb == solve_sequences(H, f, const, lb, ub, zfix, switching_set(10, 10), TWO, z)[0]
 
 
 def test_symmetric_ties_between_different_plans():
@@ -147,8 +154,8 @@ def test_symmetric_ties_between_different_plans():
     lb, ub, zfix = -2 * np.ones(20), 2 * np.ones(20), np.zeros(20)
     z = np.empty(20)
     seqs = switching_set(10, 3, 0)
-    assert solve_sequences(H, f, const, lb, ub, zfix, seqs, True, z)[:2] == (0, pytest.approx(10.0, rel=1e-12))
-    r, c, _, st = MiqpFormulation(10, 3, True, "SCIP").solve(H, f, const, lb, ub, zfix, seqs, 0, z)
+    assert solve_sequences(H, f, const, lb, ub, zfix, seqs, TWO, z)[:2] == (0, pytest.approx(10.0, rel=1e-12))
+    r, c, _, st = MiqpFormulation(10, 3, TWO, "SCIP").solve(H, f, const, lb, ub, zfix, seqs, 1, z)
     assert st == 0 and c == pytest.approx(10.0, rel=1e-9)
 
 
@@ -167,7 +174,7 @@ def _osqp_enumeration(c, i):
     seqs = switching_set(10, int(c["Ns"][i]), int(c["last_sigma"][i]))
     costs = []
     for seq in seqs:
-        Ha, ga, ia, cs = reduce_sequence(c["H"][i], c["f"][i], float(c["const"][i]), c["zfix"][i], seq, True)
+        Ha, ga, ia, cs = reduce_sequence(c["H"][i], c["f"][i], float(c["const"][i]), c["zfix"][i], seq, TWO)
         scale = float(np.abs(np.diag(Ha)).max())  # scaled to O(1), as CvxpyEnumBackend does
         L = np.linalg.cholesky(Ha / scale)
         z, lb, ub = cp.Variable(len(ga)), c["lb"][i][ia], c["ub"][i][ia]

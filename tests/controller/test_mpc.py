@@ -11,7 +11,13 @@ from controller.model import ScaraModel, ScaraParams
 from controller.mpc import MpcController
 from controller.mpc_data import C_MOTOR, MpcData, MpcOptions
 from controller.reference import Pose, Trajectory, build_reference
-from controller.switching import switching_set
+from controller.topology import Topology
+
+TWO = Topology(((1, 2),), 2)
+
+
+def switching_set(N, Ns):
+    return TWO.switching_set(N, Ns)
 
 TS = 1e-3
 
@@ -100,13 +106,14 @@ def standstill():
 
 def closed_loop(params, ref, form, disturbance, steps=300, sharing=True):
     """The nominal numpy model as plant, with a constant disturbance torque on the motors."""
-    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3, form=form, sharing=sharing), steps)
+    opts = MpcOptions(N=10, Ns=3, form=form, topology=Topology.from_sharing(sharing))
+    ctrl = MpcController(ref, params, opts, steps)
     plant = ScaraModel(params, "none")
     x = ref.x_star[0].copy()
     us = []
     for j in range(steps):
         cmd = ctrl.step(j, Measurement(j * TS, x[2:4], x_true=x.copy()))
-        us.append((cmd.u.copy(), cmd.sigma, cmd.info["status"]))
+        us.append((cmd.u.copy(), cmd.pattern, cmd.info["status"]))
         x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=np.asarray(disturbance))
     return x - ref.x_star[0], us
 
@@ -118,9 +125,9 @@ def test_velocity_form_removes_a_constant_disturbance_and_standard_does_not(stan
     err_s, _ = closed_loop(params, ref, "standard", dist)
     assert np.abs(err_v[2:4]).max() < 1e-6  # motor angle offset [rad]
     assert np.abs(err_s[2:4]).max() > 1e-4
-    for u, sigma, status in us_v:
-        assert u[0] * u[1] == 0.0 and sigma in (0, 1) and status == 0
-        assert u[sigma] == 0.0  # sigma = 1 serves motor 1: u2 is exactly zero
+    for u, pattern, status in us_v:
+        assert u[0] * u[1] == 0.0 and pattern in (0, 1) and status == 0
+        assert u[1 - pattern] == 0.0  # pattern 0 serves motor 1: u2 is exactly zero
 
 
 def test_commands_within_the_amplifier_limits_when_tight(standstill):
@@ -134,7 +141,7 @@ def test_commands_within_the_amplifier_limits_when_tight(standstill):
 def test_no_sharing_uses_both_inputs(standstill):
     params, ref = standstill
     err, us = closed_loop(params, ref, "velocity", np.array([0.004, -0.003]), sharing=False)
-    assert any(u[0] != 0 and u[1] != 0 for u, _, _ in us) and all(s is None for _, s, _ in us)
+    assert any(u[0] != 0 and u[1] != 0 for u, _, _ in us) and all(p == 0 for _, p, _ in us)  # the one pattern
     assert np.abs(err[2:4]).max() < 1e-6
 
 
@@ -166,12 +173,12 @@ def test_solver_failure_falls_back_and_is_recorded(standstill, compiled):
     shifted = ctrl.step(1, Measurement(1e-3, x[2:4], x_true=x))
     assert shifted.info["fallback"] and shifted.info["status"] == 1  # previous plan shifted
     assert shifted.info["solver_status"] == 3
-    assert shifted.u[shifted.sigma] == 0.0 and np.all(np.abs(shifted.u) <= params.u_M)
-    served = 1 - shifted.sigma
+    assert shifted.u[1 - shifted.pattern] == 0.0 and np.all(np.abs(shifted.u) <= params.u_M)
+    served = shifted.pattern
     assert shifted.u[served] == pytest.approx(ref.u_star[1][served] + ctrl.plan[served], abs=1e-15)
     ctrl.reset()
     first = ctrl.step(0, Measurement(0.0, x[2:4], x_true=x))
-    assert first.info["status"] == 2 and first.u[first.sigma] == 0.0  # no plan yet: feed-forward candidate
+    assert first.info["status"] == 2 and first.u[1 - first.pattern] == 0.0  # no plan yet: feed-forward candidate
 
 
 @pytest.mark.parametrize(
@@ -180,7 +187,7 @@ def test_solver_failure_falls_back_and_is_recorded(standstill, compiled):
         MpcOptions(N=10, Ns=3, Q_arm=(50.0, 50.0)),
         MpcOptions(N=10, Ns=10),
         MpcOptions(N=6, Ns=2, form="standard"),
-        MpcOptions(N=8, Ns=3, sharing=False),
+        MpcOptions(N=8, Ns=3, topology=Topology.from_sharing(False)),
         MpcOptions(N=10, Ns=1, quiet_after_s=0.02),
     ],
     ids=["ns3_arm", "full_bb", "standard", "no_sharing", "quiet"],
@@ -204,7 +211,7 @@ def test_the_sample_in_c_equals_the_numpy_bookkeeping(opts):
         for j in range(n):
             cmd = ctrl.step(j, Measurement(j * TS, x[2:4], x_true=x))
             us.append(cmd.u)
-            seqs.append((cmd.sigma, cmd.info["seq"], cmd.info["status"]))
+            seqs.append((cmd.pattern, cmd.info["seq"], cmd.info["status"]))
             x = plant.rk4(x, cmd.u, 2e-4, 5, disturbance=np.array([2e-3, -1e-3]))
         runs.append((np.array(us), seqs))
     (u_c, s_c), (u_p, s_p) = runs
@@ -224,9 +231,10 @@ def test_branch_and_bound_equals_enumeration_of_all_1024():
     for scale in (1.0, 40.0):  # nominal and with active voltage bounds
         for k, f, const, _c, _up in instances(data, np.random.default_rng(11), 6, scale):
             zfix = -data.u_star_stack[k]
-            idx, cost, _, st = solve_sequences(data.H[k], f, const, data.lb[k], data.ub[k], zfix, seqs, True, z1)
+            idx, cost, _, st = solve_sequences(data.H[k], f, const, data.lb[k], data.ub[k], zfix, seqs, TWO, z1)
             for hint in (-1, 5, 1000):  # the warm start must not change the answer
-                row, cost_bb, _, _, st_bb = solve_full(data.H[k], f, const, data.lb[k], data.ub[k], zfix, 10, hint, z2)
+                row, cost_bb, _, _, st_bb = solve_full(data.H[k], f, const, data.lb[k], data.ub[k], zfix, 10, TWO, hint,
+                                                       z2)
                 assert st == st_bb == 0 and row == idx
                 assert abs(cost_bb - cost) <= max(1e-9 * abs(cost), 1e-12)
                 assert np.allclose(z1, z2, atol=1e-12)
@@ -246,8 +254,8 @@ def test_quiet_at_standstill_commands_the_feed_forward_only():
     assert first >= 20 and still[first - 20 : first + 11].all()  # still for 20 ms and over the horizon
     x = ref.x_star[first].copy()
     cmd = ctrl.step(first, Measurement(first * TS, x[2:4], x_true=x))
-    assert cmd.info["n_qp"] == 0 and cmd.u[cmd.sigma] == 0.0
-    assert np.allclose(cmd.u[1 - cmd.sigma], ref.u_star[first][1 - cmd.sigma], rtol=0, atol=1e-15)
+    assert cmd.info["n_qp"] == 0 and cmd.u[1 - cmd.pattern] == 0.0
+    assert np.allclose(cmd.u[cmd.pattern], ref.u_star[first][cmd.pattern], rtol=0, atol=1e-15)
     plain = MpcController(ref, params, MpcOptions(N=10, Ns=3), 3000)
     assert not plain.quiet.any()
     with pytest.raises(ValueError, match="quiet_after_s"):

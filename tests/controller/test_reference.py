@@ -101,7 +101,7 @@ def test_open_loop_feedforward_tracks_on_the_fmu(fmu_path):
     p.instantiate(parameters={"friction_model": "none"}, start=dict(zip(names, ref.x_star[0, :4], strict=True)))
     err = 0.0
     for i in range(1500):
-        p.set_inputs(*(0.5 * (ref.u_star[i] + ref.u_star[i + 1])))  # ZOH of the step mean: no half-step lag
+        p.set_inputs(0.5 * (ref.u_star[i] + ref.u_star[i + 1]))  # ZOH of the step mean: no half-step lag
         p.do_step(i * DT, DT)
         err = max(err, float(np.abs(p.read()[:2] - ref.theta[i + 1]).max()))
     p.terminate()

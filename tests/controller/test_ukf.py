@@ -11,6 +11,7 @@ from controller.model import ScaraModel, ScaraParams
 from controller.mpc import MpcController
 from controller.mpc_data import MpcOptions
 from controller.reference import Pose, Trajectory, build_reference
+from controller.topology import Topology
 from controller.ukf import UkfEstimator, UkfOptions
 from cosim.cli import main
 
@@ -79,7 +80,7 @@ def test_disturbance_states_converge_to_an_injected_torque():
     ref = build_reference(Trajectory([Pose(0.0, *pose)]), params, 1e-3, 900)
     q = 2 * math.pi / 2**16
     est = UkfEstimator(ref, params, UkfOptions(resolution_rad=q, disturbance_std=0.01))
-    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3, sharing=False), 800, estimator=est)
+    ctrl = MpcController(ref, params, MpcOptions(N=10, Ns=3, topology=Topology.from_sharing(False)), 800, estimator=est)
     plant = ScaraModel(params, "sigmoid")  # the filter's own model: the torque is the only unknown
     injected = np.array([0.006, -0.004])
     x = ref.x_star[0].copy()

@@ -32,7 +32,7 @@ def exported(tmp_path_factory):
 def _fmu_scenario(name: str, fmu: Path, tmp: Path, **controller) -> Path:
     d = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
     c = d["controller"]
-    d["controller"] = {"kind": "fmu", "fmu": str(fmu), "sharing": c.get("sharing", False), **controller}
+    d["controller"] = {"kind": "fmu", "fmu": str(fmu), "amplifiers": c["amplifiers"], **controller}
     if c.get("rate_hz"):
         d["controller"]["rate_hz"] = c["rate_hz"]
     d["name"], d["duration"] = f"{name}_fmu", DURATION
@@ -84,7 +84,7 @@ def test_reset_and_the_model_description(exported):
     path = exported["lti_switched_12bit"]
     md = read_model_description(str(path))
     names = {v.name: v for v in md.modelVariables}
-    assert {"u1", "u2", "count1", "count2", "theta_m1", "theta_m2", "served", "status", "past_end"} <= set(names)
+    assert {"u1", "u2", "count1", "count2", "theta_m1", "theta_m2", "pattern", "status", "past_end"} <= set(names)
     assert names["kp1"].causality == "calculatedParameter" and "lti_switched_12bit" in md.description
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="ScaraController")
     fmu.instantiate()

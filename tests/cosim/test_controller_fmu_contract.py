@@ -60,8 +60,8 @@ class Slave:
                         self.fmu.do_step(t, h)
                     assert exc.value.status == 3  # Error, in both versions
             self.fmu.do_step(i * DT, DT)
-            u, served, status, past_end = self.fmu.command()
-            rows.append([*u, served, status, past_end])
+            u, pattern, status, past_end = self.fmu.command()
+            rows.append([*u, pattern, status, past_end])
         return np.array(rows, dtype=float)
 
     def close(self):
@@ -110,8 +110,8 @@ def test_the_round_off_of_a_master_that_adds_its_steps_is_accepted(fmus, version
         s.fmu.set_counts(s.counts(i))
         _Fmu.do_step(s.fmu, t, DT)
         t += DT
-        u, served, status, past_end = s.fmu.command()
-        rows.append([*u, served, status, past_end])
+        u, pattern, status, past_end = s.fmu.command()
+        rows.append([*u, pattern, status, past_end])
     s.close()
     assert t != STEPS * DT  # the sum did drift off the grid
     assert np.array_equal(np.array(rows, dtype=float), reference)

@@ -1,9 +1,10 @@
-"""Master timing: rows, held commands, delay, sharing checks."""
+"""Master timing: rows, held commands, delay, the service topology's check."""
 
 import numpy as np
 import pytest
 
 from controller.base import Command
+from controller.topology import Topology
 from cosim.fmu.plant import FmuPlant
 from cosim.master import simulate
 from cosim.sensors import Encoder
@@ -14,8 +15,8 @@ class Counter:
 
     rate_hz = 1000.0
 
-    def __init__(self, both=False):
-        self.both = both
+    def __init__(self, both=False, pattern=0):
+        self.both, self.pattern = both, pattern
         self.seen = []
 
     def reset(self):
@@ -24,7 +25,7 @@ class Counter:
     def step(self, j, meas):
         self.seen.append((j, meas.t, meas.x_true is not None))
         v = 1e-3 * j
-        return Command(u=np.array([v, v if self.both else 0.0]), sigma=1, info={"j": j})
+        return Command(u=np.array([v, v if self.both else 0.0]), pattern=self.pattern, info={"j": j})
 
 
 @pytest.fixture
@@ -57,25 +58,51 @@ def test_full_state_only_when_asked(plant):
     assert all(full for _, _, full in c.seen)
 
 
-def test_sharing_violations_counted_and_optionally_fatal(fmu_path):
+@pytest.mark.parametrize("pattern", [0, None], ids=["declared", "undeclared"])
+def test_a_stub_that_serves_two_motors_of_one_amplifier_is_counted_or_stopped(fmu_path, pattern):
+    """A stub on [[1, 2]] that drives both motors: with its pattern declared (motor 1 served, motor 2 not at 0 V)
+    and without (the amplifier drives two motors). Counted at every sample, or the run ends at the first."""
+    shared = Topology.from_sharing(True)
     for fatal in (False, True):
         p = FmuPlant(fmu_path)
         p.instantiate()
-        rec = simulate(
-            p,
-            Counter(both=True),
-            Encoder(1e-3),
-            n_ticks=50,
-            dt=2e-4,
-            ratio=5,
-            sharing=True,
-            fatal_sharing_violation=fatal,
-        )
+        rec = simulate(p, Counter(both=True, pattern=pattern), Encoder(1e-3), n_ticks=50, dt=2e-4, ratio=5,
+                       topology=shared, fatal_sharing_violation=fatal)  # fmt: skip
         p.terminate()
         if fatal:
             assert rec.error.startswith("sharing violation at t = 0.001 s") and rec.rows == 5
+            why = "motor 2 is unserved in pattern 0 but at u2 = 0.001 V" if pattern == 0 else "drives motors [1, 2]"
+            assert why in rec.error
         else:
             assert rec.sharing_violations == 10 and rec.error is None  # j = 1..10 (j = 0 commands 0 V)
+    # the same commands on one amplifier per motor are what that wiring allows
+    p = FmuPlant(fmu_path)
+    p.instantiate()
+    rec = simulate(p, Counter(both=True), Encoder(1e-3), n_ticks=50, dt=2e-4, ratio=5,
+                   topology=Topology.from_sharing(False), fatal_sharing_violation=True)  # fmt: skip
+    p.terminate()
+    assert rec.error is None and rec.sharing_violations == 0
+    assert np.array_equal(rec.pattern[::5], np.zeros(11))
+
+
+def test_a_pattern_that_serves_the_motor_it_drives_passes(fmu_path):
+    """Pattern 1 serves motor 2: driving motor 1 breaks it, driving motor 2 does not."""
+    shared = Topology.from_sharing(True)
+
+    class Second(Counter):
+        def step(self, j, meas):
+            return Command(u=np.array([0.0, 1e-3 * j]), pattern=1)
+
+    p = FmuPlant(fmu_path)
+    p.instantiate()
+    rec = simulate(p, Second(), Encoder(1e-3), n_ticks=20, dt=2e-4, ratio=5, topology=shared)
+    p.terminate()
+    assert rec.sharing_violations == 0 and np.all(rec.pattern == 1)
+    p = FmuPlant(fmu_path)
+    p.instantiate()
+    rec = simulate(p, Counter(pattern=1), Encoder(1e-3), n_ticks=20, dt=2e-4, ratio=5, topology=shared)
+    p.terminate()
+    assert rec.sharing_violations == 4  # j = 1..4 drive motor 1 under pattern 1
 
 
 class Slow(Counter):
@@ -102,7 +129,7 @@ def test_the_encoder_interface_hands_over_every_latched_sample(plant):
     class Latch(Counter):
         def step(self, j, meas):
             self.seen.append((j, meas.t, meas.y.copy(), meas.samples_t.copy(), meas.samples_y.copy()))
-            return Command(u=np.array([0.5, 0.0]), sigma=1)  # moves motor 1 so its codes change
+            return Command(u=np.array([0.5, 0.0]), pattern=0)  # moves motor 1 so its codes change
 
     enc = Encoder(1e-4, zero_offset_rad=3e-5)
     c = Latch()

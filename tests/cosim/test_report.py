@@ -77,7 +77,7 @@ def test_a_run_report_says_what_was_run_and_has_every_figure(two_runs):
     a, _ = two_runs
     md = (a / "report.md").read_text()
     for text in ("| what was run | |", "MPC, N = 10, Ns = 3", "UKF (compiled), karnopp friction", "12 bit",
-                 "payload | 0.25 kg", "plant.parameters.M_L = 0.25", "one, shared by both motors", "GUID",
+                 "payload | 0.25 kg", "plant.parameters.M_L = 0.25", "motors 1, 2 share one", "GUID",
                  "numpy"):  # fmt: skip
         assert text in md, text
     names = {p.stem for p in (a / "figures").glob("*.png")}

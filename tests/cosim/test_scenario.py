@@ -150,3 +150,45 @@ def test_r_scale_with_interval_updates_is_refused_when_read():
     path = Path(__file__).resolve().parents[2] / "scenarios" / "mpc_ukf_switched_12bit.yaml"
     with pytest.raises(InputError, match=r"controller\.estimator\.ukf\.r_scale.*applies to measurement: point"):
         load_scenario(path, {"controller.estimator.ukf.r_scale": 2.0})
+
+
+@pytest.mark.parametrize(
+    "amps, why",
+    [
+        ([[1, 2], [2]], "motor 2 is on two amplifiers"),
+        ([[1]], "motor 2 is on no amplifier"),
+        ([[1, 2, 3]], "motor 3 does not exist"),
+        ([[1], []], "every amplifier needs at least one motor"),
+    ],
+)
+def test_a_wiring_that_is_not_a_partition_is_one_line(amps, why, tmp_path, capsys):
+    from cosim.cli import main
+
+    msg = err(apply_overrides(BASE, {"controller.amplifiers": amps}), why)
+    assert "controller.amplifiers" in msg and "is not a partition of the plant's motors 1..2" in msg
+    f = tmp_path / "bad.yaml"
+    f.write_text(json.dumps(apply_overrides(BASE, {"controller.amplifiers": amps})))
+    assert main(["validate", str(f)]) == 2
+    out = capsys.readouterr()
+    assert out.out == "" and out.err.count("\n") == 1 and why in out.err and str(f) in out.err
+
+
+def test_sharing_is_read_into_amplifiers_and_resolves_the_same():
+    """sharing: true is [[1, 2]], false is [[1], [2]]: the same resolved scenario and hash; an override of either
+    spelling replaces the other; both at once must agree."""
+    for sharing, amps in ((True, [[1, 2]]), (False, [[1], [2]])):
+        a = parse_scenario(apply_overrides(BASE, {"controller.sharing": sharing}))
+        data = json.loads(json.dumps(BASE))
+        del data["controller"]["sharing"]
+        b = parse_scenario(apply_overrides(data, {"controller.amplifiers": amps}))
+        assert a.controller.amplifiers == amps and a.resolved() == b.resolved()
+        assert scenario_hash(a.resolved()) == scenario_hash(b.resolved()) and a.topology.shares == sharing
+    data = json.loads(json.dumps(BASE))
+    data["controller"]["amplifiers"] = [[1, 2]]
+    assert parse_scenario(data).controller.amplifiers == [[1, 2]]  # both, agreeing
+    data["controller"]["sharing"] = False
+    err(data, r"controller.sharing: sharing: false means amplifiers \[\[1\], \[2\]\], but controller.amplifiers is")
+    over = parse_scenario(apply_overrides({**BASE, "controller": {"kind": "lti", "amplifiers": [[1, 2]]}},
+                                          {"controller.sharing": False}))  # fmt: skip
+    assert over.controller.amplifiers == [[1], [2]]
+    assert parse_scenario(apply_overrides(BASE, {"controller.amplifiers": [[2], [1]]})).topology.n_pat == 1

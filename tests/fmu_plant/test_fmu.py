@@ -18,7 +18,7 @@ def run(plant, u_of_t, n_steps, t0=0.0):
     out = []
     for i in range(n_steps):
         t = t0 + i * DT
-        plant.set_inputs(*u_of_t(t))
+        plant.set_inputs(u_of_t(t))
         plant.do_step(t, DT)
         out.append(plant.read().copy())
     return np.array(out)
@@ -136,8 +136,8 @@ def test_instances_do_not_interfere(fmu_path):
     both = []
     for i in range(300):
         t = i * DT
-        a.set_inputs(0.5, 0.0)
-        b.set_inputs(-1.0, 2.0)
+        a.set_inputs((0.5, 0.0))
+        b.set_inputs((-1.0, 2.0))
         b.do_step(t, DT)
         a.do_step(t, DT)
         both.append(a.read().copy())
@@ -177,8 +177,8 @@ def test_inexact_substep_ratio_tolerated(fmu_path):
     assert 2e-4 / 1e-6 != 200.0
     a = make(fmu_path, {"sub_step": 1e-6}, name="a")
     b = make(fmu_path, {"sub_step": 1e-6}, name="b")
-    a.set_inputs(0.5, 0.1)
-    b.set_inputs(0.5, 0.1)
+    a.set_inputs((0.5, 0.1))
+    b.set_inputs((0.5, 0.1))
     a.do_step(0.0, 2e-4)
     for i in range(200):
         b.do_step(i * 1e-6, 1e-6)
@@ -190,7 +190,7 @@ def test_inexact_substep_ratio_tolerated(fmu_path):
 def test_non_finite_input_and_late_parameter_are_errors(fmu_path):
     p = make(fmu_path)
     with pytest.raises(PlantError, match="setting u1=nan"):
-        p.set_inputs(float("nan"), 0.0)
+        p.set_inputs((float("nan"), 0.0))
     assert any("non-finite" in line for line in p.log_lines)
     with pytest.raises(FMICallException):
         p._fmu.setReal([p.by_name["k1"].valueReference], [1.0])  # parameter after initialisation
