@@ -18,6 +18,8 @@ MAX_LATCH = 64  # EST_MAX_LATCH in est.c: encoder samples per controller sample
 
 
 class EstSetup(ctypes.Structure):
+    """``EstSetup`` of ``csrc/est.h``."""
+
     _fields_ = [
         ("nz", ctypes.c_int),
         ("Wm", _dp),
@@ -27,7 +29,7 @@ class EstSetup(ctypes.Structure):
         ("Q_fine", _dp),
         ("R", _dp),
         ("P0", _dp),
-        ("p", _dp),
+        ("model", _dp),
         ("n_ref", ctypes.c_long),
         ("x_star", _dp),
         ("theta_m", _dp),
@@ -52,7 +54,8 @@ class CompiledEstimator:
 
     def __init__(self, *, Wm, Wc, scale, Q, Q_fine, R, P0, p, ref, ref_fine, n_sub, encoder_rate, interval, q):
         self.lib = library()
-        self.arrays = {"Wm": _f64(Wm), "Wc": _f64(Wc), "Q": _f64(Q), "R": _f64(R), "P0": _f64(P0), "p": _f64(p)}
+        self.model = p  # the process model (controller.ukf_model.UkfModel), kept alive with the workspace
+        self.arrays = {"Wm": _f64(Wm), "Wc": _f64(Wc), "Q": _f64(Q), "R": _f64(R), "P0": _f64(P0)}
         self.arrays["x_star"], self.arrays["theta_m"] = _f64(ref.x_star), _f64(ref.theta_m)
         s = EstSetup()
         s.nz = len(self.arrays["Wm"]) // 2
@@ -66,6 +69,7 @@ class CompiledEstimator:
             s.n_fine, s.dt_fine = len(ref_fine.x_star), float(ref_fine.dt)
         for name, a in self.arrays.items():
             setattr(s, name, a.ctypes.data)
+        s.model = ctypes.addressof(self.model)
         self.setup = s
         size = self.lib.est_size(ctypes.byref(s))
         if size == 0:

@@ -20,6 +20,10 @@ from pathlib import Path
 __all__ = ["library", "is_built", "build_in_background", "sources", "source_hash", "ClibError", "FLAGS"]
 
 HERE = Path(__file__).resolve().parent / "csrc"
+# the plant's dynamics, written once with the model (fmu_plant/model): the UKF's process model, the reference's
+# inverse dynamics and the LTV Jacobians are built from them
+DYNAMICS = Path(__file__).resolve().parents[1] / "fmu_plant" / "model"
+DYNAMICS_FILES = ("scara_dyn.c", "scara_dyn.h")
 FLAGS = ("-O3", "-std=c99", "-fPIC", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")  # every object file
 _LOCK = threading.Lock()
 
@@ -41,7 +45,8 @@ def _compiler() -> str:
 
 
 def sources() -> list[Path]:
-    return sorted(HERE.glob("*.[ch]"))
+    """Every C source and header of the library: ``csrc/`` and the model's dynamics."""
+    return sorted(HERE.glob("*.[ch]")) + [DYNAMICS / name for name in DYNAMICS_FILES]
 
 
 def source_hash() -> str:
@@ -87,7 +92,7 @@ def _build(cc: str, target: Path) -> None:
         jobs = []
         for src in (p for p in sources() if p.suffix == ".c"):
             obj = Path(tmp) / (src.stem + ".o")
-            cmd = [cc, *FLAGS, "-c", "-o", str(obj), str(src)]
+            cmd = [cc, *FLAGS, f"-I{DYNAMICS}", "-c", "-o", str(obj), str(src)]
             jobs.append((obj, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
         errors = []
         for _obj, job in jobs:
@@ -172,5 +177,13 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_P.argtypes, lib.est_P.restype = [p], p
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None
+    lib.scara_dyn_inertia.argtypes, lib.scara_dyn_inertia.restype = [d] * 15 + [p], None
+    for name in ("scara_inverse_dynamics_batch",):
+        getattr(lib, name).argtypes, getattr(lib, name).restype = [p, lg, p, p, p, p, p, p], None
+    lib.scara_rhs_batch.argtypes, lib.scara_rhs_batch.restype = [p, lg, p, p, p, d, p, p], None
+    lib.scara_jacobian_batch.argtypes, lib.scara_jacobian_batch.restype = [p, lg, p, p], None
+    lib.scara_energy_batch.argtypes, lib.scara_energy_batch.restype = [p, lg, p, p], None
+    lib.scara_mass_batch.argtypes, lib.scara_mass_batch.restype = [p, lg, p, p], None
+    lib.scara_load_batch.argtypes, lib.scara_load_batch.restype = [d, d, lg, p, p, p, p], None
     lib.ident_simulate.argtypes = [p, p, p, lg, d, i, p, p, d, d, i, p, d, d, p, p]
     lib.ident_simulate.restype = lg

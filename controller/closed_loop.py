@@ -11,11 +11,14 @@ operation for operation (:class:`Excited` is the experiment's side).
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 
 from .base import Command, Measurement
 from .clib import library
 from .lti import LtiController
+from .ukf_model import UkfModel
 
 __all__ = ["Excited", "simulate_loop"]
 
@@ -53,7 +56,7 @@ class Excited:
 
 
 def simulate_loop(
-    p: np.ndarray,
+    p: UkfModel,
     lti: LtiController,
     x0: np.ndarray,
     n_steps: int,
@@ -64,7 +67,7 @@ def simulate_loop(
     exc: np.ndarray | None,
     quantise: bool = False,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """The loop over ``n_steps`` plant steps of ``dt`` on the model ``p`` (:func:`controller.ukf_model.pack_params`).
+    """The loop over ``n_steps`` plant steps of ``dt`` on the model ``p`` (:func:`controller.ukf_model.process_model`).
 
     Returns what the drive saw and commanded at each step, ``y`` and ``u`` (``n_steps`` x 2), and the steps
     done (fewer when the model's state diverged). ``quantise=False``: the encoders' expected value, the angle
@@ -82,11 +85,11 @@ def simulate_loop(
     tm = np.ascontiguousarray(ref.theta_m[rows], dtype=float)
     us = np.ascontiguousarray(ref.u_star[rows], dtype=float)
     e = None if exc is None else np.ascontiguousarray(_padded(exc, n_steps), dtype=float)
-    p, x0 = np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(x0, dtype=float)
+    x0 = np.ascontiguousarray(x0, dtype=float)
     y, u = np.empty((n_steps, 2)), np.empty((n_steps, 2))
     lo, hi = lti.u_limits
     done = lib.ident_simulate(
-        lti._work, p.ctypes.data, x0.ctypes.data, n_steps, float(dt), int(n_sub), tm.ctypes.data, us.ctypes.data,
+        lti._work, ctypes.byref(p), x0.ctypes.data, n_steps, float(dt), int(n_sub), tm.ctypes.data, us.ctypes.data,
         float(q), float(zero_offset), int(quantise), None if e is None else e.ctypes.data, float(lo), float(hi),
         y.ctypes.data, u.ctypes.data,
     )  # fmt: skip

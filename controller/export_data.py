@@ -51,6 +51,8 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
         rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
         for name, a in est.arrays.items():
             rec[f"est.{name}"] = a
+        for name, a in est.model.records().items():  # the process model, field by field (ctrl.c reads them)
+            rec[f"est.model.{name}"] = a
         o, prm = controller.estimator.opts, controller.estimator.params
         arm = -1.0 if o.arm_process_std is None else o.arm_process_std  # < 0: process_std / n
         rec["est.noise"] = np.array([o.process_std, arm, o.disturbance_std, o.r_scale])

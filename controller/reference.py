@@ -146,35 +146,6 @@ class ReferenceTable:
         return ReferenceTable(dt=self.dt * stride, **fields)
 
 
-def _arm_torque(model: ScaraModel, th, w, a, jerk):
-    """``tau* = M ddtheta + h`` and its time derivative, analytically."""
-    x = np.zeros((th.shape[0], 8))
-    x[:, 0:2] = th
-    x[:, 4:6] = w
-    M = model.mass_matrix(x)
-    tau = np.einsum("kij,kj->ki", M, a) + model.coriolis(x)
-    D = th[:, 0] - th[:, 1]
-    dD = w[:, 0] - w[:, 1]
-    s, b = model.s, model.b
-    sH, cH = np.sin(0.5 * D), np.cos(0.5 * D)
-    p = -0.5 * s * sH
-    q = -b * np.sin(D) - 0.5 * s * sH
-    dp = -0.25 * s * cH
-    dq = -b * np.cos(D) - 0.25 * s * cH
-    w1, w2 = w[:, 0], w[:, 1]
-    a1, a2 = a[:, 0], a[:, 1]
-    # d/dt (M a) = M' dD a + M jerk, with M' = [[p, q], [q, p]]
-    dMa = np.stack([p * a1 + q * a2, q * a1 + p * a2], axis=1) * dD[:, None]
-    dMa += np.einsum("kij,kj->ki", M, jerk)
-    # d/dt h = (dh/dD) dD + (dh/dw) a
-    dh1_dD = 0.5 * dp * w1**2 - dp * w1 * w2 - 0.5 * dp * w2**2 - dq * w2**2
-    dh2_dD = dq * w1**2 + 0.5 * dp * w1**2 + dp * w1 * w2 - 0.5 * dp * w2**2
-    dh1 = dh1_dD * dD + (p * w1 - p * w2) * a1 + (-p * w1 - p * w2 - 2 * q * w2) * a2
-    dh2 = dh2_dD * dD + (2 * q * w1 + p * w1 + p * w2) * a1 + (p * w1 - p * w2) * a2
-    dtau = dMa + np.stack([dh1, dh2], axis=1)
-    return tau, dtau
-
-
 TINY = 1e-200
 
 
@@ -209,7 +180,7 @@ def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples:
     h = dt / fine
     tf = np.arange((n_samples - 1) * fine + 1) * h
     th, w, a, jerk = traj.joint(tf)
-    tau, dtau = _arm_torque(model, th, w, a, jerk)
+    tau, dtau = model.inverse_dynamics(th, w, a, jerk)  # the plant's dynamics, in C
     k = np.array([params.k1, params.k2])
     d = np.array([params.d1, params.d2])
     delta = np.empty_like(tau)

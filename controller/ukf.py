@@ -27,7 +27,7 @@ import numpy as np
 from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
-from .ukf_model import FRICTION_MODES, NZ, pack_params, propagate, propagate_batch
+from .ukf_model import FRICTION_MODES, NZ, process_model, propagate, propagate_batch
 
 __all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
 
@@ -216,7 +216,7 @@ class UkfEstimator:
     ) -> None:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
-        self.p = pack_params(params, opts.friction, opts.friction_index, opts.payload_index)
+        self.p = process_model(params, opts.friction, opts.friction_index, opts.payload_index)
         self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
         self.batched = batched
         self.fine = ref_fine
@@ -338,7 +338,7 @@ class UkfEstimator:
         o = self.opts
         if o.estimate_friction:  # the estimated Coulomb levels themselves [N m]
             i = o.friction_index
-            info["friction"] = np.maximum(self.p[15:17] + self.kf.x[i : i + 2], 0.0)
+            info["friction"] = np.maximum(np.array(self.p.F_c[:]) + self.kf.x[i : i + 2], 0.0)
         if o.estimate_payload:  # [kg]
             info["payload"] = max(self.params.M_L + self.kf.x[o.payload_index], 0.0)
         return info

@@ -77,14 +77,14 @@ class CompiledUKF:
 
     def predict(self, p, xs0, xs1, u, h, n_sub) -> None:
         x, P = self._state()
-        p, xs0, xs1, u = _c(p), _c(xs0), _c(xs1), _c(u)
+        xs0, xs1, u = _c(xs0), _c(xs1), _c(u)
         self._check(
             self.lib.ukf_predict(
                 self.work,
                 x,
                 P,
                 self.Q.ctypes.data,
-                p.ctypes.data,
+                ctypes.byref(p),
                 xs0.ctypes.data,
                 xs1.ctypes.data,
                 u.ctypes.data,
@@ -109,14 +109,14 @@ class CompiledUKF:
     def encoder_steps(self, Q, p, xs, thm, u, h, ys, q=0.0, interval=False) -> None:
         """One predict and update per latched sample (``xs``: the reference before and at each sample)."""
         x, P = self._state()
-        Q, p, xs, thm, u, ys = _c(Q), _c(p), _c(xs), _c(thm), _c(u), _c(ys)
+        Q, xs, thm, u, ys = _c(Q), _c(xs), _c(thm), _c(u), _c(ys)
         self._check(
             self.lib.ukf_encoder_steps(
                 self.work,
                 x,
                 P,
                 Q.ctypes.data,
-                p.ctypes.data,
+                ctypes.byref(p),
                 xs.ctypes.data,
                 thm.ctypes.data,
                 u.ctypes.data,

@@ -19,76 +19,114 @@ so the non-smooth model is allowed.
 
 from __future__ import annotations
 
+import ctypes
+
 import numpy as np
 
 from .clib import library
 from .model import ScaraParams
 
-__all__ = ["pack_params", "propagate", "propagate_batch", "NZ"]
+__all__ = ["UkfModel", "ScaraDyn", "process_model", "scara_dyn", "propagate", "propagate_batch", "NZ"]
 
 NZ = 10  # 8 plant states and 2 disturbance torques; then, when estimated, the 2 friction levels and the payload
 
+FRICTION_MODES = {"sigmoid": 0, "karnopp": 1}  # UKF_FRICTION_* in csrc/ukf_model.h
 
-FRICTION_MODES = {"sigmoid": 0.0, "karnopp": 1.0}
+_d2 = ctypes.c_double * 2
 
 
-def pack_params(p: ScaraParams, friction: str = "sigmoid", friction_index: int = -1, payload_index: int = -1):
-    """The model's numbers in one vector: the friction mode (``FRICTION_MODES``), then where the state holds
-    the friction levels' and the payload's deviations from the model (-1: not estimated)."""
+class ScaraDyn(ctypes.Structure):
+    """``ScaraDyn`` of ``fmu_plant/model/scara_dyn.h``: what the equations of motion read."""
+
+    _fields_ = [
+        *[(name, ctypes.c_double) for name in ("a1", "a2", "b", "s", "j")],
+        *[(name, _d2) for name in ("n", "k", "d", "Jm", "bm", "K")],
+    ]
+
+
+class UkfModel(ctypes.Structure):
+    """``UkfModel`` of ``csrc/ukf_model.h``: the process model's numbers, by name."""
+
+    _fields_ = [
+        ("dyn", ScaraDyn),
+        ("F_c", _d2),
+        ("v_s", ctypes.c_double),
+        ("stiction_ratio", ctypes.c_double),
+        ("L", ctypes.c_double),
+        ("E", ctypes.c_double),
+        ("M_L", ctypes.c_double),
+        ("friction", ctypes.c_int),
+        ("friction_index", ctypes.c_int),
+        ("payload_index", ctypes.c_int),
+    ]
+
+    def records(self) -> dict[str, np.ndarray]:
+        """Every field as a named array (``dyn.n``: two values), as the exported controller's data file holds
+        them (``csrc/ctrl.c`` reads them back by name)."""
+        out: dict[str, np.ndarray] = {}
+
+        def walk(obj, prefix):
+            for name, ctype in obj._fields_:
+                v = getattr(obj, name)
+                if isinstance(v, ctypes.Structure):
+                    walk(v, f"{prefix}{name}.")
+                elif ctype is ctypes.c_int:
+                    out[prefix + name] = np.array([v], np.int32)
+                else:
+                    out[prefix + name] = np.array(list(v) if isinstance(v, ctypes.Array) else [v], float)
+
+        walk(self, "")
+        return out
+
+
+def scara_dyn(p: ScaraParams) -> ScaraDyn:
+    """The equations' constants of a parameter set (the lumped inertias by the C, ``scara_dyn_inertia``)."""
+    d = ScaraDyn()
+    library().scara_dyn_inertia(
+        p.L, p.E, p.m1, p.c1, p.J1, p.m_e, p.m2, p.c2, p.J2, p.m_w, p.m3, p.c3, p.J3, p.M_L, p.J_L, ctypes.byref(d)
+    )
+    d.n[:] = (p.n1, p.n2)
+    d.k[:] = (p.k1, p.k2)
+    d.d[:] = (p.d1, p.d2)
+    d.Jm[:] = (p.Jm1, p.Jm2)
+    d.bm[:] = (p.bm1, p.bm2)
+    d.K[:] = (p.K1, p.K2)
+    return d
+
+
+def process_model(
+    p: ScaraParams, friction: str = "sigmoid", friction_index: int = -1, payload_index: int = -1
+) -> UkfModel:
+    """The UKF's process model of a parameter set: its dynamics, the friction law (``sigmoid`` or ``karnopp``) and
+    where the state holds the friction levels' and the payload's deviations from the model (-1: not estimated)."""
     if friction not in FRICTION_MODES:
         raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {friction!r}")
-    a1, a2, b, s, j = p.inertia
-    return np.array(
-        [
-            a1,
-            a2,
-            b,
-            s,
-            j,
-            p.n1,
-            p.n2,
-            p.k1,
-            p.k2,
-            p.d1,
-            p.d2,
-            p.Jm1,
-            p.Jm2,
-            p.bm1,
-            p.bm2,
-            p.F_c1,
-            p.F_c2,
-            p.K1,
-            p.K2,
-            p.v_s,
-            p.stiction_ratio,
-            FRICTION_MODES[friction],
-            p.L,
-            p.E,
-            friction_index,
-            payload_index,
-            p.M_L,
-        ]
-    )
+    m = UkfModel()
+    m.dyn = scara_dyn(p)
+    m.F_c[:] = (p.F_c1, p.F_c2)
+    m.v_s, m.stiction_ratio, m.L, m.E, m.M_L = p.v_s, p.stiction_ratio, p.L, p.E, p.M_L
+    m.friction, m.friction_index, m.payload_index = FRICTION_MODES[friction], int(friction_index), int(payload_index)
+    return m
 
 
-def propagate(p, z, xs0, xs1, u, h, n_sub, out) -> None:
+def propagate(model: UkfModel, z, xs0, xs1, u, h, n_sub, out) -> None:
     """One point: ``out = [RK4(x*_k + z[:8]) - x*_{k+1}, z[8:]]`` (``csrc/ukf_model.c``)."""
     c = _contiguous
-    p, z, xs0, xs1, u = c(p), c(z), c(xs0), c(xs1), c(u)
+    z, xs0, xs1, u = c(z), c(xs0), c(xs1), c(u)
     library().ukf_propagate(
-        p.ctypes.data, z.ctypes.data, z.shape[0], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data, float(h),
+        ctypes.byref(model), z.ctypes.data, z.shape[0], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data, float(h),
         int(n_sub), out.ctypes.data,
     )  # fmt: skip
 
 
-def propagate_batch(p, Z, xs0, xs1, u, h, n_sub, out) -> None:
+def propagate_batch(model: UkfModel, Z, xs0, xs1, u, h, n_sub, out) -> None:
     """Every row of ``Z`` (the sigma points) at once, into the rows of ``out`` (C-contiguous)."""
     c = _contiguous
-    p, Z, xs0, xs1, u = c(p), c(Z), c(xs0), c(xs1), c(u)
+    Z, xs0, xs1, u = c(Z), c(xs0), c(xs1), c(u)
     if not out.flags.c_contiguous or out.shape != Z.shape:
         raise ValueError("propagate_batch: out must be C-contiguous and shaped like Z")
     library().ukf_propagate_batch(
-        p.ctypes.data, Z.ctypes.data, Z.shape[0], Z.shape[1], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data,
+        ctypes.byref(model), Z.ctypes.data, Z.shape[0], Z.shape[1], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data,
         float(h), int(n_sub), out.ctypes.data,
     )  # fmt: skip
 

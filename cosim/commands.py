@@ -466,7 +466,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "compiler alone), the binary for this platform, and everything precomputed in its resources. Its "
         "communication step is the plant's, and it refuses any other step or a communication point other than its "
         "own time (Error, with the expected and the received values logged). Inputs count1, count2 (encoder "
-        "counts) or, with use_angles, theta_m1, theta_m2 [rad]; outputs u1, u2 [V], served, status, past_end. Run "
+        "counts) or, with use_angles, theta_m1, theta_m2 [rad]; outputs u1, u2 [V], pattern, status, past_end. Run "
         "it beside the plant with controller: {kind: fmu, fmu: CTRL.fmu}.",
         [
             "cosim export-controller scenarios/mpc_ukf_switched_12bit.yaml --out ctrl.fmu",

@@ -23,14 +23,16 @@ from .scenario import Scenario
 
 __all__ = ["export_controller"]
 
-CSRC = Path(__file__).resolve().parents[1] / "controller" / "csrc"
 _ROOT = Path(__file__).resolve().parents[1]
+# the project's generic FMI glue (the plant's too) over the controller's model adaptor
+_MODEL = [_ROOT / "fmu_plant" / "common" / "model.h", _ROOT / "controller" / "fmi" / "ctrl_model.c"]
 GLUE = {
-    2: [_ROOT / "controller" / "fmi2" / "fmi2Functions.c"],
+    2: [_ROOT / "fmu_plant" / "fmi2" / "fmi2Functions.c", *_MODEL],
     3: [
-        _ROOT / "controller" / "fmi3" / "fmi3Functions.c",
-        _ROOT / "controller" / "fmi3" / "fmi3Unsupported.c",
-        _ROOT / "fmu_plant" / "fmi3" / "fmi3Glue.h",  # the plant's: one declaration for both FMUs
+        _ROOT / "fmu_plant" / "fmi3" / "fmi3Functions.c",
+        _ROOT / "fmu_plant" / "fmi3" / "fmi3Unsupported.c",
+        _ROOT / "fmu_plant" / "fmi3" / "fmi3Glue.h",
+        *_MODEL,
     ],
 }
 HEADERS = {  # the standard's headers the glue includes; shipped in sources/ so that it builds with a compiler alone
@@ -105,45 +107,21 @@ def _check_exportable(scn: Scenario, file: str) -> None:
 
 
 def _variables(scn: Scenario) -> list[dict]:
-    """The FMU's variables, one table for both FMI versions."""
-    v = [
-        dict(name="u1", vr=1, causality="output", variability="discrete", type="Real", initial="exact", start=0.0,
-             unit="V", desc="command of motor 1 [V]"),
-        dict(name="u2", vr=2, causality="output", variability="discrete", type="Real", initial="exact", start=0.0,
-             unit="V", desc="command of motor 2 [V]"),
-        dict(name="theta_m1", vr=3, causality="input", variability="continuous", type="Real", start=0.0, unit="rad",
-             desc="motor 1 angle [rad] (read when use_angles)"),
-        dict(name="theta_m2", vr=4, causality="input", variability="continuous", type="Real", start=0.0, unit="rad",
-             desc="motor 2 angle [rad] (read when use_angles)"),
-        dict(name="count1", vr=10, causality="input", variability="discrete", type="Integer", start=0,
-             desc="motor 1 encoder count"),
-        dict(name="count2", vr=11, causality="input", variability="discrete", type="Integer", start=0,
-             desc="motor 2 encoder count"),
-        dict(name="pattern", vr=12, causality="output", variability="discrete", type="Integer", initial="exact",
-             start=0, desc="the service pattern applied: which motor each amplifier serves (0 with one pattern)"),
-        dict(name="status", vr=13, causality="output", variability="discrete", type="Integer", initial="exact",
-             start=0, desc="0 optimal, 1 previous plan shifted, 2 feed-forward candidate, 3 solver failed, "
-             "-1 estimator failed"),
-        dict(name="use_angles", vr=20, causality="parameter", variability="fixed", type="Boolean", start="false",
-             desc="read the motor angles and quantise them with the exported encoder, instead of the counts"),
-        dict(name="past_end", vr=21, causality="output", variability="discrete", type="Boolean", initial="exact",
-             start="false", desc="past the precomputed reference: the final pose is held"),
-    ]  # fmt: skip
+    """The FMU's variables (:mod:`controller.fmi_table`), one table for both FMI versions."""
+    from controller.fmi_table import controller_variables
+
+    noise = None
     if scn.controller.kind == "mpc":  # tunable: no new precompute
         u = scn.controller.estimator.ukf
         arm = -1.0 if u.arm_process_std is None else u.arm_process_std
-        for vr, name, start, desc in (
-            (30, "process_std", u.process_std, "UKF: white acceleration noise on the motors [rad/s^2/sqrt(Hz)]"),
-            (31, "arm_process_std", arm, "UKF: the same on the arms; negative: process_std / n"),
-            (32, "disturbance_std", u.disturbance_std, "UKF: random walk of the disturbance torques [N m/sqrt(s)]"),
-            (33, "r_scale", u.r_scale, "UKF: measurement variance in units of q^2/12 (point updates only)"),
-        ):
-            v.append(dict(name=name, vr=vr, causality="parameter", variability="tunable", type="Real", start=start,
-                          desc=desc))  # fmt: skip
-    for i, (name, _value, desc) in enumerate(_info(scn)):
-        v.append(dict(name=name, vr=100 + i, causality="calculatedParameter", variability="fixed", type="Real",
-                      initial="calculated", desc=desc))  # fmt: skip
-    return v
+        noise = {"process_std": u.process_std, "arm_process_std": arm, "disturbance_std": u.disturbance_std,
+                 "r_scale": u.r_scale}  # fmt: skip
+    table = controller_variables(scn.topology.K, noise, [(name, desc) for name, _value, desc in _info(scn)])
+    return [
+        dict(name=v.name, vr=v.vr, causality=v.causality, variability=v.variability, type=v.type, initial=v.initial,
+             start=v.start, unit=v.unit, desc=v.desc)
+        for v in table
+    ]  # fmt: skip
 
 
 def _description(scn: Scenario, versions: dict) -> str:
@@ -285,7 +263,9 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
     _check_exportable(scn, file)
     ctrl = controller_for(scn)
     info = _info(scn)
-    srcs = sorted(CSRC.glob("*.[ch]")) + GLUE[fmi]
+    from controller.clib import sources as library_sources
+
+    srcs = library_sources() + GLUE[fmi]
     h = hashlib.sha256()
     for p in srcs:
         h.update(p.name.encode() + p.read_bytes())
@@ -307,6 +287,12 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         headers = _fmi_headers(fmi)
         for p in srcs + headers:
             shutil.copyfile(p, root / "sources" / p.name)
+        from controller.fmi_table import c_header
+
+        (root / "sources" / "ctrl_vars.h").write_text(c_header(scn.topology.K))
+        from fmu_plant.codegen import build_header
+
+        (root / "sources" / "fmu_build.h").write_text(build_header())
         (root / "sources" / LICENSE_NAME).write_text(_header_license(fmi))
         c_files = [p.name for p in srcs if p.suffix == ".c"]
         if fmi == 2:

@@ -554,8 +554,10 @@ class Scenario(Strict):
 
 
 def plant_motors(scn) -> int:
-    """The number of motors of the scenario's plant: those of the plant contract (two arm motors)."""
-    return 2
+    """The number of motors of the scenario's plant: those of the plant contract's model (the two-axis SCARA)."""
+    from fmu_plant.model import SCARA
+
+    return SCARA.motors
 
 
 def _check_params(params: dict, key: str) -> None:

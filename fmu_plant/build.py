@@ -26,9 +26,13 @@ HERE = Path(__file__).resolve().parent
 C_SOURCES = {
     "scara.c": HERE / "model" / "scara.c",
     "scara.h": HERE / "model" / "scara.h",
+    "scara_dyn.c": HERE / "model" / "scara_dyn.c",
+    "scara_dyn.h": HERE / "model" / "scara_dyn.h",
     "instance.c": HERE / "common" / "instance.c",
     "instance.h": HERE / "common" / "instance.h",
+    "model.h": HERE / "common" / "model.h",
 }
+# the generic FMI glue, one per version, for every model of the project (the exported controller's too)
 GLUE = {
     2: {"fmi2Functions.c": HERE / "fmi2" / "fmi2Functions.c"},
     3: {
@@ -80,6 +84,7 @@ def _sources(fmi: int, variant: str) -> dict[str, bytes]:
         h.update((HERE / tool).read_bytes())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
     files["scara_vars.h"] = codegen.c_header(vs, guid, VARIANT_DEFINES.get(variant)).encode()
+    files["fmu_build.h"] = codegen.build_header(VARIANT_DEFINES.get(variant)).encode()
     files["__guid__"] = guid.encode()
     return files
 

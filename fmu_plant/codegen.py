@@ -9,7 +9,7 @@ from .variables import Variable
 
 __all__ = ["c_header", "model_description_fmi2", "model_description_fmi3", "SOURCE_FILES"]
 
-SOURCE_FILES = ("scara.c", "instance.c")
+SOURCE_FILES = ("scara_dyn.c", "scara.c", "instance.c")
 
 # Base-unit exponents (and factor to SI) of every unit the variants use.
 UNITS: dict[str, tuple[dict[str, int], float]] = {
@@ -31,6 +31,13 @@ UNITS: dict[str, tuple[dict[str, int], float]] = {
 
 def _num(v: float) -> str:
     return repr(float(v))
+
+
+def build_header(defines: dict[str, str] | None = None) -> str:
+    """``fmu_build.h``: what one build of an FMU tells the generic FMI glue (fmpy's build ignores preprocessor
+    definitions, so they travel in a header): the test variants' defines, or nothing."""
+    body = "".join(f"#define {k} {v}\n" for k, v in (defines or {}).items())
+    return f"/* Generated for this build of the FMU: do not edit. */\n#ifndef FMU_BUILD_H\n#define FMU_BUILD_H\n{body}#endif\n"
 
 
 def c_header(vs: list[Variable], guid: str, defines: dict[str, str] | None = None) -> str:

@@ -1,7 +1,7 @@
 """The FMU's variables: one list that writes both modelDescription.xml and
 the C accessor table ``scara_vars.h``, so the two cannot disagree.
 
-Start values of parameters come from :class:`controller.model.ScaraParams`;
+Names, units and start values come from the model's definition (:mod:`fmu_plant.model.scara`);
 a test checks that the C defaults in ``scara.c`` equal them.
 """
 
@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from controller.model import STATE_NAMES, ScaraParams
+from .model.scara import SCARA, STATE_DESCRIPTIONS, STATE_NAMES, STATE_UNITS, ScaraParams
 
 __all__ = ["Variable", "variables", "VARIANTS", "DEFAULT_ALPHA_RETRACTED"]
 
@@ -39,19 +39,6 @@ class Variable:
     scale: float = 1.0
 
 
-_STATE_UNITS = ("rad",) * 4 + ("rad/s",) * 4
-_STATE_DESCRIPTIONS = (
-    "upper arm angle (absolute)",
-    "forearm angle (absolute)",
-    "motor 1 angle",
-    "motor 2 angle",
-    "upper arm rate",
-    "forearm rate",
-    "motor 1 rate",
-    "motor 2 rate",
-)
-
-
 def default_state(params: ScaraParams | None = None) -> list[float]:
     """Retracted pose at rest (``alpha = 70 deg``, ``phi = pi``), unloaded transmissions."""
     p = params or ScaraParams()
@@ -63,7 +50,7 @@ def default_state(params: ScaraParams | None = None) -> list[float]:
 def _builtin() -> list[Variable]:
     p = ScaraParams()
     out: list[Variable] = []
-    for i, name in enumerate(("u1", "u2")):
+    for i, name in enumerate(SCARA.inputs):
         out.append(
             Variable(
                 name,
@@ -90,10 +77,10 @@ def _builtin() -> list[Variable]:
                 "continuous",
                 "exact",
                 x0[i],
-                _STATE_UNITS[i],
+                STATE_UNITS[i],
                 f"d->st.x[{i}]",
                 "VK_STATE",
-                _STATE_DESCRIPTIONS[i],
+                STATE_DESCRIPTIONS[i],
             )
         )
     out.append(

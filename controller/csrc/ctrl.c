@@ -43,6 +43,7 @@ struct Ctrl {
     double noise[4];   /* process_std, arm_process_std (< 0: process_std / n), disturbance_std, r_scale */
     double *Q, *Q_fine, R[CTRL_MAX_MOTORS * CTRL_MAX_MOTORS]; /* the filter's noise, in the (writable) data */
     double gear[CTRL_MAX_MOTORS];
+    UkfModel model; /* the estimator's process model, read by field name */
 };
 
 static const size_t type_size[4] = {8, 4, 1, 1};
@@ -133,6 +134,30 @@ static int read_topology(Ctrl *c, char *err, size_t n) {
     return 0;
 }
 
+/* The process model's fields, each from its record est.model.<field> (ukf_model.h's list of them). */
+static int read_model(const Ctrl *c, UkfModel *m, char *err, size_t n) {
+    int i;
+    memset(m, 0, sizeof(*m));
+#define READ_DOUBLES(f, count)                                                                   \
+    {                                                                                            \
+        const double *v = f64(c, "est.model." #f, count, err, n);                                \
+        double *dst = (double *)(void *)&m->f;                                                   \
+        if (!v) return -1;                                                                       \
+        for (i = 0; i < count; i++) dst[i] = v[i];                                               \
+    }
+#define READ_INT(f)                                                                              \
+    {                                                                                            \
+        const int32_t *v = i32(c, "est.model." #f, 1, err, n);                                   \
+        if (!v) return -1;                                                                       \
+        m->f = v[0];                                                                             \
+    }
+    UKF_MODEL_DOUBLES(READ_DOUBLES)
+    UKF_MODEL_INTS(READ_INT)
+#undef READ_DOUBLES
+#undef READ_INT
+    return 0;
+}
+
 static int setup_mpc(Ctrl *c, char *err, size_t n) {
     MpcSetup *s = &c->ms;
     EstSetup *e = &c->es;
@@ -187,7 +212,8 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     e->Q = f64(c, "est.Q", (int64_t)e->nz * e->nz, err, n);
     e->R = f64(c, "est.R", (int64_t)c->n_motors * c->n_motors, err, n);
     e->P0 = f64(c, "est.P0", (int64_t)e->nz * e->nz, err, n);
-    e->p = f64(c, "est.p", UKF_NP, err, n);
+    if (read_model(c, &c->model, err, n) != 0) return -1;
+    e->model = &c->model;
     e->x_star = f64(c, "est.x_star", -1, err, n);
     e->theta_m = f64(c, "est.theta_m", -1, err, n);
     e->n_ref = (long)(find(c, "est.theta_m").count / 2);

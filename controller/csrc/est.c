@@ -74,7 +74,7 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
             w->thm[2 * m] = s->theta_m_fine[2 * t];
             w->thm[2 * m + 1] = s->theta_m_fine[2 * t + 1];
         }
-        st = ukf_encoder_steps(w->ukf, w->x, w->P, s->Q_fine, s->p, w->xs, w->thm, u_prev, s->dt_fine, ys,
+        st = ukf_encoder_steps(w->ukf, w->x, w->P, s->Q_fine, s->model, w->xs, w->thm, u_prev, s->dt_fine, ys,
                                n_samples, s->q, s->interval);
         if (st) return st;
         w->j = j;
@@ -83,7 +83,7 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
         return 0;
     }
     if (w->j >= 0) {
-        st = ukf_predict(w->ukf, w->x, w->P, s->Q, s->p, s->x_star + at_most(w->j, last) * UKF_NX,
+        st = ukf_predict(w->ukf, w->x, w->P, s->Q, s->model, s->x_star + at_most(w->j, last) * UKF_NX,
                          s->x_star + k * UKF_NX, u_prev, s->Ts / s->n_sub, s->n_sub);
     } else { /* the first sample: correct the initial guess, from sigma points of (x0, P0) */
         st = ukf_prime(w->ukf, w->x, w->P);

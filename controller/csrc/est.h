@@ -10,6 +10,8 @@
 
 #include <stddef.h>
 
+#include "ukf_model.h"
+
 typedef struct {
     int nz;               /* the filter's state dimension (10, 12 with friction levels, 13 with the payload) */
     const double *Wm, *Wc; /* 2 nz + 1 weights */
@@ -18,7 +20,7 @@ typedef struct {
     const double *Q_fine; /* nz x nz: over one plant step (encoder rate), or NULL */
     const double *R;      /* 2 x 2 */
     const double *P0;     /* nz x nz: the initial covariance */
-    const double *p;      /* the process model's parameters (ukf_model.h) */
+    const UkfModel *model; /* the process model (ukf_model.h) */
     long n_ref;           /* rows of the controller-rate tables */
     const double *x_star; /* n_ref x 8 */
     const double *theta_m; /* n_ref x 2 */

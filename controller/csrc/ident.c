@@ -7,7 +7,7 @@
 #include "num.h"
 #include "ukf_model.h"
 
-long ident_simulate(void *lti_work, const double *p, const double *x0, long n_steps, double h, int n_sub,
+long ident_simulate(void *lti_work, const UkfModel *p, const double *x0, long n_steps, double h, int n_sub,
                     const double *theta_m_ref, const double *u_star, double q, double z, int quantise,
                     const double *exc, double u_lo, double u_hi, double *y_out, double *u_out) {
     /* ukf_propagate on a point with no reference (x* = 0) and no disturbance advances the absolute state */

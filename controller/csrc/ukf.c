@@ -100,7 +100,7 @@ static void transform(const UkfWork *w, const double *sig, int ld, int col0, int
     }
 }
 
-int ukf_predict(void *work, double *x, double *P, const double *Q, const double *p, const double *xs0,
+int ukf_predict(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs0,
                 const double *xs1, const double *u, double h, int n_sub) {
     UkfWork *w = (UkfWork *)work;
     if (sigma_points(w, x, P, w->sig)) return UKF_NOT_PD;
@@ -202,7 +202,7 @@ void ukf_symmetrise(double *P, int n) {
     }
 }
 
-int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const double *p, const double *xs,
+int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs,
                       const double *thm, const double *u, double h, const double *ys, int n_samples, double q,
                       int interval) {
     UkfWork *w = (UkfWork *)work;

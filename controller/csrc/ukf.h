@@ -13,6 +13,8 @@
 
 #include <stddef.h>
 
+#include "ukf_model.h"
+
 #define UKF_MAX_NZ 32
 #define UKF_NOT_PD 1
 
@@ -27,7 +29,7 @@ void ukf_set_R(void *work, const double *R);
 /* Predict over one sample: sigma points of (x, P), each propagated (ukf_propagate with the parameters p,
  * the reference before and after xs0, xs1, the input u, n_sub sub-steps of h), the transform plus Q,
  * and the sigma points redrawn from the prior for the update. */
-int ukf_predict(void *work, double *x, double *P, const double *Q, const double *p, const double *xs0,
+int ukf_predict(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs0,
                 const double *xs1, const double *u, double h, int n_sub);
 
 /* The sigma points of (x, P), for an update without a predict before it. */
@@ -47,7 +49,7 @@ void ukf_symmetrise(double *P, int n);
  * xs holds the reference before and at each sample ((n_samples + 1) x 8), thm the motor angle reference
  * at each (n_samples x 2), ys the measured angles (n_samples x 2); interval: the code update, else the
  * point update. P is symmetrised after every update. */
-int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const double *p, const double *xs,
+int ukf_encoder_steps(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs,
                       const double *thm, const double *u, double h, const double *ys, int n_samples, double q,
                       int interval);
 

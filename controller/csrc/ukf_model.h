@@ -2,29 +2,47 @@
  * friction levels' and the payload's deviations from the model.
  *
  * States are deviations from the reference, z = [x - x*, d, ...]. Propagation from sample k to k + 1:
- * RK4 on the absolute state x*_k + z with the input held, then subtract x*_{k+1}. Friction is the
- * sigmoid F_c tanh(v / v_s) or the plant's Karnopp stick-slip with the mode decided once per sub-step.
- *
- * The parameter vector (UKF_NP entries, packed by controller.ukf_model.pack_params):
- *   0-4 the lumped inertias a1, a2, b, s, j;  5-6 n1, n2;  7-8 k1, k2;  9-10 d1, d2;  11-12 Jm1, Jm2;
- *   13-14 bm1, bm2;  15-16 F_c1, F_c2;  17-18 K1, K2;  19 v_s;  20 the stiction ratio;
- *   21 the friction mode (0 sigmoid, 1 Karnopp);  22-23 L, E;  24 where the state holds the friction
- *   levels (-1: not estimated);  25 where it holds the payload (-1: not);  26 the model's payload M_L.
- * Plain C99, no allocation, no global state.
+ * RK4 on the absolute state x*_k + z with the input held, then subtract x*_{k+1}. The dynamics are the
+ * plant's own (scara_dyn.h); friction is the sigmoid F_c tanh(v / v_s) or the plant's Karnopp stick-slip
+ * with the mode decided once per sub-step. Plain C99, no allocation, no global state.
  */
 #ifndef SCARA_UKF_MODEL_H
 #define SCARA_UKF_MODEL_H
 
-#define UKF_NX 8   /* plant states */
-#define UKF_NZ0 10 /* plant states and the two disturbance torques */
-#define UKF_NP 27  /* entries of the parameter vector */
+#include "scara_dyn.h"
+
+#define UKF_NX SCARA_DYN_NX /* plant states */
+#define UKF_NZ0 10          /* plant states and the two disturbance torques */
+
+#define UKF_FRICTION_SIGMOID 0
+#define UKF_FRICTION_KARNOPP 1
+
+/* The process model's numbers, filled by controller.ukf_model.process_model. */
+typedef struct {
+    ScaraDyn dyn;          /* the nominal model's equations */
+    double F_c[2];         /* Coulomb friction levels [N m] */
+    double v_s;            /* the sigmoid's velocity scale [rad/s] */
+    double stiction_ratio; /* F_s / F_c (Karnopp) */
+    double L, E;           /* link length and wrist to load centre [m]: the payload state moves the inertias */
+    double M_L;            /* the model's payload [kg] */
+    int friction;          /* UKF_FRICTION_SIGMOID or UKF_FRICTION_KARNOPP */
+    int friction_index;    /* where the state holds the friction levels' deviations (-1: not estimated) */
+    int payload_index;     /* where it holds the payload's deviation (-1: not estimated) */
+} UkfModel;
+
+/* Every field of UkfModel as X(name, count) (the scalars and arrays of its dyn first), so that a reader of
+ * the exported data file can fill it by name. */
+#define UKF_MODEL_DOUBLES(X)                                                                                    \
+    X(dyn.a1, 1) X(dyn.a2, 1) X(dyn.b, 1) X(dyn.s, 1) X(dyn.j, 1) X(dyn.n, 2) X(dyn.k, 2) X(dyn.d, 2) X(dyn.Jm, 2) \
+    X(dyn.bm, 2) X(dyn.K, 2) X(F_c, 2) X(v_s, 1) X(stiction_ratio, 1) X(L, 1) X(E, 1) X(M_L, 1)
+#define UKF_MODEL_INTS(X) X(friction) X(friction_index) X(payload_index)
 
 /* One point: out = [RK4(x*_k + z[:8]) - x*_{k+1}, z[8:nz]], with n_sub sub-steps of h [s]. */
-void ukf_propagate(const double *p, const double *z, int nz, const double *xs0, const double *xs1, const double *u,
+void ukf_propagate(const UkfModel *m, const double *z, int nz, const double *xs0, const double *xs1, const double *u,
                    double h, int n_sub, double *out);
 
 /* Every row of Z (rows x nz, the sigma points) into the rows of out. */
-void ukf_propagate_batch(const double *p, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
+void ukf_propagate_batch(const UkfModel *m, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
                          const double *u, double h, int n_sub, double *out);
 
 #endif

@@ -24,7 +24,7 @@ import numpy as np
 
 from controller.closed_loop import simulate_loop
 from controller.model import ScaraParams
-from controller.ukf_model import pack_params
+from controller.ukf_model import process_model
 
 __all__ = ["Experiment", "FitResult", "fit", "simulate", "averaged", "reference_scale", "default_bounds"]
 
@@ -89,7 +89,7 @@ def default_bounds(name: str, nominal: ScaraParams) -> tuple[float, float]:
 
 
 def simulate(p: np.ndarray, e: Experiment, sub_steps: int = 20) -> tuple[np.ndarray, np.ndarray, int]:
-    """The experiment's loop on the model ``p`` (:func:`controller.ukf_model.pack_params`): ``y``, ``u``, steps."""
+    """The experiment's loop on the model ``p`` (:func:`controller.ukf_model.process_model`): ``y``, ``u``, steps."""
     return simulate_loop(p, e.lti, e.x0, e.n, e.dt, sub_steps, e.q, e.zero_offset, e.exc, quantise=False)
 
 
@@ -141,7 +141,7 @@ def fit(
     pool = ThreadPoolExecutor(max_workers=max(1, min(len(experiments), _cores())))
 
     def residuals(x):
-        p = pack_params(_params(names, x, scale, nominal), friction="karnopp")
+        p = process_model(_params(names, x, scale, nominal), friction="karnopp")
         parts = []
         for ry, ru in pool.map(lambda e: _residual(p, e, sub_steps), experiments):
             parts.extend((ry.ravel(), ru.ravel()))
@@ -162,8 +162,8 @@ def fit(
     J = sol.jac
     m, n = len(sol.fun), len(names)
     s2 = float(sol.fun @ sol.fun) / max(m - n, 1)
-    p_est = pack_params(_params(names, sol.x, scale, nominal), friction="karnopp")
-    p_nom = pack_params(nominal, friction="karnopp")
+    p_est = process_model(_params(names, sol.x, scale, nominal), friction="karnopp")
+    p_nom = process_model(nominal, friction="karnopp")
     at_estimate = [_residual(p_est, e, sub_steps) for e in experiments]  # the blocks of sol.fun
     tau = _autocorrelation_time(at_estimate)
     try:

@@ -112,7 +112,7 @@ def markdown(s: dict, figure_links: dict[str, str] | None = None) -> str:
 
 def figures(ident: Identification) -> dict[str, bytes]:
     """Per experiment: measured and simulated encoder counts and commands, at the nominal model and the estimate."""
-    from controller.ukf_model import pack_params
+    from controller.ukf_model import process_model
 
     from ..results.figures import plt_module, to_png
     from .fit import averaged, simulate
@@ -125,8 +125,8 @@ def figures(ident: Identification) -> dict[str, bytes]:
     scn = ident.scenario
     file = scn.source().get("file") or "<scenario>"
     nominal = nominal_params(scn, file)
-    p_est = pack_params(nominal.replace(**ident.parameters), friction="karnopp")
-    p_nom = pack_params(nominal, friction="karnopp")
+    p_est = process_model(nominal.replace(**ident.parameters), friction="karnopp")
+    p_nom = process_model(nominal, friction="karnopp")
     plt = plt_module()
     out = {}
     for e in ident.experiments or experiments_for(scn, ident.data, file):

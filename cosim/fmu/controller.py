@@ -15,12 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from controller.base import Command, Measurement
+from controller.fmi_table import VR
 
 from ..errors import InputError
 
 __all__ = ["FmuController", "embedded_scenario", "check_match"]
-
-VR_U, VR_COUNT, VR_PATTERN, VR_STATUS, VR_PAST_END = (1, 2), (10, 11), 12, 13, 21
 
 
 def embedded_scenario(path: Path) -> dict:
@@ -75,6 +74,10 @@ class _Fmu:
         self.unzip = unzip or extract(str(path))
         self.v3 = md.fmiVersion.startswith("3")
         ident = md.coSimulation.modelIdentifier
+        names = {v.name for v in md.modelVariables}
+        self.K = K = sum(1 for m in range(1, 17) if f"u{m}" in names)  # the motors (controller.fmi_table)
+        self.vr_u = [VR["u"] + m for m in range(K)]
+        self.vr_count = [VR["count"] + m for m in range(K)]
         if self.v3:
             from fmpy.fmi3 import FMU3Slave, fmi3LogMessageCallback
 
@@ -120,16 +123,16 @@ class _Fmu:
         (self.f.setFloat64 if self.v3 else self.f.setReal)([vr], [float(value)])
 
     def set_counts(self, counts) -> None:
-        (self.f.setInt32 if self.v3 else self.f.setInteger)(list(VR_COUNT), counts)
+        (self.f.setInt32 if self.v3 else self.f.setInteger)(self.vr_count, counts)
 
     def do_step(self, t: float, h: float) -> None:
         self.f.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
     def command(self) -> tuple[list, int, int, bool]:
         f = self.f
-        u = (f.getFloat64 if self.v3 else f.getReal)(list(VR_U))
-        pattern, status = (f.getInt32 if self.v3 else f.getInteger)([VR_PATTERN, VR_STATUS])
-        return u, pattern, status, bool(f.getBoolean([VR_PAST_END])[0])
+        u = (f.getFloat64 if self.v3 else f.getReal)(self.vr_u)
+        pattern, status = (f.getInt32 if self.v3 else f.getInteger)([VR["pattern"], VR["status"]])
+        return u, pattern, status, bool(f.getBoolean([VR["past_end"]])[0])
 
     def reset(self) -> None:
         self.f.reset()
@@ -183,7 +186,7 @@ class FmuController:
         ys = meas.samples_y if meas.samples_y is not None else np.asarray(meas.y)[None, :]
         f = self.fmu
         for y in ys:  # one communication step per latched sample
-            f.set_counts([int(np.round((y[0] - self.z) / self.q)), int(np.round((y[1] - self.z) / self.q))])
+            f.set_counts([int(c) for c in np.round((np.asarray(y) - self.z) / self.q)])
             f.do_step(self.tick * self.dt, self.dt)
             self.tick += 1
         u, pattern, status, past_end = f.command()
@@ -247,7 +250,7 @@ def _smoke(path: Path, md, emb: dict) -> list[tuple[str, str, str]]:
                 fmu.start()
                 us = []
                 for i in range(n):
-                    fmu.set_counts([0, 0])
+                    fmu.set_counts([0] * fmu.K)
                     if k == 0 and i == 1:
                         for t, h in ((i * dt, 2 * dt), ((i + 1) * dt, dt)):
                             try:

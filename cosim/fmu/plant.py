@@ -18,16 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
-from controller.model import STATE_NAMES
+from fmu_plant.model import SCARA
 
 from ..errors import InputError, RunAborted
 
 __all__ = ["FmuPlant", "PlantError", "INPUT_NAMES", "OUTPUT_NAMES", "REQUIRED_OUTPUTS"]
 
-INPUT_NAMES = ("u1", "u2")
-OUTPUT_NAMES = STATE_NAMES
-REQUIRED_OUTPUTS = STATE_NAMES[:4]
-MEASURED_NAMES = ("theta_m1", "theta_m2")  # what the encoders read
+# the plant contract of the two-axis SCARA, from its definition
+INPUT_NAMES = SCARA.inputs
+OUTPUT_NAMES = SCARA.state_names
+REQUIRED_OUTPUTS = SCARA.positions
+MEASURED_NAMES = SCARA.measured  # what the encoders read
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 # Codes of the last call made into the plant (or the controller), written to ``FmuPlant.trace[0]``

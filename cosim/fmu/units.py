@@ -12,10 +12,19 @@ import math
 
 __all__ = ["KIND_OF", "si_factor", "UnitProblem"]
 
-# contract variable -> the dimension it must have
-KIND_OF = {"u1": "voltage", "u2": "voltage"}
-KIND_OF.update({n: "angle" for n in ("theta1", "theta2", "theta_m1", "theta_m2")})
-KIND_OF.update({n: "rate" for n in ("dtheta1", "dtheta2", "dtheta_m1", "dtheta_m2")})
+def _kinds() -> dict[str, str]:
+    """Contract name -> physical kind, from the plant models' definitions (inputs volts, states by unit)."""
+    from fmu_plant.model import MODELS
+
+    out: dict[str, str] = {}
+    for model in MODELS.values():
+        out.update({n: "voltage" for n in model.inputs})
+        for name, unit in zip(model.state_names, model.state_units, strict=True):
+            out[name] = {"rad": "angle", "rad/s": "rate", "m": "length", "m/s": "speed"}.get(unit, unit)
+    return out
+
+
+KIND_OF = _kinds()  # contract variable -> the dimension it must have
 
 KNOWN = {
     "angle": {"rad": 1.0, "deg": math.pi / 180, "mrad": 1e-3, "rev": 2 * math.pi},

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from controller.model import STATE_NAMES
+from fmu_plant.model.scara import STATE_NAMES
 
 from ..master import Recording
 from ..scenario import scenario_hash

@@ -21,18 +21,15 @@ __all__ = [
 
 
 def load_errors(theta1, theta2, theta1_ref, theta2_ref, L: float, E: float) -> dict[str, np.ndarray]:
-    """Load positions and the line and absolute errors.
+    """Load positions (the model's kinematics, :func:`controller.model.load_position`) and the line and absolute
+    errors.
 
     Returns a dict with ``x_load, y_load, x_load_ref, y_load_ref, e_line, e_abs`` [m].
     """
+    from controller.model import load_position
 
-    def pos(t1, t2):
-        R = 2.0 * L * np.cos(0.5 * (t1 - t2)) + E
-        phi = 0.5 * (t1 + t2)
-        return R * np.cos(phi), R * np.sin(phi)
-
-    x, y = pos(np.asarray(theta1), np.asarray(theta2))
-    xr, yr = pos(np.asarray(theta1_ref), np.asarray(theta2_ref))
+    x, y = load_position(theta1, theta2, L, E)
+    xr, yr = load_position(theta1_ref, theta2_ref, L, E)
     e_line = (y * xr - x * yr) / np.sqrt(xr**2 + yr**2)
     e_abs = np.hypot(xr - x, yr - y)
     return {"x_load": x, "y_load": y, "x_load_ref": xr, "y_load_ref": yr, "e_line": e_line, "e_abs": e_abs}

@@ -29,9 +29,11 @@ class Run:
         Everything ``summary.json`` holds: status, verdict, specs, metrics, timing, provenance,
         and the overrides the run was made with (``summary["source"]``).
     timeseries : pandas.DataFrame
-        One row per plant step [SI units]: ``t``, the 8 states, the references, the quantised
-        motor angles ``y1``, ``y2``, the commands ``u1``, ``u2`` [V], ``sigma``, the load's
-        position and the errors ``e_line``, ``e_abs`` [m].
+        One row per plant step [SI units]: ``t``, the states, the references, the quantised
+        motor angles ``y1 .. yK``, the commands ``u1 .. uK`` [V], the service ``pattern`` applied
+        (NaN before the first command), the load's position and the errors ``e_line``, ``e_abs``
+        [m]. Two-motor runs also keep the deprecated ``sigma`` (``1 - pattern`` on one amplifier,
+        NaN on two), for one release.
     controller : pandas.DataFrame
         One row per controller sample: ``t``, ``j``, ``step_time_s`` and the controller's own
         figures (cost, status, estimates, ...).

@@ -24,7 +24,18 @@ static void crash_now(int kind) {
 }
 #endif
 
-void instance_log(ScaraInstance *inst, Status status, const char *fmt, ...) {
+const char *model_token(void) { return SCARA_GUID; }
+const char *model_default_name(void) { return "SCARA"; }
+
+void model_set_logging(Model *inst, int on) { inst->logging_on = on; }
+double model_time(const Model *inst) { return inst->d.time; }
+
+Status model_setup(Model *inst, double start_time) {
+    inst->d.time = start_time;
+    return ST_OK;
+}
+
+void model_log(Model *inst, Status status, const char *fmt, ...) {
     char buf[512];
     va_list ap;
     if (!inst->log) return;
@@ -50,12 +61,13 @@ static void set_defaults(ScaraData *d) {
     d->mode = MODE_INSTANTIATED;
 }
 
-ScaraInstance *instance_new(const char *name, ScaraLogFn log, void *log_env, int logging_on) {
-    ScaraInstance *inst;
+Model *model_new(const char *name, const char *resources, LogFn log, void *log_env, int logging_on) {
+    Model *inst;
+    (void)resources;
 #ifdef SCARA_CRASH_INSTANTIATE
     crash_now(1);
 #endif
-    inst = (ScaraInstance *)calloc(1, sizeof(ScaraInstance));
+    inst = (Model *)calloc(1, sizeof(Model));
     if (!inst) return NULL;
     strncpy(inst->name, name ? name : "SCARA", sizeof inst->name - 1);
     inst->log = log;
@@ -65,17 +77,17 @@ ScaraInstance *instance_new(const char *name, ScaraLogFn log, void *log_env, int
     return inst;
 }
 
-void instance_free(ScaraInstance *inst) { free(inst); }
+void model_free(Model *inst) { free(inst); }
 
-void instance_reset(ScaraInstance *inst) { set_defaults(&inst->d); }
+void model_reset(Model *inst) { set_defaults(&inst->d); }
 
 static void update_outputs(ScaraData *d) {
     scara_load_position(&d->p, d->st.x, &d->x_load, &d->y_load);
 }
 
-Status instance_enter_init(ScaraInstance *inst) {
+Status model_enter_init(Model *inst) {
     if (inst->d.mode != MODE_INSTANTIATED) {
-        instance_log(inst, ST_ERROR, "enterInitializationMode: called in the wrong state");
+        model_log(inst, ST_ERROR, "enterInitializationMode: called in the wrong state");
         return ST_ERROR;
     }
     inst->d.mode = MODE_INIT;
@@ -98,22 +110,22 @@ static const char *check_params(const ScaraParams *p) {
     return NULL;
 }
 
-Status instance_exit_init(ScaraInstance *inst) {
+Status model_exit_init(Model *inst) {
     const char *err;
     ScaraInertia *in = &inst->d.in;
     if (inst->d.mode != MODE_INIT) {
-        instance_log(inst, ST_ERROR, "exitInitializationMode: called in the wrong state");
+        model_log(inst, ST_ERROR, "exitInitializationMode: called in the wrong state");
         return ST_ERROR;
     }
     err = check_params(&inst->d.p);
     if (err) {
-        instance_log(inst, ST_ERROR, "invalid parameters: %s", err);
+        model_log(inst, ST_ERROR, "invalid parameters: %s", err);
         inst->d.mode = MODE_FAILED;
         return ST_ERROR;
     }
     scara_inertia(&inst->d.p, in);
     if (in->a1 + in->j <= 0.0 || in->a2 + in->j <= 0.0) {
-        instance_log(inst, ST_ERROR, "invalid parameters: mass matrix not positive definite");
+        model_log(inst, ST_ERROR, "invalid parameters: mass matrix not positive definite");
         inst->d.mode = MODE_FAILED;
         return ST_ERROR;
     }
@@ -124,7 +136,7 @@ Status instance_exit_init(ScaraInstance *inst) {
     return ST_OK;
 }
 
-Status instance_terminate(ScaraInstance *inst) {
+Status model_terminate(Model *inst) {
     inst->d.mode = MODE_TERMINATED;
     return ST_OK;
 }
@@ -138,28 +150,28 @@ static int settable(const ScaraData *d, VarKind kind) {
     }
 }
 
-Status instance_set_real(ScaraInstance *inst, const unsigned *vr, size_t n, const double *value) {
+Status model_set_float64(Model *inst, const unsigned *vr, size_t n, const double *value) {
     size_t i;
     int input_set = 0;
     for (i = 0; i < n; i++) {
         VarKind kind = scara_vars_kind(vr[i]);
         if (!settable(&inst->d, kind)) {
-            instance_log(inst, ST_ERROR, "setReal: value reference %u is not a settable Real here", vr[i]);
+            model_log(inst, ST_ERROR, "setReal: value reference %u is not a settable Real here", vr[i]);
             return ST_ERROR;
         }
         if (!isfinite(value[i])) {
-            instance_log(inst, ST_ERROR, "setReal: non-finite value for value reference %u", vr[i]);
+            model_log(inst, ST_ERROR, "setReal: non-finite value for value reference %u", vr[i]);
             return ST_ERROR;
         }
         if (scara_vars_set_real(&inst->d, vr[i], value[i]) != 0) {
-            instance_log(inst, ST_ERROR, "setReal: value reference %u is not a Real", vr[i]);
+            model_log(inst, ST_ERROR, "setReal: value reference %u is not a Real", vr[i]);
             return ST_ERROR;
         }
         if (kind == VK_INPUT) input_set = 1;
         if (kind == VK_STATE) update_outputs(&inst->d);
     }
     if (input_set && scara_saturate(&inst->d.p, inst->d.u_in, inst->d.u) && !inst->d.saturation_logged) {
-        instance_log(inst, ST_WARNING,
+        model_log(inst, ST_WARNING,
                      "input u = (%g, %g) V saturated to the amplifier limits [%g, %g] V (reported once)",
                      inst->d.u_in[0], inst->d.u_in[1], inst->d.p.u_m, inst->d.p.u_M);
         inst->d.saturation_logged = 1;
@@ -167,23 +179,23 @@ Status instance_set_real(ScaraInstance *inst, const unsigned *vr, size_t n, cons
     return ST_OK;
 }
 
-Status instance_get_real(ScaraInstance *inst, const unsigned *vr, size_t n, double *value) {
+Status model_get_float64(Model *inst, const unsigned *vr, size_t n, double *value) {
     size_t i;
     for (i = 0; i < n; i++) {
         if (scara_vars_get_real(&inst->d, vr[i], &value[i]) != 0) {
-            instance_log(inst, ST_ERROR, "getReal: unknown value reference %u", vr[i]);
+            model_log(inst, ST_ERROR, "getReal: unknown value reference %u", vr[i]);
             return ST_ERROR;
         }
     }
     return ST_OK;
 }
 
-Status instance_set_int(ScaraInstance *inst, const unsigned *vr, size_t n, const int *value) {
+Status model_set_int(Model *inst, const unsigned *vr, size_t n, const int *value) {
     size_t i;
     for (i = 0; i < n; i++) {
         int *ref = scara_vars_int(&inst->d, vr[i]);
         if (!ref || !settable(&inst->d, scara_vars_kind(vr[i]))) {
-            instance_log(inst, ST_ERROR, "setInteger: value reference %u is not a settable Integer here", vr[i]);
+            model_log(inst, ST_ERROR, "setInteger: value reference %u is not a settable Integer here", vr[i]);
             return ST_ERROR;
         }
         *ref = value[i];
@@ -191,12 +203,12 @@ Status instance_set_int(ScaraInstance *inst, const unsigned *vr, size_t n, const
     return ST_OK;
 }
 
-Status instance_get_int(ScaraInstance *inst, const unsigned *vr, size_t n, int *value) {
+Status model_get_int(Model *inst, const unsigned *vr, size_t n, int *value) {
     size_t i;
     for (i = 0; i < n; i++) {
         const int *ref = scara_vars_int(&inst->d, vr[i]);
         if (!ref) {
-            instance_log(inst, ST_ERROR, "getInteger: unknown value reference %u", vr[i]);
+            model_log(inst, ST_ERROR, "getInteger: unknown value reference %u", vr[i]);
             return ST_ERROR;
         }
         value[i] = *ref;
@@ -204,15 +216,15 @@ Status instance_get_int(ScaraInstance *inst, const unsigned *vr, size_t n, int *
     return ST_OK;
 }
 
-Status instance_do_step(ScaraInstance *inst, double t, double h) {
+Status model_do_step(Model *inst, double t, double h) {
     long n_sub;
     ScaraData *d = &inst->d;
     if (d->mode != MODE_STEP) {
-        instance_log(inst, ST_ERROR, "doStep: called in the wrong state (not initialized, terminated or failed)");
+        model_log(inst, ST_ERROR, "doStep: called in the wrong state (not initialized, terminated or failed)");
         return ST_ERROR;
     }
     if (!(h >= 0.0) || !isfinite(h) || !isfinite(t)) {
-        instance_log(inst, ST_ERROR, "doStep: communication step %g s at t = %g s is negative or not finite", h, t);
+        model_log(inst, ST_ERROR, "doStep: communication step %g s at t = %g s is negative or not finite", h, t);
         return ST_ERROR;
     }
 #ifdef SCARA_CRASH_KIND
@@ -223,20 +235,20 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
 #define SCARA_FAULT_STATUS ST_ERROR
 #endif
     if (t + h > SCARA_FAULT_TIME + 1e-12) {
-        instance_log(inst, SCARA_FAULT_STATUS, "doStep: injected fault at t = %g s (fault test variant)", t);
+        model_log(inst, SCARA_FAULT_STATUS, "doStep: injected fault at t = %g s (fault test variant)", t);
         if (SCARA_FAULT_STATUS != ST_DISCARD) d->mode = MODE_FAILED;
         return SCARA_FAULT_STATUS;
     }
 #endif
     n_sub = scara_substeps(&d->p, h);
     if (n_sub < 0) {
-        instance_log(inst, ST_ERROR,
+        model_log(inst, ST_ERROR,
                      "doStep: communication step %g s is not a whole number of sub-steps of %g s", h,
                      d->p.sub_step);
         return ST_ERROR;
     }
     if (scara_advance(&d->p, &d->in, &d->st, d->u, n_sub) != 0) {
-        instance_log(inst, ST_ERROR, "doStep: state became non-finite at t = %g s", t);
+        model_log(inst, ST_ERROR, "doStep: state became non-finite at t = %g s", t);
         d->mode = MODE_FAILED;
         return ST_ERROR;
     }
@@ -245,7 +257,7 @@ Status instance_do_step(ScaraInstance *inst, double t, double h) {
     return ST_OK;
 }
 
-Status instance_save_state(ScaraInstance *inst, void **state) {
+Status model_save_state(Model *inst, void **state) {
     if (!state) return ST_ERROR;
     if (!*state) {
         *state = malloc(sizeof(ScaraData));
@@ -255,30 +267,34 @@ Status instance_save_state(ScaraInstance *inst, void **state) {
     return ST_OK;
 }
 
-Status instance_restore_state(ScaraInstance *inst, const void *state) {
+Status model_restore_state(Model *inst, const void *state) {
     if (!state) return ST_ERROR;
     memcpy(&inst->d, state, sizeof(ScaraData));
     return ST_OK;
 }
 
-void instance_free_state(void **state) {
+void model_free_state(void **state) {
     if (state && *state) {
         free(*state);
         *state = NULL;
     }
 }
 
-size_t instance_state_size(void) { return sizeof(ScaraData); }
+size_t model_state_size(const Model *inst) {
+    (void)inst;
+    return sizeof(ScaraData);
+}
 
-Status instance_serialize_state(const void *state, unsigned char *bytes, size_t size) {
+Status model_serialize_state(Model *inst, const void *state, unsigned char *bytes, size_t size) {
+    (void)inst;
     if (!state || size < sizeof(ScaraData)) return ST_ERROR;
     memcpy(bytes, state, sizeof(ScaraData));
     return ST_OK;
 }
 
-Status instance_deserialize_state(ScaraInstance *inst, const unsigned char *bytes, size_t size, void **state) {
+Status model_deserialize_state(Model *inst, const unsigned char *bytes, size_t size, void **state) {
     if (size != sizeof(ScaraData)) {
-        instance_log(inst, ST_ERROR, "deserialize FMU state: %lu bytes, expected %lu", (unsigned long)size,
+        model_log(inst, ST_ERROR, "deserialize FMU state: %lu bytes, expected %lu", (unsigned long)size,
                      (unsigned long)sizeof(ScaraData));
         return ST_ERROR;
     }
@@ -288,4 +304,22 @@ Status instance_deserialize_state(ScaraInstance *inst, const unsigned char *byte
     }
     memcpy(*state, bytes, sizeof(ScaraData));
     return ST_OK;
+}
+
+static Status no_booleans(Model *inst, size_t n, const char *fn) {
+    if (n == 0) return ST_OK;
+    model_log(inst, ST_ERROR, "%s: this FMU has no Boolean variables", fn);
+    return ST_ERROR;
+}
+
+Status model_get_bool(Model *inst, const unsigned *vr, size_t n, int *value) {
+    (void)vr;
+    (void)value;
+    return no_booleans(inst, n, "getBoolean");
+}
+
+Status model_set_bool(Model *inst, const unsigned *vr, size_t n, const int *value) {
+    (void)vr;
+    (void)value;
+    return no_booleans(inst, n, "setBoolean");
 }

@@ -1,15 +1,15 @@
 /*
- * FMI 3.0 Co-Simulation glue: the functions the plant serves, mapped onto the
- * version-neutral instance. The other functions of the standard are in the
- * generated fmi3Unsupported.c. Value reference 0 is the independent time.
+ * FMI 3.0 Co-Simulation glue for every FMU of this project: the functions they serve, mapped onto the model
+ * interface (model.h); the others of the standard are in the generated fmi3Unsupported.c. Value reference 0 is
+ * the independent time. Nothing model-specific here.
  */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
 #include "fmi3Glue.h"
-#include "instance.h"
-#include "scara_vars.h"
+#include "fmu_build.h" /* this build's defines (a test variant's), generated */
+#include "model.h"
 
 typedef struct {
     fmi3LogMessageCallback log;
@@ -17,12 +17,19 @@ typedef struct {
 } Fmi3Log;
 
 typedef struct {
-    ScaraInstance *inst;
+    Model *m;
     Fmi3Log log;
 } Fmi3Component;
 
-#define INST (((Fmi3Component *)instance)->inst)
-#define CHECK() do { if (!instance) return fmi3Error; } while (0)
+#define M (((Fmi3Component *)instance)->m)
+#define CHECK()                                \
+    do {                                       \
+        if (!instance) return fmi3Error;       \
+    } while (0)
+#define SAME_LENGTH(fn)                                                            \
+    do {                                                                           \
+        if (nValues != nValueReferences) return fmi3_unsupported(instance, fn " with arrays"); \
+    } while (0)
 
 static void fmi3_log_bridge(void *env, const char *name, Status status, const char *category, const char *msg) {
     Fmi3Log *l = (Fmi3Log *)env;
@@ -31,7 +38,7 @@ static void fmi3_log_bridge(void *env, const char *name, Status status, const ch
 }
 
 fmi3Status fmi3_unsupported(fmi3Instance instance, const char *fn) {
-    if (instance) instance_log(INST, ST_ERROR, "%s is not supported by this FMU", fn);
+    if (instance) model_log(M, ST_ERROR, "%s is not supported by this FMU", fn);
     return fmi3Error;
 }
 
@@ -42,7 +49,7 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, siz
     (void)nCategories;
     (void)categories;
     CHECK();
-    INST->logging_on = loggingOn ? 1 : 0;
+    model_set_logging(M, loggingOn ? 1 : 0);
     return fmi3OK;
 }
 
@@ -76,14 +83,15 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
     Fmi3Component *comp;
-    (void)resourcePath; (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
+    const char *token = model_token();
+    (void)visible; (void)earlyReturnAllowed; (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables; (void)intermediateUpdate;
-    if (!instanceName || !instanceName[0]) instanceName = "SCARA";
+    if (!instanceName || !instanceName[0]) instanceName = model_default_name();
     if (eventModeUsed) {
         if (logMessage) logMessage(instanceEnvironment, fmi3Error, "logStatusError", "event mode is not supported");
         return NULL;
     }
-    if (!instantiationToken || strcmp(instantiationToken, SCARA_GUID) != 0) {
+    if (token && (!instantiationToken || strcmp(instantiationToken, token) != 0)) {
         if (logMessage)
             logMessage(instanceEnvironment, fmi3Error, "logStatusError",
                        "instantiation token mismatch: the modelDescription.xml does not belong to this binary");
@@ -93,8 +101,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     if (!comp) return NULL;
     comp->log.log = logMessage;
     comp->log.env = instanceEnvironment;
-    comp->inst = instance_new(instanceName, fmi3_log_bridge, &comp->log, loggingOn ? 1 : 0);
-    if (!comp->inst) {
+    /* FMI 3.0 gives the resources as a native path (ending in a separator) */
+    comp->m = model_new(instanceName, resourcePath, fmi3_log_bridge, &comp->log, loggingOn ? 1 : 0);
+    if (!comp->m) {
         free(comp);
         return NULL;
     }
@@ -103,34 +112,35 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
 
 void fmi3FreeInstance(fmi3Instance instance) {
     if (!instance) return;
-    instance_free(INST);
+    model_free(M);
     free(instance);
 }
 
 fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean toleranceDefined, fmi3Float64 tolerance,
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
+    Status st;
     (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
     CHECK();
-    INST->d.time = startTime;
-    return (fmi3Status)instance_enter_init(INST);
+    st = model_setup(M, startTime);
+    return st != ST_OK ? (fmi3Status)st : (fmi3Status)model_enter_init(M);
 }
 
-fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { CHECK(); return (fmi3Status)instance_exit_init(INST); }
-fmi3Status fmi3Terminate(fmi3Instance instance) { CHECK(); return (fmi3Status)instance_terminate(INST); }
-fmi3Status fmi3Reset(fmi3Instance instance) { CHECK(); instance_reset(INST); return fmi3OK; }
+fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) { CHECK(); return (fmi3Status)model_exit_init(M); }
+fmi3Status fmi3Terminate(fmi3Instance instance) { CHECK(); return (fmi3Status)model_terminate(M); }
+fmi3Status fmi3Reset(fmi3Instance instance) { CHECK(); model_reset(M); return fmi3OK; }
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
     size_t i;
     CHECK();
-    if (nValues != nValueReferences) return fmi3_unsupported(instance, "fmi3GetFloat64 with arrays");
+    SAME_LENGTH("fmi3GetFloat64");
     for (i = 0; i < nValueReferences; i++) {
         Status st;
         if (valueReferences[i] == 0) {
-            values[i] = INST->d.time;
+            values[i] = model_time(M);
             continue;
         }
-        st = instance_get_real(INST, &valueReferences[i], 1, &values[i]);
+        st = model_get_float64(M, &valueReferences[i], 1, &values[i]);
         if (st != ST_OK) return (fmi3Status)st;
     }
     return fmi3OK;
@@ -139,37 +149,45 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
     CHECK();
-    if (nValues != nValueReferences) return fmi3_unsupported(instance, "fmi3SetFloat64 with arrays");
-    return (fmi3Status)instance_set_real(INST, valueReferences, nValueReferences, values);
+    SAME_LENGTH("fmi3SetFloat64");
+    return (fmi3Status)model_set_float64(M, valueReferences, nValueReferences, values);
 }
 
-/* Enumerations are Int64 in FMI 3.0. */
-fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                        fmi3Int64 values[], size_t nValues) {
-    size_t i;
-    CHECK();
-    if (nValues != nValueReferences) return fmi3_unsupported(instance, "fmi3GetInt64 with arrays");
-    for (i = 0; i < nValueReferences; i++) {
-        int v;
-        Status st = instance_get_int(INST, &valueReferences[i], 1, &v);
-        if (st != ST_OK) return (fmi3Status)st;
-        values[i] = v;
+/* Int32, Int64 (enumerations) and Boolean: one value at a time through the model's int accessors. */
+#define GET_AS_INT(NAME, TYPE, GETTER)                                                                       \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    TYPE values[], size_t nValues) {                                                         \
+        size_t i;                                                                                            \
+        CHECK();                                                                                             \
+        SAME_LENGTH(#NAME);                                                                                  \
+        for (i = 0; i < nValueReferences; i++) {                                                             \
+            int v;                                                                                           \
+            Status st = GETTER(M, &valueReferences[i], 1, &v);                                               \
+            if (st != ST_OK) return (fmi3Status)st;                                                          \
+            values[i] = (TYPE)v;                                                                             \
+        }                                                                                                    \
+        return fmi3OK;                                                                                       \
     }
-    return fmi3OK;
-}
+#define SET_AS_INT(NAME, TYPE, SETTER)                                                                       \
+    fmi3Status NAME(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, \
+                    const TYPE values[], size_t nValues) {                                                   \
+        size_t i;                                                                                            \
+        CHECK();                                                                                             \
+        SAME_LENGTH(#NAME);                                                                                  \
+        for (i = 0; i < nValueReferences; i++) {                                                             \
+            int v = (int)values[i];                                                                          \
+            Status st = SETTER(M, &valueReferences[i], 1, &v);                                               \
+            if (st != ST_OK) return (fmi3Status)st;                                                          \
+        }                                                                                                    \
+        return fmi3OK;                                                                                       \
+    }
 
-fmi3Status fmi3SetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
-                        const fmi3Int64 values[], size_t nValues) {
-    size_t i;
-    CHECK();
-    if (nValues != nValueReferences) return fmi3_unsupported(instance, "fmi3SetInt64 with arrays");
-    for (i = 0; i < nValueReferences; i++) {
-        int v = (int)values[i];
-        Status st = instance_set_int(INST, &valueReferences[i], 1, &v);
-        if (st != ST_OK) return (fmi3Status)st;
-    }
-    return fmi3OK;
-}
+GET_AS_INT(fmi3GetInt32, fmi3Int32, model_get_int)
+SET_AS_INT(fmi3SetInt32, fmi3Int32, model_set_int)
+GET_AS_INT(fmi3GetInt64, fmi3Int64, model_get_int)
+SET_AS_INT(fmi3SetInt64, fmi3Int64, model_set_int)
+GET_AS_INT(fmi3GetBoolean, fmi3Boolean, model_get_bool)
+SET_AS_INT(fmi3SetBoolean, fmi3Boolean, model_set_bool)
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
                       fmi3Boolean noSetFMUStatePriorToCurrentPoint, fmi3Boolean *eventHandlingNeeded,
@@ -177,46 +195,45 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     Status st;
     (void)noSetFMUStatePriorToCurrentPoint;
     CHECK();
-    st = instance_do_step(INST, currentCommunicationPoint, communicationStepSize);
+    st = model_do_step(M, currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded) *eventHandlingNeeded = fmi3False;
     if (terminateSimulation) *terminateSimulation = fmi3False;
     if (earlyReturn) *earlyReturn = fmi3False;
-    if (lastSuccessfulTime) *lastSuccessfulTime = INST->d.time;
+    if (lastSuccessfulTime) *lastSuccessfulTime = model_time(M);
     return (fmi3Status)st;
 }
 
-/* FMU state: see instance_save_state (an exact copy of the instance data). */
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK();
-    return (fmi3Status)instance_save_state(INST, FMUState);
+    return (fmi3Status)model_save_state(M, FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
     CHECK();
-    return (fmi3Status)instance_restore_state(INST, FMUState);
+    return (fmi3Status)model_restore_state(M, FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
     CHECK();
-    instance_free_state(FMUState);
+    model_free_state(FMUState);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     (void)FMUState;
     CHECK();
-    *size = instance_state_size();
+    *size = model_state_size(M);
     return fmi3OK;
 }
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
     CHECK();
-    return (fmi3Status)instance_serialize_state(FMUState, (unsigned char *)serializedState, size);
+    return (fmi3Status)model_serialize_state(M, FMUState, (unsigned char *)serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
     CHECK();
-    return (fmi3Status)instance_deserialize_state(INST, (const unsigned char *)serializedState, size, FMUState);
+    return (fmi3Status)model_deserialize_state(M, (const unsigned char *)serializedState, size, FMUState);
 }

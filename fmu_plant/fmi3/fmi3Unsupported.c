@@ -46,14 +46,6 @@ fmi3Status fmi3GetUInt16(fmi3Instance instance, const fmi3ValueReference valueRe
     return fmi3_unsupported(instance, "fmi3GetUInt16");
 }
 
-fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Int32 values[], size_t nValues) {
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)values;
-    (void)nValues;
-    return fmi3_unsupported(instance, "fmi3GetInt32");
-}
-
 fmi3Status fmi3GetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3UInt32 values[], size_t nValues) {
     (void)valueReferences;
     (void)nValueReferences;
@@ -68,14 +60,6 @@ fmi3Status fmi3GetUInt64(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)values;
     (void)nValues;
     return fmi3_unsupported(instance, "fmi3GetUInt64");
-}
-
-fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3Boolean values[], size_t nValues) {
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)values;
-    (void)nValues;
-    return fmi3_unsupported(instance, "fmi3GetBoolean");
 }
 
 fmi3Status fmi3GetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, fmi3String values[], size_t nValues) {
@@ -142,14 +126,6 @@ fmi3Status fmi3SetUInt16(fmi3Instance instance, const fmi3ValueReference valueRe
     return fmi3_unsupported(instance, "fmi3SetUInt16");
 }
 
-fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Int32 values[], size_t nValues) {
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)values;
-    (void)nValues;
-    return fmi3_unsupported(instance, "fmi3SetInt32");
-}
-
 fmi3Status fmi3SetUInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3UInt32 values[], size_t nValues) {
     (void)valueReferences;
     (void)nValueReferences;
@@ -164,14 +140,6 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)values;
     (void)nValues;
     return fmi3_unsupported(instance, "fmi3SetUInt64");
-}
-
-fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3Boolean values[], size_t nValues) {
-    (void)valueReferences;
-    (void)nValueReferences;
-    (void)values;
-    (void)nValues;
-    return fmi3_unsupported(instance, "fmi3SetBoolean");
 }
 
 fmi3Status fmi3SetString(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences, const fmi3String values[], size_t nValues) {

@@ -27,66 +27,28 @@ void scara_default_params(ScaraParams *p) {
 }
 
 void scara_inertia(const ScaraParams *p, ScaraInertia *in) {
-    const double m3p = p->m3 + p->M_L + p->m_w;
-    const double s3 = p->m3 * p->c3 + p->M_L * p->E;
-    const double J3W = p->J3 + p->m3 * p->c3 * p->c3 + p->J_L + p->M_L * p->E * p->E;
-    const double L2 = p->L * p->L;
-    in->a1 = p->J1 + p->m1 * p->c1 * p->c1 + (p->m_e + p->m2 + m3p) * L2;
-    in->a2 = p->J2 + p->m2 * p->c2 * p->c2 + m3p * L2;
-    in->b = p->m2 * p->c2 * p->L + m3p * L2;
-    in->s = s3 * p->L;
-    in->j = J3W / 4.0;
+    scara_dyn_inertia(p->L, p->E, p->m1, p->c1, p->J1, p->m_e, p->m2, p->c2, p->J2, p->m_w, p->m3, p->c3, p->J3,
+                      p->M_L, p->J_L, in);
+    in->n[0] = p->n1;
+    in->n[1] = p->n2;
+    in->k[0] = p->k1;
+    in->k[1] = p->k2;
+    in->d[0] = p->d1;
+    in->d[1] = p->d2;
+    in->Jm[0] = p->Jm1;
+    in->Jm[1] = p->Jm2;
+    in->bm[0] = p->bm1;
+    in->bm[1] = p->bm2;
+    in->K[0] = p->K1;
+    in->K[1] = p->K2;
 }
 
-/* Arm-side transmission torques tau_i = k_i delta_i + d_i ddelta_i. */
-static void transmission(const ScaraParams *p, const double x[SCARA_NX], double tau[2]) {
-    const double del1 = x[2] / p->n1 - x[0], del2 = x[3] / p->n2 - x[1];
-    const double ddel1 = x[6] / p->n1 - x[4], ddel2 = x[7] / p->n2 - x[5];
-    tau[0] = p->k1 * del1 + p->d1 * ddel1;
-    tau[1] = p->k2 * del2 + p->d2 * ddel2;
-}
-
-void scara_deriv(const ScaraParams *p, const ScaraInertia *in, const double x[SCARA_NX],
-                 const double u[2], const double F[2], const int stuck[2], double dx[SCARA_NX]) {
-    const double D = x[0] - x[1];
-    const double cH = cos(0.5 * D), sH = sin(0.5 * D);
-    /* double-angle identities: one sincos per evaluation instead of two */
-    const double cD = 2.0 * cH * cH - 1.0, sD = 2.0 * sH * cH;
-    const double M11 = in->a1 + in->s * cH + in->j;
-    const double M22 = in->a2 + in->s * cH + in->j;
-    const double M12 = in->b * cD + in->s * cH + in->j;
-    const double pc = -0.5 * in->s * sH;
-    const double qc = -in->b * sD - 0.5 * in->s * sH;
-    const double w1 = x[4], w2 = x[5];
-    const double h1 = 0.5 * pc * w1 * w1 - pc * w1 * w2 - 0.5 * pc * w2 * w2 - qc * w2 * w2;
-    const double h2 = qc * w1 * w1 + 0.5 * pc * w1 * w1 + pc * w1 * w2 - 0.5 * pc * w2 * w2;
-    double tau[2];
-    transmission(p, x, tau);
-    {
-        const double r1 = tau[0] - h1, r2 = tau[1] - h2;
-        const double det = M11 * M22 - M12 * M12;
-        dx[0] = w1;
-        dx[1] = w2;
-        dx[4] = (M22 * r1 - M12 * r2) / det;
-        dx[5] = (M11 * r2 - M12 * r1) / det;
-    }
-    dx[2] = x[6];
-    dx[3] = x[7];
-    dx[6] = (p->K1 * u[0] - tau[0] / p->n1 - p->bm1 * x[6] - F[0]) / p->Jm1;
-    dx[7] = (p->K2 * u[1] - tau[1] / p->n2 - p->bm2 * x[7] - F[1]) / p->Jm2;
+void scara_deriv(const ScaraInertia *in, const double x[SCARA_NX], const double u[2], const double F[2],
+                 const int stuck[2], double dx[SCARA_NX]) {
+    scara_rhs(in, x, u, F, 0, dx);
     if (stuck[0]) { dx[2] = 0.0; dx[6] = 0.0; }
     if (stuck[1]) { dx[3] = 0.0; dx[7] = 0.0; }
 }
-
-/* Net motor torque without Coulomb friction: what stiction has to hold. */
-static double net_motor_torque(const ScaraParams *p, const double x[SCARA_NX], const double u[2], int i) {
-    double tau[2];
-    transmission(p, x, tau);
-    if (i == 0) return p->K1 * u[0] - tau[0] / p->n1 - p->bm1 * x[6];
-    return p->K2 * u[1] - tau[1] / p->n2 - p->bm2 * x[7];
-}
-
-static double sgn(double v) { return (v > 0.0) - (v < 0.0); }
 
 void scara_init_modes(const ScaraParams *p, ScaraState *st) {
     const int karnopp = p->friction_model == SCARA_FRICTION_KARNOPP;
@@ -103,17 +65,17 @@ long scara_substeps(const ScaraParams *p, double h) {
     return (long)n;
 }
 
-static void rk4(const ScaraParams *p, const ScaraInertia *in, double x[SCARA_NX], const double u[2],
-                const double F[2], const int stuck[2], double h) {
+static void rk4(const ScaraInertia *in, double x[SCARA_NX], const double u[2], const double F[2],
+                const int stuck[2], double h) {
     double k1[SCARA_NX], k2[SCARA_NX], k3[SCARA_NX], k4[SCARA_NX], xt[SCARA_NX];
     int i;
-    scara_deriv(p, in, x, u, F, stuck, k1);
+    scara_deriv(in, x, u, F, stuck, k1);
     for (i = 0; i < SCARA_NX; i++) xt[i] = x[i] + 0.5 * h * k1[i];
-    scara_deriv(p, in, xt, u, F, stuck, k2);
+    scara_deriv(in, xt, u, F, stuck, k2);
     for (i = 0; i < SCARA_NX; i++) xt[i] = x[i] + 0.5 * h * k2[i];
-    scara_deriv(p, in, xt, u, F, stuck, k3);
+    scara_deriv(in, xt, u, F, stuck, k3);
     for (i = 0; i < SCARA_NX; i++) xt[i] = x[i] + h * k3[i];
-    scara_deriv(p, in, xt, u, F, stuck, k4);
+    scara_deriv(in, xt, u, F, stuck, k4);
     for (i = 0; i < SCARA_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
@@ -129,19 +91,19 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
             /* Stick-slip logic once per sub-step: the friction direction is
              * frozen over the sub-step so RK4 sees smooth dynamics. */
             for (i = 0; i < 2; i++) {
-                const double Tn = net_motor_torque(p, st->x, u, i);
+                const double Tn = scara_net_motor_torque(in, st->x, u, 0, i);
                 if (st->stuck[i]) {
-                    if (fabs(Tn) > p->stiction_ratio * Fc[i]) {
+                    if (!scara_stiction_holds(Tn, Fc[i], p->stiction_ratio)) {
                         st->stuck[i] = 0;
-                        dir[i] = sgn(Tn);
+                        dir[i] = scara_sign(Tn);
                     }
                 } else {
-                    dir[i] = st->x[6 + i] != 0.0 ? sgn(st->x[6 + i]) : sgn(Tn);
+                    dir[i] = st->x[6 + i] != 0.0 ? scara_sign(st->x[6 + i]) : scara_sign(Tn);
                 }
                 F[i] = st->stuck[i] ? 0.0 : Fc[i] * dir[i];
             }
         }
-        rk4(p, in, st->x, u, F, st->stuck, p->sub_step);
+        rk4(in, st->x, u, F, st->stuck, p->sub_step);
         if (karnopp) {
             for (i = 0; i < 2; i++) {
                 /* Velocity reached or crossed zero against the friction
@@ -151,7 +113,7 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
                     int j;
                     for (j = 0; j < SCARA_NX; j++) xz[j] = st->x[j];
                     xz[6 + i] = 0.0;
-                    if (fabs(net_motor_torque(p, xz, u, i)) <= p->stiction_ratio * Fc[i]) {
+                    if (scara_stiction_holds(scara_net_motor_torque(in, xz, u, 0, i), Fc[i], p->stiction_ratio)) {
                         st->stuck[i] = 1;
                         st->x[6 + i] = 0.0;
                     }
@@ -165,23 +127,7 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
 }
 
 void scara_load_position(const ScaraParams *p, const double x[SCARA_NX], double *x_load, double *y_load) {
-    const double R = 2.0 * p->L * cos(0.5 * (x[0] - x[1])) + p->E;
-    const double phi = 0.5 * (x[0] + x[1]);
-    *x_load = R * cos(phi);
-    *y_load = R * sin(phi);
-}
-
-double scara_energy(const ScaraParams *p, const ScaraInertia *in, const double x[SCARA_NX]) {
-    const double D = x[0] - x[1];
-    const double cH = cos(0.5 * D);
-    const double M11 = in->a1 + in->s * cH + in->j;
-    const double M22 = in->a2 + in->s * cH + in->j;
-    const double M12 = in->b * cos(D) + in->s * cH + in->j;
-    const double w1 = x[4], w2 = x[5];
-    const double del1 = x[2] / p->n1 - x[0], del2 = x[3] / p->n2 - x[1];
-    return 0.5 * (M11 * w1 * w1 + 2.0 * M12 * w1 * w2 + M22 * w2 * w2)
-         + 0.5 * (p->Jm1 * x[6] * x[6] + p->Jm2 * x[7] * x[7])
-         + 0.5 * (p->k1 * del1 * del1 + p->k2 * del2 * del2);
+    scara_load(p->L, p->E, x[0], x[1], x_load, y_load);
 }
 
 int scara_saturate(const ScaraParams *p, const double u_in[2], double u_out[2]) {

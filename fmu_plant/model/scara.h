@@ -8,7 +8,9 @@
 #ifndef SCARA_H
 #define SCARA_H
 
-#define SCARA_NX 8
+#include "scara_dyn.h"
+
+#define SCARA_NX SCARA_DYN_NX
 
 enum { SCARA_FRICTION_NONE = 0, SCARA_FRICTION_KARNOPP = 1 };
 
@@ -33,10 +35,8 @@ typedef struct {
     int friction_model;          /* SCARA_FRICTION_* */
 } ScaraParams;
 
-/* Lumped inertia constants of docs/model.md, derived from ScaraParams. */
-typedef struct {
-    double a1, a2, b, s, j;
-} ScaraInertia;
+/* The equations' constants (scara_dyn.h), derived from ScaraParams. */
+typedef ScaraDyn ScaraInertia;
 
 /* Continuous state plus the discrete stick/slip mode of each motor. */
 typedef struct {
@@ -45,11 +45,12 @@ typedef struct {
 } ScaraState;
 
 void scara_default_params(ScaraParams *p);
+/* The equations' constants of a parameter set: lumped inertias, transmissions and motors. */
 void scara_inertia(const ScaraParams *p, ScaraInertia *in);
 
-/* dx = f(x) + B u - friction; motors flagged stuck have zero rate and acceleration. */
-void scara_deriv(const ScaraParams *p, const ScaraInertia *in, const double x[SCARA_NX],
-                 const double u[2], const double F[2], const int stuck[2], double dx[SCARA_NX]);
+/* dx = f(x) + B u - friction (scara_rhs); motors flagged stuck have zero rate and acceleration. */
+void scara_deriv(const ScaraInertia *in, const double x[SCARA_NX], const double u[2], const double F[2],
+                 const int stuck[2], double dx[SCARA_NX]);
 
 /* Start of integration: a Karnopp motor at rest starts stuck. */
 void scara_init_modes(const ScaraParams *p, ScaraState *st);
@@ -66,8 +67,6 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
 /* Load position from the arm angles (paper eqs. 1-2). */
 void scara_load_position(const ScaraParams *p, const double x[SCARA_NX], double *x_load, double *y_load);
 
-/* Kinetic plus elastic energy (docs/model.md). */
-double scara_energy(const ScaraParams *p, const ScaraInertia *in, const double x[SCARA_NX]);
 
 /* Clamp to the amplifier limits; returns 1 if clamping was needed. */
 int scara_saturate(const ScaraParams *p, const double u_in[2], double u_out[2]);

@@ -1,9 +1,9 @@
-"""Write the fmi3Unsupported.c of each FMU this project builds: every FMI 3.0 function it does not serve.
+"""Write fmi3Unsupported.c, shared by every FMU this project builds: each FMI 3.0 function the generic glue does
+not serve.
 
 Run once when fmpy's FMI 3.0 headers change:  python fmu_plant/tools/gen_fmi3_stubs.py
-It writes fmu_plant/fmi3/fmi3Unsupported.c (the plant) and controller/fmi3/fmi3Unsupported.c (the exported
-controller). Each stub logs that the call is not supported and returns fmi3Error (or NULL); the standard
-requires all 75 functions to be exported, used or not.
+Each stub logs that the call is not supported and returns fmi3Error (or NULL); the standard requires all 75
+functions to be exported, used or not.
 """
 
 import os
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import fmpy
 
-COMMON = {
+SERVED = {  # what the generic glue (fmu_plant/fmi3/fmi3Functions.c) serves, for every model
     "fmi3GetVersion",
     "fmi3SetDebugLogging",
     "fmi3InstantiateModelExchange",
@@ -25,24 +25,12 @@ COMMON = {
     "fmi3Reset",
     "fmi3GetFloat64",
     "fmi3SetFloat64",
-    "fmi3DoStep",
-}
-CONTROLLER = COMMON | {"fmi3GetInt32", "fmi3SetInt32", "fmi3GetBoolean", "fmi3SetBoolean"}
-SERVED = {
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateModelExchange",
-    "fmi3InstantiateCoSimulation",
-    "fmi3InstantiateScheduledExecution",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat64",
-    "fmi3SetFloat64",
+    "fmi3GetInt32",
+    "fmi3SetInt32",
     "fmi3GetInt64",
     "fmi3SetInt64",
+    "fmi3GetBoolean",
+    "fmi3SetBoolean",
     "fmi3DoStep",
     "fmi3GetFMUState",
     "fmi3SetFMUState",
@@ -83,7 +71,6 @@ def write(served: set[str], dest: Path) -> None:
 def main() -> None:
     root = Path(__file__).resolve().parents[2]
     write(SERVED, root / "fmu_plant" / "fmi3" / "fmi3Unsupported.c")
-    write(CONTROLLER, root / "controller" / "fmi3" / "fmi3Unsupported.c")
 
 
 if __name__ == "__main__":

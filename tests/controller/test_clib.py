@@ -1,5 +1,6 @@
-"""The controller's C library: the UKF kernels against the numba kernels they replaced (recorded answers),
-its build cache, and no allocation anywhere in it while controllers run."""
+"""The controller's C library: the UKF kernels against the numba kernels they replaced (recorded answers, kept
+as data: the kernels themselves left the project), its build cache, and no allocation anywhere in it while
+controllers run."""
 
 import json
 import os
@@ -39,6 +40,25 @@ def _arg_order(k: str):
     return (int(j), int(m))
 
 
+def _model(p):
+    """The recorded samples' process model, a vector in the order the filter once took it (27 entries: the lumped
+    inertias, n, k, d, Jm, bm, F_c, K per motor, v_s, the stiction ratio, the friction mode, L, E, where the state
+    holds the friction levels and the payload, M_L), as the named struct it takes now."""
+    from controller.ukf_model import UkfModel
+
+    m = UkfModel()
+    for i, name in enumerate(("a1", "a2", "b", "s", "j")):
+        setattr(m.dyn, name, float(p[i]))
+    for i, name in enumerate(("n", "k", "d", "Jm", "bm")):
+        getattr(m.dyn, name)[:] = p[5 + 2 * i : 7 + 2 * i]
+    m.F_c[:] = p[15:17]
+    m.dyn.K[:] = p[17:19]
+    m.v_s, m.stiction_ratio, m.friction = float(p[19]), float(p[20]), int(p[21])
+    m.L, m.E, m.M_L = float(p[22]), float(p[23]), float(p[26])
+    m.friction_index, m.payload_index = int(p[24]), int(p[25])
+    return m
+
+
 def _run_c(rec):
     n = len(rec["x0"])
     kf = CompiledUKF(MerwePoints(n, 0.5, 2.0, 0.0), rec["Q"], rec["R"])
@@ -50,10 +70,10 @@ def _run_c(rec):
             kf.P = 0.5 * (kf.P + kf.P.T)
         elif name == "encoder_steps":
             Qf, p, xs, thm, u, h, ys, q, interval = args
-            kf.encoder_steps(Qf, p, xs, thm, u, float(h), ys, float(q), bool(interval))
+            kf.encoder_steps(Qf, _model(p), xs, thm, u, float(h), ys, float(q), bool(interval))
         elif name == "predict":
             p, xs0, xs1, u, h, n_sub = args
-            kf.predict(p, xs0, xs1, u, float(h), int(n_sub))
+            kf.predict(_model(p), xs0, xs1, u, float(h), int(n_sub))
         elif name == "prime":
             kf.prime()
         elif name == "interval":

@@ -10,6 +10,7 @@ from controller.model import ScaraModel, ScaraParams
 
 @pytest.mark.parametrize("seed", range(4))
 def test_jacobian_matches_finite_differences(seed):
+    """The C Jacobian against central differences of the C right-hand side."""
     m = ScaraModel(ScaraParams(), "none")
     rng = np.random.default_rng(seed)
     x = m.rest_state(math.pi + 0.8, math.pi - 0.4) + rng.normal(0, [0.2, 0.2, 1, 1, 3, 3, 100, 100])

@@ -1,4 +1,5 @@
-"""The nominal numpy model: parameters, mechanics, vectorisation."""
+"""The model as the product has it once (the C of fmu_plant/model/scara_dyn.c, through controller.model) against
+the equations written again in the tests (tests/independent_model.py): parameters, mechanics, vectorisation."""
 
 import math
 
@@ -6,12 +7,46 @@ import numpy as np
 import pytest
 
 from controller.model import ParameterError, ScaraModel, ScaraParams
+from tests import independent_model as ind
 
 
-def test_lumped_constants_match_model_md():
-    a1, a2, b, s, j = ScaraParams().inertia
-    assert (a1, a2, b, s) == pytest.approx((0.3855, 0.1485, 0.1710, 0.03285), abs=5e-6)
-    assert j == pytest.approx(0.00618, abs=5e-6)
+def states(n, seed):
+    m = ScaraModel(ScaraParams(), "none")
+    rng = np.random.default_rng(seed)
+    x = m.rest_state(math.pi + 0.7, math.pi - 0.3) + rng.normal(0, [0.4, 0.4, 5, 5, 2, 2, 50, 50], (n, 8))
+    return x, rng.normal(0, 1, (n, 2)), rng.normal(0, 0.01, (n, 2))
+
+
+def test_lumped_constants_match_the_model_page():
+    m = ScaraModel(ScaraParams())
+    assert (m.a1, m.a2, m.b, m.s) == pytest.approx((0.3855, 0.1485, 0.1710, 0.03285), abs=5e-6)
+    assert m.j == pytest.approx(0.00618, abs=5e-6)
+    assert (m.a1, m.a2, m.b, m.s, m.j) == pytest.approx(ind.inertia(ScaraParams()), rel=1e-15)
+
+
+@pytest.mark.parametrize("friction", ["none", "sigmoid"])
+def test_the_c_dynamics_equal_the_independent_model(friction):
+    """Right-hand side (with a disturbance torque), mass matrix and energy at 200 random states: to round-off."""
+    p = ScaraParams(M_L=0.27, F_c1=0.02)
+    c, n = ScaraModel(p, friction), ind.ScaraModel(p, friction)
+    x, u, d = states(200, 3)
+    assert np.allclose(c.deriv(x, u, d), n.deriv(x, u, d), rtol=1e-12, atol=1e-12)
+    assert np.allclose(c.mass_matrix(x), n.mass_matrix(x), rtol=1e-14, atol=0)
+    assert np.allclose(c.energy(x), n.energy(x), rtol=1e-13, atol=0)
+    xl, yl = c.load_position(x[:, 0], x[:, 1])
+    assert np.allclose(np.stack([xl, yl]), np.stack(n.load_position(x[:, 0], x[:, 1])), rtol=0, atol=1e-15)
+
+
+def test_the_c_jacobian_and_inverse_dynamics_equal_the_independent_ones():
+    p = ScaraParams()
+    c, n = ScaraModel(p, "none"), ind.ScaraModel(p, "none")
+    x, u, _ = states(100, 4)
+    A = c.jacobian(x)
+    assert np.allclose(A, ind.jacobian(n, x), rtol=1e-11, atol=1e-11 * np.abs(A).max())
+    th, w, a, j = x[:, 0:2], x[:, 4:6], u, 10 * u[::-1]
+    tau, dtau = c.inverse_dynamics(th, w, a, j)
+    tau_n, dtau_n = ind.arm_torque(n, th, w, a, j)
+    assert np.allclose(tau, tau_n, rtol=1e-13, atol=1e-15) and np.allclose(dtau, dtau_n, rtol=1e-12, atol=1e-14)
 
 
 def modal_frequencies(alpha):
@@ -50,34 +85,33 @@ def test_parameters_validated():
     assert ScaraParams().replace(M_L=0.3).M_L == 0.3
 
 
-def test_power_balance_checks_coriolis_terms():
-    """dE/dt along f equals input power minus dissipation: wrong h breaks it."""
-    m = ScaraModel(ScaraParams(), "none")
-    rng = np.random.default_rng(0)
-    for _ in range(5):
-        x = m.rest_state(math.pi + 0.7, math.pi - 0.3) + rng.normal(0, [0.1, 0.1, 5, 5, 2, 2, 50, 50])
-        u = rng.normal(0, 1, 2)
-        f = m.deriv(x, u)
+def test_power_balance_checks_the_velocity_terms():
+    """dE/dt along the C's f equals input power minus dissipation (the energy's derivative by complex step on the
+    independent model): wrong velocity terms in either break it."""
+    p = ScaraParams()
+    c, n = ScaraModel(p, "none"), ind.ScaraModel(p, "none")
+    x, u, _ = states(5, 0)
+    for xi, ui in zip(x, u, strict=True):
+        f = c.deriv(xi, ui)
         h = 1e-30  # complex step: dE/dt to machine precision
-        dE = m.energy(x + 1j * h * f).imag / h
-        ddelta = x[6:8] / m.n - x[4:6]
-        power = np.sum(m.K * u * x[6:8]) - np.sum(m.d * ddelta**2) - np.sum(m.bm * x[6:8] ** 2)
+        dE = n.energy(xi + 1j * h * f).imag / h
+        ddelta = xi[6:8] / c.n - xi[4:6]
+        power = np.sum(c.K * ui * xi[6:8]) - np.sum(c.d * ddelta**2) - np.sum(c.bm * xi[6:8] ** 2)
         assert dE == pytest.approx(power, rel=1e-11)
 
 
 def test_vectorised_equals_loop():
     m = ScaraModel(ScaraParams(), "sigmoid")
-    rng = np.random.default_rng(1)
-    X = rng.normal(0, 1, (7, 8))
-    U = rng.normal(0, 1, (7, 2))
+    X, U, _ = states(7, 1)
     batch = m.deriv(X, U)
     for i in range(7):
         assert np.array_equal(batch[i], m.deriv(X[i], U[i]))
 
 
 def test_sigmoid_friction_opposes_motion():
-    m = ScaraModel(ScaraParams(), "sigmoid")
-    x = m.rest_state(math.pi, math.pi)
+    p = ScaraParams()
+    x = ScaraModel(p).rest_state(math.pi, math.pi)
     x[6] = 10.0
-    assert m.friction_torque(x)[0] == pytest.approx(m.params.F_c1, rel=1e-6)
-    assert ScaraModel(ScaraParams(), "none").friction_torque(x)[0] == 0.0
+    u = np.zeros(2)
+    drag = ScaraModel(p, "sigmoid").deriv(x, u)[6] - ScaraModel(p, "none").deriv(x, u)[6]
+    assert drag * p.Jm1 == pytest.approx(-p.F_c1 * math.tanh(10.0 / p.v_s), rel=1e-9)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from controller.model import ScaraModel, ScaraParams
-from controller.reference import Pose, Trajectory, _arm_torque, build_reference, polar_to_joint, s9
+from controller.reference import Pose, Trajectory, build_reference, polar_to_joint, s9
 
 DT = 2e-4
 
@@ -57,9 +57,9 @@ def test_torque_derivative_is_analytic():
     t = np.linspace(0.05, 0.85, 50)
     h = 1e-6
     th, w, a, j = traj.joint(t)
-    tau, dtau = _arm_torque(m, th, w, a, j)
-    taup, _ = _arm_torque(m, *traj.joint(t + h))
-    taum, _ = _arm_torque(m, *traj.joint(t - h))
+    tau, dtau = m.inverse_dynamics(th, w, a, j)
+    taup, _ = m.inverse_dynamics(*traj.joint(t + h))
+    taum, _ = m.inverse_dynamics(*traj.joint(t - h))
     assert np.allclose(dtau, (taup - taum) / (2 * h), rtol=1e-6, atol=1e-8)
 
 

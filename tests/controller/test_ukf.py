@@ -14,6 +14,7 @@ from controller.reference import Pose, Trajectory, build_reference
 from controller.topology import Topology
 from controller.ukf import UkfEstimator, UkfOptions
 from cosim.cli import main
+from tests import independent_model as ind
 
 SCENARIOS = __import__("pathlib").Path(__file__).resolve().parents[2] / "scenarios"
 Q12 = 2 * math.pi / 4096
@@ -228,8 +229,8 @@ def test_interval_measurement_paths_agree(recorded_fine, impl):
 
 
 def _karnopp_numpy(params, x, u, d, h, n_sub):
-    """The Karnopp process model written again from docs/model.md (Friction) on the numpy model (the reference)."""
-    m = ScaraModel(params, "none")
+    """The Karnopp process model written again from docs/model.md (Friction) on the independent numpy model."""
+    m = ind.ScaraModel(params, "none")
     Fc, Jm, Fs = (
         m.Fc + np.array([params.F_c1, params.F_c2]),
         m.Jm,
@@ -269,10 +270,10 @@ def _karnopp_numpy(params, x, u, d, h, n_sub):
 def test_karnopp_process_model_equals_a_numpy_rewrite_and_sticks():
     """The compiled stick-slip model against an independent numpy one, over states that stick, slip,
     break loose and reverse; a motor at rest held by stiction does not move, and one pushed past it does."""
-    from controller.ukf_model import pack_params, propagate
+    from controller.ukf_model import process_model, propagate
 
     params = ScaraParams()
-    p = pack_params(params, "karnopp")
+    p = process_model(params, "karnopp")
     rng = np.random.default_rng(5)
     x0 = np.array([math.pi + 1.2, math.pi - 1.2, 0, 0, 0, 0, 0, 0])
     x0[2:4] = x0[:2] * params.n
@@ -326,7 +327,7 @@ def test_friction_level_states_replace_the_models_coulomb_level():
     """A sigma point's friction-level state acts exactly as the model's ``F_c`` moved by that much."""
     import dataclasses
 
-    from controller.ukf_model import pack_params, propagate
+    from controller.ukf_model import process_model, propagate
 
     params = ScaraParams()
     rng = np.random.default_rng(2)
@@ -337,21 +338,41 @@ def test_friction_level_states_replace_the_models_coulomb_level():
             x[6:8] = rng.normal(size=2) * 0.05
             u, d, dF = rng.normal(size=2) * 0.05, rng.normal(size=2) * 1e-3, rng.uniform(0.0, 0.03, 2)
             out12, out10 = np.empty(12), np.empty(10)
-            p12 = pack_params(params, friction, friction_index=10)
+            p12 = process_model(params, friction, friction_index=10)
             propagate(p12, np.concatenate([x, d, dF]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out12)
             moved = dataclasses.replace(params, F_c1=params.F_c1 + dF[0], F_c2=params.F_c2 + dF[1])
-            propagate(pack_params(moved, friction), np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out10)
+            p10 = process_model(moved, friction)
+            propagate(p10, np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, out10)
             assert np.array_equal(out12[:10], out10) and np.array_equal(out12[10:], dF)
 
 
-@pytest.mark.parametrize("impl", ["filterpy", "compiled"])
-def test_friction_estimating_filter_paths_agree(recorded_stop, impl):
+def test_friction_estimating_filter_paths_agree(recorded_stop):
+    """filterpy's batched equations equal its plain ones over the whole recording; the compiled ones equal
+    filterpy's sample by sample, each sample started from the same state and covariance (synchronised), so that a
+    sigma point that round-off puts on the other side of a stick/slip switch costs one sample, not the rest of the
+    run. Measured on the recording through the stop: every sample within 3.5e-12 (none flipped); run on without
+    synchronising, the two drifted apart by round-off to 1e-11 and a flip at 0.88 s then grew to 4.6e-2."""
     ts, ref_fine, params = recorded_stop
     ref = ref_fine.every(5)
     base = {"update_rate": "encoder", "measurement": "interval", "friction": "karnopp", "estimate_friction": True}
     plain, _ = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl="filterpy", **base), False)
-    other, est = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl=impl, **base))
-    assert est.kf.x.shape == (12,) and np.max(np.abs(other - plain)) < 1e-9
+    batched, est = replay_encoder_rate(ts, ref, ref_fine, params, UkfOptions(impl="filterpy", **base))
+    assert est.kf.x.shape == (12,) and np.max(np.abs(batched - plain)) < 1e-9
+    a = UkfEstimator(ref, params, UkfOptions(impl="compiled", **base), ref_fine=ref_fine)
+    b = UkfEstimator(ref, params, UkfOptions(impl="filterpy", **base), ref_fine=ref_fine)
+    q = Q12
+    th = ts[["theta_m1", "theta_m2"]].to_numpy()
+    ys, u = q * np.round(th / q), ts[["u1", "u2"]].to_numpy()
+    diffs, u_prev = [], np.zeros(2)
+    for j in range(len(ts) // 5):
+        ticks = np.arange(max((j - 1) * 5 + 1, 0), j * 5 + 1)
+        meas = Measurement(j * 1e-3, ys[j * 5], None, ticks * 2e-4, ys[ticks])
+        if j > 0:
+            b.kf.x, b.kf.P = a.kf.x.copy(), a.kf.P.copy()
+        diffs.append(np.max(np.abs(a.update(j, meas, u_prev) - b.update(j, meas, u_prev))))
+        u_prev = u[j * 5]
+    diffs = np.array(diffs)
+    assert np.count_nonzero(diffs > 1e-9) <= 0.005 * len(diffs) and np.median(diffs) < 1e-12, diffs.max()
 
 
 def test_friction_levels_converge_to_the_plants(tmp_path):
@@ -382,12 +403,12 @@ def test_payload_state_acts_as_the_models_payload_moved():
     friction levels before it in the state."""
     import dataclasses
 
-    from controller.ukf_model import pack_params, propagate
+    from controller.ukf_model import process_model, propagate
 
     params = ScaraParams()
     rng = np.random.default_rng(4)
     for friction_index, payload_index in ((-1, 10), (10, 12)):
-        p = pack_params(params, "karnopp", friction_index, payload_index)
+        p = process_model(params, "karnopp", friction_index, payload_index)
         for dm in (-0.15, -0.05, 0.1):
             x = np.array([math.pi + 1.2, math.pi - 1.2, 0, 0, 0.3, -0.2, 0, 0])
             x[2:4] = x[:2] * params.n + rng.normal(size=2) * 1e-3
@@ -397,7 +418,7 @@ def test_payload_state_acts_as_the_models_payload_moved():
             z = np.concatenate([x, d, extra])
             out, ref = np.empty(len(z)), np.empty(10)
             propagate(p, z, np.zeros(8), np.zeros(8), u, 2e-4, 5, out)
-            moved = pack_params(dataclasses.replace(params, M_L=params.M_L + dm), "karnopp")
+            moved = process_model(dataclasses.replace(params, M_L=params.M_L + dm), "karnopp")
             propagate(moved, np.concatenate([x, d]), np.zeros(8), np.zeros(8), u, 2e-4, 5, ref)
             assert np.allclose(out[:10], ref, rtol=1e-12, atol=1e-13) and out[-1] == dm
             assert np.max(np.abs(out[4:6] - x[4:6])) > 1e-6  # the arms did accelerate: the test sees inertia

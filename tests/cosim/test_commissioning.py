@@ -143,7 +143,7 @@ def test_the_model_loop_is_the_experiments_loop():
     from controller.base import Measurement
     from controller.closed_loop import Excited, simulate_loop
     from controller.model import ScaraParams
-    from controller.ukf_model import pack_params
+    from controller.ukf_model import process_model
     from cosim.commissioning.experiments import excitation, experiment_scenario
     from cosim.runner import controller_for
 
@@ -153,7 +153,7 @@ def test_the_model_loop_is_the_experiments_loop():
     lti = controller_for(escn)
     n = 4000
     exc = excitation(exp, n, escn.plant.step)
-    p = pack_params(ScaraParams().replace(F_c1=0.02), friction="karnopp")
+    p = process_model(ScaraParams().replace(F_c1=0.02), friction="karnopp")
     y, u, done = simulate_loop(p, lti, lti.reference.x_star[0], n, escn.plant.step, 20, 2 * np.pi / 4096, 0.0, exc,
                                quantise=True)  # fmt: skip
     assert done == n and np.abs(exc[2000:]).max() == 1.0

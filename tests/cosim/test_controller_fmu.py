@@ -95,9 +95,10 @@ def test_reset_and_the_model_description(exported):
         fmu.exitInitializationMode()
         us = []
         for i in range(200):
-            fmu.setInteger([10, 11], [3 * i, -2 * i])
+            fmu.setInteger([names["count1"].valueReference, names["count2"].valueReference], [3 * i, -2 * i])
             fmu.doStep(currentCommunicationPoint=i * 2e-4, communicationStepSize=2e-4)
-            us.append(fmu.getReal([1, 2]) + [fmu.getInteger([12])[0]])
+            u = fmu.getReal([names["u1"].valueReference, names["u2"].valueReference])
+            us.append(u + [fmu.getInteger([names["pattern"].valueReference])[0]])
         runs.append(np.array(us))
         fmu.reset()
     assert np.array_equal(runs[0], runs[1]) and np.any(runs[0][:, :2] != 0.0)
@@ -118,10 +119,11 @@ def _libcosim_run(plant_fmu: Path, ctrl_fmu: Path, start: dict, duration: float,
     ctrl = ex.add_local_slave(CosimLocalSlave(fmu_path=str(ctrl_fmu), instance_name="controller"))
     for name, value in start.items():
         ex.real_initial_value(plant, vr[name], value)
-    ex.boolean_initial_value(ctrl, 20, True)  # use_angles
+    cvr = {v.name: v.valueReference for v in read_model_description(str(ctrl_fmu)).modelVariables}
+    ex.boolean_initial_value(ctrl, cvr["use_angles"], True)
     for m in (1, 2):
-        ex.connect_real_variables(plant, vr[f"theta_m{m}"], ctrl, 2 + m)
-        ex.connect_real_variables(ctrl, m, plant, vr[f"u{m}"])
+        ex.connect_real_variables(plant, vr[f"theta_m{m}"], ctrl, cvr[f"theta_m{m}"])
+        ex.connect_real_variables(ctrl, cvr[f"u{m}"], plant, vr[f"u{m}"])
     obs = CosimObserver.create_last_value()
     ex.add_observer(obs)
     outs = [vr[n] for n in ("theta1", "theta2", "theta_m1", "theta_m2")]

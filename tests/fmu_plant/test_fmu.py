@@ -10,6 +10,7 @@ from fmpy.validation import validate_fmu
 
 from controller.model import ScaraModel, ScaraParams
 from cosim.fmu.plant import FmuPlant, PlantError
+from tests import independent_model as ind
 
 DT = 2e-4
 
@@ -90,9 +91,10 @@ def test_energy_conserved_without_damping_and_friction(fmu_path):
     plant.terminate()
 
 
-def test_c_plant_equals_python_model(fmu_path):
-    """Same equations: C RK4 and numpy RK4 at 10 us agree to 1e-9 rad over 0.5 s."""
-    model = ScaraModel(ScaraParams(), "none")
+def test_c_plant_equals_the_independent_model(fmu_path):
+    """The equations written again in numpy (tests/independent_model.py): C RK4 in the FMU and numpy RK4 at 10 us
+    agree to 1e-9 rad over 0.5 s."""
+    model = ind.ScaraModel(ScaraParams(), "none")
     plant = make(fmu_path, {"friction_model": "none"})
     x = plant.read().copy()
 
