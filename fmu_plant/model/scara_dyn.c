@@ -17,82 +17,6 @@ void scara_dyn_inertia(double L, double E, double m1, double c1, double J1, doub
     dy->j = J3W / 4.0;
 }
 
-/* The mass matrix and the velocity terms from cos, sin of D/2 and of D (one sincos per evaluation). */
-static void mass_of(const ScaraDyn *dy, double cH, double cD, double M[3]) {
-    M[0] = dy->a1 + dy->s * cH + dy->j;
-    M[1] = dy->b * cD + dy->s * cH + dy->j;
-    M[2] = dy->a2 + dy->s * cH + dy->j;
-}
-
-static void velocity_of(const ScaraDyn *dy, double sH, double sD, double w1, double w2, double h[2]) {
-    const double pc = -0.5 * dy->s * sH;
-    const double qc = -dy->b * sD - 0.5 * dy->s * sH;
-    h[0] = 0.5 * pc * w1 * w1 - pc * w1 * w2 - 0.5 * pc * w2 * w2 - qc * w2 * w2;
-    h[1] = qc * w1 * w1 + 0.5 * pc * w1 * w1 + pc * w1 * w2 - 0.5 * pc * w2 * w2;
-}
-
-static void trig(double D, double *cH, double *sH, double *cD, double *sD) {
-    *cH = cos(0.5 * D);
-    *sH = sin(0.5 * D);
-    /* double-angle identities: one sincos per evaluation instead of two */
-    *cD = 2.0 * *cH * *cH - 1.0;
-    *sD = 2.0 * *sH * *cH;
-}
-
-void scara_mass(const ScaraDyn *dy, double D, double M[3]) {
-    double cH, sH, cD, sD;
-    trig(D, &cH, &sH, &cD, &sD);
-    mass_of(dy, cH, cD, M);
-}
-
-void scara_velocity_terms(const ScaraDyn *dy, double D, double w1, double w2, double h[2]) {
-    double cH, sH, cD, sD;
-    trig(D, &cH, &sH, &cD, &sD);
-    velocity_of(dy, sH, sD, w1, w2, h);
-}
-
-void scara_transmission(const ScaraDyn *dy, const double x[SCARA_DYN_NX], double tau[2]) {
-    int i;
-    for (i = 0; i < 2; i++) tau[i] = dy->k[i] * (x[2 + i] / dy->n[i] - x[i]) + dy->d[i] * (x[6 + i] / dy->n[i] - x[4 + i]);
-}
-
-double scara_net_motor_torque(const ScaraDyn *dy, const double x[SCARA_DYN_NX], const double u[2],
-                              const double *dist, int i) {
-    const double tau = dy->k[i] * (x[2 + i] / dy->n[i] - x[i]) + dy->d[i] * (x[6 + i] / dy->n[i] - x[4 + i]);
-    const double t = dy->K[i] * u[i] - tau / dy->n[i] - dy->bm[i] * x[6 + i];
-    return dist ? t + dist[i] : t;
-}
-
-void scara_rhs(const ScaraDyn *dy, const double x[SCARA_DYN_NX], const double u[2], const double F[2],
-               const double *dist, double dx[SCARA_DYN_NX]) {
-    double cH, sH, cD, sD, M[3], h[2], tau[2], r1, r2, det;
-    int i;
-    trig(x[0] - x[1], &cH, &sH, &cD, &sD);
-    mass_of(dy, cH, cD, M);
-    velocity_of(dy, sH, sD, x[4], x[5], h);
-    scara_transmission(dy, x, tau);
-    r1 = tau[0] - h[0];
-    r2 = tau[1] - h[1];
-    det = M[0] * M[2] - M[1] * M[1];
-    dx[0] = x[4];
-    dx[1] = x[5];
-    dx[2] = x[6];
-    dx[3] = x[7];
-    dx[4] = (M[2] * r1 - M[1] * r2) / det;
-    dx[5] = (M[0] * r2 - M[1] * r1) / det;
-    for (i = 0; i < 2; i++) {
-        double m = dy->K[i] * u[i] - tau[i] / dy->n[i] - dy->bm[i] * x[6 + i] - F[i];
-        if (dist) m = m + dist[i];
-        dx[6 + i] = m / dy->Jm[i];
-    }
-}
-
-double scara_friction_sigmoid(double F_c, double v, double v_s) { return F_c * tanh(v / v_s); }
-
-int scara_stiction_holds(double net_torque, double F_c, double ratio) { return fabs(net_torque) <= ratio * F_c; }
-
-double scara_sign(double v) { return (v > 0.0) - (v < 0.0); }
-
 /* dM/dD = [[p, q], [q, p]] and the derivatives of the velocity terms' coefficients. */
 typedef struct {
     double p, q, dp, dq;
@@ -125,9 +49,9 @@ void scara_inverse_dynamics(const ScaraDyn *dy, const double th[2], const double
                             const double jerk[2], double tau[2], double dtau[2]) {
     double cH, sH, cD, sD, M[3], h[2], hD[2], hw[4], dD;
     Coeffs c;
-    trig(th[0] - th[1], &cH, &sH, &cD, &sD);
-    mass_of(dy, cH, cD, M);
-    velocity_of(dy, sH, sD, w[0], w[1], h);
+    scara_dyn_trig(th[0] - th[1], &cH, &sH, &cD, &sD);
+    scara_dyn_mass_of(dy, cH, cD, M);
+    scara_dyn_velocity_of(dy, sH, sD, w[0], w[1], h);
     tau[0] = M[0] * a[0] + M[1] * a[1] + h[0];
     tau[1] = M[1] * a[0] + M[2] * a[1] + h[1];
     if (!dtau) return;
@@ -145,9 +69,9 @@ void scara_jacobian(const ScaraDyn *dy, const double x[SCARA_DYN_NX], double A[S
     Coeffs c;
     int i, k;
     for (i = 0; i < SCARA_DYN_NX * SCARA_DYN_NX; i++) A[i] = 0.0;
-    trig(x[0] - x[1], &cH, &sH, &cD, &sD);
-    mass_of(dy, cH, cD, M);
-    velocity_of(dy, sH, sD, x[4], x[5], h);
+    scara_dyn_trig(x[0] - x[1], &cH, &sH, &cD, &sD);
+    scara_dyn_mass_of(dy, cH, cD, M);
+    scara_dyn_velocity_of(dy, sH, sD, x[4], x[5], h);
     scara_transmission(dy, x, tau);
     det = M[0] * M[2] - M[1] * M[1];
     Mi[0] = M[2] / det;
