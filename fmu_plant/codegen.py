@@ -37,7 +37,8 @@ def build_header(defines: dict[str, str] | None = None) -> str:
     """``fmu_build.h``: what one build of an FMU tells the generic FMI glue (fmpy's build ignores preprocessor
     definitions, so they travel in a header): the test variants' defines, or nothing."""
     body = "".join(f"#define {k} {v}\n" for k, v in (defines or {}).items())
-    return f"/* Generated for this build of the FMU: do not edit. */\n#ifndef FMU_BUILD_H\n#define FMU_BUILD_H\n{body}#endif\n"
+    head = "/* Generated for this build of the FMU: do not edit. */\n#ifndef FMU_BUILD_H\n#define FMU_BUILD_H\n"
+    return f"{head}{body}#endif\n"
 
 
 def c_header(vs: list[Variable], guid: str, defines: dict[str, str] | None = None) -> str:
