@@ -23,15 +23,22 @@ from .variables import VARIANT_DEFINES, variables
 __all__ = ["BuildError", "build_fmu", "builtin_fmu", "cache_dir"]
 
 HERE = Path(__file__).resolve().parent
-C_SOURCES = {
-    "scara.c": HERE / "model" / "scara.c",
-    "scara.h": HERE / "model" / "scara.h",
-    "scara_dyn.c": HERE / "model" / "scara_dyn.c",
-    "scara_dyn.h": HERE / "model" / "scara_dyn.h",
+_M = HERE / "model"
+COMMON_SOURCES = {  # the generic plant instance behind the model interface
     "instance.c": HERE / "common" / "instance.c",
     "instance.h": HERE / "common" / "instance.h",
     "model.h": HERE / "common" / "model.h",
 }
+MODEL_SOURCES = {  # per plant model: its equations and its adaptor to the instance (as plant.h)
+    "scara": {
+        "scara.c": _M / "scara.c", "scara.h": _M / "scara.h", "scara_dyn.c": _M / "scara_dyn.c",
+        "scara_dyn.h": _M / "scara_dyn.h", "plant.h": _M / "scara_plant.h",
+    },
+    "scara4": {
+        "scara4.c": _M / "scara4.c", "scara4.h": _M / "scara4.h", "scara4_dyn.c": _M / "scara4_dyn.c",
+        "scara4_dyn.h": _M / "scara4_dyn.h", "plant.h": _M / "scara4_plant.h",
+    },
+}  # fmt: skip
 # the generic FMI glue, one per version, for every model of the project (the exported controller's too)
 GLUE = {
     2: {"fmi2Functions.c": HERE / "fmi2" / "fmi2Functions.c"},
@@ -56,14 +63,16 @@ def cache_dir() -> Path:
     return Path(root) / "fmu"
 
 
-def _sources(fmi: int, variant: str) -> dict[str, bytes]:
+def _sources(fmi: int, variant: str, model: str = "scara") -> dict[str, bytes]:
     """Every file of the source FMU except modelDescription (which carries the GUID)."""
     if fmi not in GLUE:
         raise BuildError(f"--fmi: expected 2 or 3, got {fmi!r}")
-    files = {name: path.read_bytes() for name, path in C_SOURCES.items()}
+    if model not in MODEL_SOURCES:
+        raise BuildError(f"--model: expected one of {', '.join(MODEL_SOURCES)}, got {model!r}")
+    files = {name: path.read_bytes() for name, path in {**COMMON_SOURCES, **MODEL_SOURCES[model]}.items()}
     for glue_name, glue_path in GLUE[fmi].items():
         files[glue_name] = glue_path.read_bytes()
-    vs = variables(variant)
+    vs = variables(variant, model)
     # The GUID is a hash of everything but itself: rebuilding identical
     # sources gives an identical FMU, and any change gives a new GUID.
     h = hashlib.sha256()
@@ -74,6 +83,7 @@ def _sources(fmi: int, variant: str) -> dict[str, bytes]:
             (
                 fmi,
                 variant,
+                model,
                 vs,
                 codegen.model_description_fmi2.__code__.co_code,
                 codegen.model_description_fmi3.__code__.co_code,
@@ -83,7 +93,8 @@ def _sources(fmi: int, variant: str) -> dict[str, bytes]:
     for tool in ("codegen.py", "variables.py", "build.py"):
         h.update((HERE / tool).read_bytes())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
-    files["scara_vars.h"] = codegen.c_header(vs, guid, VARIANT_DEFINES.get(variant)).encode()
+    name = codegen.IDENTITY[model][0]
+    files["plant_vars.h"] = codegen.c_header(vs, guid, VARIANT_DEFINES.get(variant), name).encode()
     files["fmu_build.h"] = codegen.build_header(VARIANT_DEFINES.get(variant)).encode()
     files["__guid__"] = guid.encode()
     return files
@@ -102,8 +113,9 @@ def build_fmu(
     variant: str = "builtin",
     force: bool = False,
     quiet: bool = True,
+    model: str = "scara",
 ) -> Path:
-    """Build (or fetch from the cache) the SCARA FMU.
+    """Build (or fetch from the cache) a plant FMU.
 
     Parameters
     ----------
@@ -117,18 +129,20 @@ def build_fmu(
         Rebuild even if the cache holds this FMU.
     quiet : bool
         Hide cmake's output unless the build fails.
+    model : {"scara", "scara4"}
+        The plant: the two-axis arm, or the four-axis machine with the lift and the wrist.
 
     Returns
     -------
     pathlib.Path
         The FMU file.
     """
-    files = _sources(fmi, variant)
+    files = _sources(fmi, variant, model)
     guid = files.pop("__guid__").decode()
     key = guid.strip("{}")
-    cached = cache_dir() / f"SCARA-fmi{fmi}-{variant}-{key}.fmu"
+    cached = cache_dir() / f"{codegen.IDENTITY[model][0]}-fmi{fmi}-{variant}-{key}.fmu"
     if force or not cached.exists():
-        _build_into(cached, files, guid, fmi, variant, quiet)
+        _build_into(cached, files, guid, fmi, variant, quiet, model)
     if out is None:
         return cached
     out = Path(out)
@@ -138,22 +152,24 @@ def build_fmu(
     return out
 
 
-def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, variant: str, quiet: bool) -> None:
+def _build_into(
+    target: Path, files: dict[str, bytes], guid: str, fmi: int, variant: str, quiet: bool, model: str = "scara"
+) -> None:
     _check_tools()
     from fmpy.build import build_platform_binary
     from fmpy.validation import validate_fmu
 
-    vs = variables(variant)
+    vs = variables(variant, model)
     with tempfile.TemporaryDirectory(prefix="scara-fmu-") as tmp:
         root = Path(tmp).resolve() / "fmu"
         (root / "sources").mkdir(parents=True)
         for name, data in files.items():
             (root / "sources" / name).write_bytes(data)
         if fmi == 2:
-            md = codegen.model_description_fmi2(vs, guid)
+            md = codegen.model_description_fmi2(vs, guid, model)
         else:
-            md = codegen.model_description_fmi3(vs, guid)
-            (root / "sources" / "buildDescription.xml").write_text(codegen.build_description_fmi3())
+            md = codegen.model_description_fmi3(vs, guid, model)
+            (root / "sources" / "buildDescription.xml").write_text(codegen.build_description_fmi3(model))
         (root / "modelDescription.xml").write_text(md)
         build_dir = Path(tmp) / "build"
         build_dir.mkdir()
@@ -164,7 +180,7 @@ def _build_into(target: Path, files: dict[str, bytes], guid: str, fmi: int, vari
         except (subprocess.CalledProcessError, OSError) as exc:
             detail = log.read_text()[-3000:] if log.exists() else ""
             raise BuildError(f"building the FMU failed ({exc}):\n{detail}") from None
-        fmu_tmp = zip_fmu(root, Path(tmp) / "SCARA.fmu")
+        fmu_tmp = zip_fmu(root, Path(tmp) / f"{codegen.IDENTITY[model][0]}.fmu")
         problems = validate_fmu(str(fmu_tmp))
         if problems:
             raise BuildError("the built FMU does not validate:\n  " + "\n  ".join(problems))
@@ -206,9 +222,9 @@ def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink, cmake
         subprocess.check_call = real_check_call
 
 
-def builtin_fmu(fmi: int = 2) -> Path:
-    """Path of the built-in FMU, built on demand."""
-    return build_fmu(fmi=fmi)
+def builtin_fmu(fmi: int = 2, model: str = "scara") -> Path:
+    """Path of a built-in plant FMU, built on demand."""
+    return build_fmu(fmi=fmi, model=model)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,7 +10,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from .model.scara import SCARA, STATE_DESCRIPTIONS, STATE_NAMES, STATE_UNITS, ScaraParams
+from .model import scara4 as S4
+from .model.scara import SCARA, STATE_DESCRIPTIONS, ScaraParams
+from .model.scara4 import SCARA4, Scara4Params, lifted_mass
 
 __all__ = ["Variable", "variables", "VARIANTS", "DEFAULT_ALPHA_RETRACTED"]
 
@@ -21,7 +23,7 @@ DEFAULT_ALPHA_RETRACTED = math.radians(70.0)
 class Variable:
     """One model variable.
 
-    ``field`` is the C lvalue in ``ScaraData *d``; the FMU value is
+    ``field`` is the C lvalue in ``PlantData *d``; the FMU value is
     ``field * scale`` (``scale`` != 1 only for vendor-style variants).
     """
 
@@ -47,124 +49,64 @@ def default_state(params: ScaraParams | None = None) -> list[float]:
     return [th1, th2, p.n1 * th1, p.n2 * th2, 0.0, 0.0, 0.0, 0.0]
 
 
-def _builtin() -> list[Variable]:
-    p = ScaraParams()
+def default_state4(params: Scara4Params | None = None) -> list[float]:
+    """The four-axis machine at rest in the retracted pose, the carriage at z = 0 held by the lift's
+    transmission (its deflection carries the weight), the hand straight (``psi = 0``)."""
+    p = params or Scara4Params()
+    th1 = math.pi + DEFAULT_ALPHA_RETRACTED
+    th2 = math.pi - DEFAULT_ALPHA_RETRACTED
+    hold = p.screw * lifted_mass(p) * p.g / p.k3  # screw-side deflection that carries the weight
+    q = [th1, th2, 0.0, 0.0, p.n1 * th1, p.n2 * th2, p.n3 * hold, 0.0]
+    return q + [0.0] * 8
+
+
+# the computed outputs of each model: name, unit, description
+_OUTPUTS = {
+    "x_load": ("m", "load centre, x"),
+    "y_load": ("m", "load centre, y"),
+    "z_load": ("m", "load height (the carriage's)"),
+    "hand_angle": ("rad", "the hand's angle, phi + psi"),
+}
+
+
+def _model_variables(model, p, x0, descriptions, output_vr: int) -> list[Variable]:
+    """The variables of a plant model: inputs from 1, states from 10, the computed outputs from ``output_vr``,
+    the parameters from 100, then the integrator's sub-step and the friction model."""
     out: list[Variable] = []
-    for i, name in enumerate(SCARA.inputs):
-        out.append(
-            Variable(
-                name,
-                1 + i,
-                "Real",
-                "input",
-                "continuous",
-                None,
-                0.0,
-                "V",
-                f"d->u_in[{i}]",
-                "VK_INPUT",
-                f"amplifier command {i + 1}",
-            )
-        )
-    x0 = default_state(p)
-    for i, name in enumerate(STATE_NAMES):
-        out.append(
-            Variable(
-                name,
-                10 + i,
-                "Real",
-                "output",
-                "continuous",
-                "exact",
-                x0[i],
-                STATE_UNITS[i],
-                f"d->st.x[{i}]",
-                "VK_STATE",
-                STATE_DESCRIPTIONS[i],
-            )
-        )
-    out.append(
-        Variable(
-            "x_load",
-            20,
-            "Real",
-            "output",
-            "continuous",
-            "calculated",
-            None,
-            "m",
-            "d->x_load",
-            "VK_CALCULATED",
-            "load centre, x",
-        )
-    )
-    out.append(
-        Variable(
-            "y_load",
-            21,
-            "Real",
-            "output",
-            "continuous",
-            "calculated",
-            None,
-            "m",
-            "d->y_load",
-            "VK_CALCULATED",
-            "load centre, y",
-        )
-    )
+    for i, name in enumerate(model.inputs):
+        out.append(Variable(name, 1 + i, "Real", "input", "continuous", None, 0.0, "V", f"d->u_in[{i}]", "VK_INPUT",
+                            f"amplifier command {i + 1}"))  # fmt: skip
+    for i, name in enumerate(model.state_names):
+        out.append(Variable(name, 10 + i, "Real", "output", "continuous", "exact", x0[i], model.state_units[i],
+                            f"d->st.x[{i}]", "VK_STATE", descriptions[i]))  # fmt: skip
+    for k, name in enumerate(model.outputs):
+        unit, desc = _OUTPUTS[name]
+        out.append(Variable(name, output_vr + k, "Real", "output", "continuous", "calculated", None, unit,
+                            f"d->out[{k}]", "VK_CALCULATED", desc))  # fmt: skip
+    cls = model.params
     vr = 100
-    for name in ScaraParams.names():
+    for name in cls.names():
         if name == "v_s":  # a property of the smooth models only, not of the plant
             continue
-        unit = ScaraParams.unit(name)
-        out.append(
-            Variable(
-                name,
-                vr,
-                "Real",
-                "parameter",
-                "fixed",
-                "exact",
-                getattr(p, name),
-                None if unit == "1" else unit,
-                f"d->p.{name}",
-                "VK_PARAMETER",
-                ScaraParams.description(name),
-            )
-        )
-        vr += 1
-    out.append(
-        Variable(
-            "sub_step",
-            190,
-            "Real",
-            "parameter",
-            "fixed",
-            "exact",
-            1.0e-5,
-            "s",
-            "d->p.sub_step",
-            "VK_PARAMETER",
-            "internal RK4 step",
-        )
-    )
-    out.append(
-        Variable(
-            "friction_model",
-            200,
-            "Enumeration",
-            "parameter",
-            "fixed",
-            "exact",
-            1,
-            None,
-            "d->p.friction_model",
-            "VK_PARAMETER",
-            "friction in the plant: none or karnopp",
-        )
-    )
+        unit = cls.unit(name)
+        out.append(Variable(name, vr, "Real", "parameter", "fixed", "exact", getattr(p, name),
+                            None if unit == "1" else unit, f"d->p.{name}", "VK_PARAMETER", cls.description(name)))
+        vr += 1  # fmt: skip
+    out.append(Variable("sub_step", 190, "Real", "parameter", "fixed", "exact", 1.0e-5, "s", "d->p.sub_step",
+                        "VK_PARAMETER", "internal RK4 step"))  # fmt: skip
+    out.append(Variable("friction_model", 200, "Enumeration", "parameter", "fixed", "exact", 1, None,
+                        "d->p.friction_model", "VK_PARAMETER", "friction in the plant: none or karnopp"))  # fmt: skip
     return out
+
+
+def _builtin() -> list[Variable]:
+    p = ScaraParams()
+    return _model_variables(SCARA, p, default_state(p), STATE_DESCRIPTIONS, 20)
+
+
+def _builtin4() -> list[Variable]:
+    p = Scara4Params()
+    return _model_variables(SCARA4, p, default_state4(p), S4.STATE_DESCRIPTIONS, 30)
 
 
 # A stand-in for a vendor's FMU: other names, angles in degrees.
@@ -230,9 +172,15 @@ VARIANT_DEFINES = {
 }
 
 
-def variables(variant: str = "builtin") -> list[Variable]:
-    """The variable list of a build variant."""
+VARIANTS4 = {"builtin": _builtin4}  # the four-axis machine's variants
+
+
+def variables(variant: str = "builtin", model: str = "scara") -> list[Variable]:
+    """The variable list of a build variant of a plant model."""
+    table = {"scara": VARIANTS, "scara4": VARIANTS4}.get(model)
+    if table is None:
+        raise ValueError(f"unknown plant model {model!r}; expected scara or scara4")
     try:
-        return VARIANTS[variant]()
+        return table[variant]()
     except KeyError:
-        raise ValueError(f"unknown FMU variant {variant!r}; expected one of {sorted(VARIANTS)}") from None
+        raise ValueError(f"unknown FMU variant {variant!r} of {model}; expected one of {sorted(table)}") from None

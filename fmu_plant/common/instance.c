@@ -5,7 +5,7 @@
 #include <string.h>
 
 #include "instance.h"
-#include "scara_vars.h"
+#include "plant_vars.h"
 
 #if defined(SCARA_CRASH_KIND) || defined(SCARA_CRASH_INSTANTIATE)
 /* Test variants that stand for vendor binaries that crash or hang (cosim's isolation tests).
@@ -24,8 +24,8 @@ static void crash_now(int kind) {
 }
 #endif
 
-const char *model_token(void) { return SCARA_GUID; }
-const char *model_default_name(void) { return "SCARA"; }
+const char *model_token(void) { return PLANT_GUID; }
+const char *model_default_name(void) { return PLANT_NAME; }
 
 void model_set_logging(Model *inst, int on) { inst->logging_on = on; }
 double model_time(const Model *inst) { return inst->d.time; }
@@ -54,10 +54,10 @@ void model_log(Model *inst, Status status, const char *fmt, ...) {
               buf);
 }
 
-static void set_defaults(ScaraData *d) {
+static void set_defaults(PlantData *d) {
     memset(d, 0, sizeof *d);
-    scara_default_params(&d->p);
-    scara_vars_default_state(d->st.x);
+    plant_default_params(&d->p);
+    plant_vars_default_state(d->st.x);
     d->mode = MODE_INSTANTIATED;
 }
 
@@ -69,7 +69,7 @@ Model *model_new(const char *name, const char *resources, LogFn log, void *log_e
 #endif
     inst = (Model *)calloc(1, sizeof(Model));
     if (!inst) return NULL;
-    strncpy(inst->name, name ? name : "SCARA", sizeof inst->name - 1);
+    strncpy(inst->name, name ? name : PLANT_NAME, sizeof inst->name - 1);
     inst->log = log;
     inst->log_env = log_env;
     inst->logging_on = logging_on;
@@ -81,9 +81,7 @@ void model_free(Model *inst) { free(inst); }
 
 void model_reset(Model *inst) { set_defaults(&inst->d); }
 
-static void update_outputs(ScaraData *d) {
-    scara_load_position(&d->p, d->st.x, &d->x_load, &d->y_load);
-}
+static void update_outputs(PlantData *d) { plant_outputs(&d->p, &d->st, d->out); }
 
 Status model_enter_init(Model *inst) {
     if (inst->d.mode != MODE_INSTANTIATED) {
@@ -94,43 +92,23 @@ Status model_enter_init(Model *inst) {
     return ST_OK;
 }
 
-/* Parameters that would make the equations meaningless are refused here,
- * once, rather than producing NaN somewhere in the first step. */
-static const char *check_params(const ScaraParams *p) {
-    if (!(p->L > 0.0)) return "L must be > 0";
-    if (!(p->n1 > 0.0 && p->n2 > 0.0)) return "n1, n2 must be > 0";
-    if (!(p->Jm1 > 0.0 && p->Jm2 > 0.0)) return "Jm1, Jm2 must be > 0";
-    if (!(p->k1 >= 0.0 && p->k2 >= 0.0 && p->d1 >= 0.0 && p->d2 >= 0.0)) return "k, d must be >= 0";
-    if (!(p->F_c1 >= 0.0 && p->F_c2 >= 0.0)) return "F_c1, F_c2 must be >= 0";
-    if (!(p->stiction_ratio >= 1.0)) return "stiction_ratio must be >= 1";
-    if (!(p->u_m < p->u_M)) return "u_m must be < u_M";
-    if (!(p->sub_step > 0.0 && p->sub_step <= 1e-3)) return "sub_step must be in (0, 1e-3] s";
-    if (p->friction_model != SCARA_FRICTION_NONE && p->friction_model != SCARA_FRICTION_KARNOPP)
-        return "friction_model must be 0 (none) or 1 (karnopp)";
-    return NULL;
-}
-
+/* Parameters that would make the equations meaningless are refused here, once, rather than producing NaN
+ * somewhere in the first step. */
 Status model_exit_init(Model *inst) {
     const char *err;
-    ScaraInertia *in = &inst->d.in;
     if (inst->d.mode != MODE_INIT) {
         model_log(inst, ST_ERROR, "exitInitializationMode: called in the wrong state");
         return ST_ERROR;
     }
-    err = check_params(&inst->d.p);
+    err = plant_check(&inst->d.p);
+    if (!err) err = plant_prepare(&inst->d.p, &inst->d.in);
     if (err) {
         model_log(inst, ST_ERROR, "invalid parameters: %s", err);
         inst->d.mode = MODE_FAILED;
         return ST_ERROR;
     }
-    scara_inertia(&inst->d.p, in);
-    if (in->a1 + in->j <= 0.0 || in->a2 + in->j <= 0.0) {
-        model_log(inst, ST_ERROR, "invalid parameters: mass matrix not positive definite");
-        inst->d.mode = MODE_FAILED;
-        return ST_ERROR;
-    }
-    scara_init_modes(&inst->d.p, &inst->d.st);
-    scara_saturate(&inst->d.p, inst->d.u_in, inst->d.u);
+    plant_init_modes(&inst->d.p, &inst->d.st);
+    plant_saturate(&inst->d.p, inst->d.u_in, inst->d.u);
     update_outputs(&inst->d);
     inst->d.mode = MODE_STEP;
     return ST_OK;
@@ -141,7 +119,7 @@ Status model_terminate(Model *inst) {
     return ST_OK;
 }
 
-static int settable(const ScaraData *d, VarKind kind) {
+static int settable(const PlantData *d, VarKind kind) {
     switch (kind) {
     case VK_INPUT: return d->mode != MODE_TERMINATED && d->mode != MODE_FAILED;
     case VK_PARAMETER:
@@ -154,7 +132,7 @@ Status model_set_float64(Model *inst, const unsigned *vr, size_t n, const double
     size_t i;
     int input_set = 0;
     for (i = 0; i < n; i++) {
-        VarKind kind = scara_vars_kind(vr[i]);
+        VarKind kind = plant_vars_kind(vr[i]);
         if (!settable(&inst->d, kind)) {
             model_log(inst, ST_ERROR, "setReal: value reference %u is not a settable Real here", vr[i]);
             return ST_ERROR;
@@ -163,17 +141,23 @@ Status model_set_float64(Model *inst, const unsigned *vr, size_t n, const double
             model_log(inst, ST_ERROR, "setReal: non-finite value for value reference %u", vr[i]);
             return ST_ERROR;
         }
-        if (scara_vars_set_real(&inst->d, vr[i], value[i]) != 0) {
+        if (plant_vars_set_real(&inst->d, vr[i], value[i]) != 0) {
             model_log(inst, ST_ERROR, "setReal: value reference %u is not a Real", vr[i]);
             return ST_ERROR;
         }
         if (kind == VK_INPUT) input_set = 1;
         if (kind == VK_STATE) update_outputs(&inst->d);
     }
-    if (input_set && scara_saturate(&inst->d.p, inst->d.u_in, inst->d.u) && !inst->d.saturation_logged) {
-        model_log(inst, ST_WARNING,
-                     "input u = (%g, %g) V saturated to the amplifier limits [%g, %g] V (reported once)",
-                     inst->d.u_in[0], inst->d.u_in[1], inst->d.p.u_m, inst->d.p.u_M);
+    if (input_set && plant_saturate(&inst->d.p, inst->d.u_in, inst->d.u) && !inst->d.saturation_logged) {
+        char which[256];
+        size_t n = 0;
+        int k;
+        which[0] = 0;
+        for (k = 0; k < PLANT_NU && n + 48 < sizeof which; k++)
+            if (inst->d.u[k] != inst->d.u_in[k])
+                n += (size_t)snprintf(which + n, sizeof which - n, "%su%d = %g V", n ? ", " : "", k + 1, inst->d.u_in[k]);
+        model_log(inst, ST_WARNING, "input %s saturated to the amplifier limits [%g, %g] V (reported once)", which,
+                  inst->d.p.u_m, inst->d.p.u_M);
         inst->d.saturation_logged = 1;
     }
     return ST_OK;
@@ -182,7 +166,7 @@ Status model_set_float64(Model *inst, const unsigned *vr, size_t n, const double
 Status model_get_float64(Model *inst, const unsigned *vr, size_t n, double *value) {
     size_t i;
     for (i = 0; i < n; i++) {
-        if (scara_vars_get_real(&inst->d, vr[i], &value[i]) != 0) {
+        if (plant_vars_get_real(&inst->d, vr[i], &value[i]) != 0) {
             model_log(inst, ST_ERROR, "getReal: unknown value reference %u", vr[i]);
             return ST_ERROR;
         }
@@ -193,8 +177,8 @@ Status model_get_float64(Model *inst, const unsigned *vr, size_t n, double *valu
 Status model_set_int(Model *inst, const unsigned *vr, size_t n, const int *value) {
     size_t i;
     for (i = 0; i < n; i++) {
-        int *ref = scara_vars_int(&inst->d, vr[i]);
-        if (!ref || !settable(&inst->d, scara_vars_kind(vr[i]))) {
+        int *ref = plant_vars_int(&inst->d, vr[i]);
+        if (!ref || !settable(&inst->d, plant_vars_kind(vr[i]))) {
             model_log(inst, ST_ERROR, "setInteger: value reference %u is not a settable Integer here", vr[i]);
             return ST_ERROR;
         }
@@ -206,7 +190,7 @@ Status model_set_int(Model *inst, const unsigned *vr, size_t n, const int *value
 Status model_get_int(Model *inst, const unsigned *vr, size_t n, int *value) {
     size_t i;
     for (i = 0; i < n; i++) {
-        const int *ref = scara_vars_int(&inst->d, vr[i]);
+        const int *ref = plant_vars_int(&inst->d, vr[i]);
         if (!ref) {
             model_log(inst, ST_ERROR, "getInteger: unknown value reference %u", vr[i]);
             return ST_ERROR;
@@ -218,7 +202,7 @@ Status model_get_int(Model *inst, const unsigned *vr, size_t n, int *value) {
 
 Status model_do_step(Model *inst, double t, double h) {
     long n_sub;
-    ScaraData *d = &inst->d;
+    PlantData *d = &inst->d;
     if (d->mode != MODE_STEP) {
         model_log(inst, ST_ERROR, "doStep: called in the wrong state (not initialized, terminated or failed)");
         return ST_ERROR;
@@ -240,14 +224,14 @@ Status model_do_step(Model *inst, double t, double h) {
         return SCARA_FAULT_STATUS;
     }
 #endif
-    n_sub = scara_substeps(&d->p, h);
+    n_sub = plant_substeps(&d->p, h);
     if (n_sub < 0) {
         model_log(inst, ST_ERROR,
                      "doStep: communication step %g s is not a whole number of sub-steps of %g s", h,
                      d->p.sub_step);
         return ST_ERROR;
     }
-    if (scara_advance(&d->p, &d->in, &d->st, d->u, n_sub) != 0) {
+    if (plant_advance(&d->p, &d->in, &d->st, d->u, n_sub) != 0) {
         model_log(inst, ST_ERROR, "doStep: state became non-finite at t = %g s", t);
         d->mode = MODE_FAILED;
         return ST_ERROR;
@@ -260,16 +244,16 @@ Status model_do_step(Model *inst, double t, double h) {
 Status model_save_state(Model *inst, void **state) {
     if (!state) return ST_ERROR;
     if (!*state) {
-        *state = malloc(sizeof(ScaraData));
+        *state = malloc(sizeof(PlantData));
         if (!*state) return ST_ERROR;
     }
-    memcpy(*state, &inst->d, sizeof(ScaraData));
+    memcpy(*state, &inst->d, sizeof(PlantData));
     return ST_OK;
 }
 
 Status model_restore_state(Model *inst, const void *state) {
     if (!state) return ST_ERROR;
-    memcpy(&inst->d, state, sizeof(ScaraData));
+    memcpy(&inst->d, state, sizeof(PlantData));
     return ST_OK;
 }
 
@@ -282,27 +266,27 @@ void model_free_state(void **state) {
 
 size_t model_state_size(const Model *inst) {
     (void)inst;
-    return sizeof(ScaraData);
+    return sizeof(PlantData);
 }
 
 Status model_serialize_state(Model *inst, const void *state, unsigned char *bytes, size_t size) {
     (void)inst;
-    if (!state || size < sizeof(ScaraData)) return ST_ERROR;
-    memcpy(bytes, state, sizeof(ScaraData));
+    if (!state || size < sizeof(PlantData)) return ST_ERROR;
+    memcpy(bytes, state, sizeof(PlantData));
     return ST_OK;
 }
 
 Status model_deserialize_state(Model *inst, const unsigned char *bytes, size_t size, void **state) {
-    if (size != sizeof(ScaraData)) {
+    if (size != sizeof(PlantData)) {
         model_log(inst, ST_ERROR, "deserialize FMU state: %lu bytes, expected %lu", (unsigned long)size,
-                     (unsigned long)sizeof(ScaraData));
+                     (unsigned long)sizeof(PlantData));
         return ST_ERROR;
     }
     if (!*state) {
-        *state = malloc(sizeof(ScaraData));
+        *state = malloc(sizeof(PlantData));
         if (!*state) return ST_ERROR;
     }
-    memcpy(*state, bytes, sizeof(ScaraData));
+    memcpy(*state, bytes, sizeof(PlantData));
     return ST_OK;
 }
 

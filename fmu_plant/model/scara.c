@@ -50,6 +50,20 @@ void scara_deriv(const ScaraInertia *in, const double x[SCARA_NX], const double 
     if (stuck[1]) { dx[3] = 0.0; dx[7] = 0.0; }
 }
 
+const char *scara_check_params(const ScaraParams *p) {
+    if (!(p->L > 0.0)) return "L must be > 0";
+    if (!(p->n1 > 0.0 && p->n2 > 0.0)) return "n1, n2 must be > 0";
+    if (!(p->Jm1 > 0.0 && p->Jm2 > 0.0)) return "Jm1, Jm2 must be > 0";
+    if (!(p->k1 >= 0.0 && p->k2 >= 0.0 && p->d1 >= 0.0 && p->d2 >= 0.0)) return "k, d must be >= 0";
+    if (!(p->F_c1 >= 0.0 && p->F_c2 >= 0.0)) return "F_c1, F_c2 must be >= 0";
+    if (!(p->stiction_ratio >= 1.0)) return "stiction_ratio must be >= 1";
+    if (!(p->u_m < p->u_M)) return "u_m must be < u_M";
+    if (!(p->sub_step > 0.0 && p->sub_step <= 1e-3)) return "sub_step must be in (0, 1e-3] s";
+    if (p->friction_model != SCARA_FRICTION_NONE && p->friction_model != SCARA_FRICTION_KARNOPP)
+        return "friction_model must be 0 (none) or 1 (karnopp)";
+    return 0;
+}
+
 void scara_init_modes(const ScaraParams *p, ScaraState *st) {
     const int karnopp = p->friction_model == SCARA_FRICTION_KARNOPP;
     st->stuck[0] = karnopp && st->x[6] == 0.0;

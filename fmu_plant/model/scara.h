@@ -52,6 +52,9 @@ void scara_inertia(const ScaraParams *p, ScaraInertia *in);
 void scara_deriv(const ScaraInertia *in, const double x[SCARA_NX], const double u[2], const double F[2],
                  const int stuck[2], double dx[SCARA_NX]);
 
+/* A parameter set that would make the equations meaningless, as a message; NULL if fine. */
+const char *scara_check_params(const ScaraParams *p);
+
 /* Start of integration: a Karnopp motor at rest starts stuck. */
 void scara_init_modes(const ScaraParams *p, ScaraState *st);
 
