@@ -18,6 +18,7 @@ nav:
   - Getting started: getting-started.md
   - Troubleshooting: troubleshooting.md
   - The plant model: model.md
+  - The four-axis SCARA: scara4.md
   - The controllers: controllers.md
   - The controller in C and as an FMU: controller-fmu.md
   - Commissioning: commissioning.md

@@ -23,7 +23,7 @@ HERE = Path(__file__).resolve().parent / "csrc"
 # the plant's dynamics, written once with the model (fmu_plant/model): the UKF's process model, the reference's
 # inverse dynamics and the LTV Jacobians are built from them
 DYNAMICS = Path(__file__).resolve().parents[1] / "fmu_plant" / "model"
-DYNAMICS_FILES = ("scara_dyn.c", "scara_dyn.h")
+DYNAMICS_FILES = ("scara_dyn.c", "scara_dyn.h", "scara4_dyn.c", "scara4_dyn.h")
 FLAGS = ("-O3", "-std=c99", "-fPIC", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")  # every object file
 _LOCK = threading.Lock()
 
@@ -185,5 +185,6 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.scara_energy_batch.argtypes, lib.scara_energy_batch.restype = [p, lg, p, p], None
     lib.scara_mass_batch.argtypes, lib.scara_mass_batch.restype = [p, lg, p, p], None
     lib.scara_load_batch.argtypes, lib.scara_load_batch.restype = [d, d, lg, p, p, p, p], None
+    lib.scara4_load_batch.argtypes, lib.scara4_load_batch.restype = [d, d, lg, p, p], None
     lib.ident_simulate.argtypes = [p, p, p, lg, d, i, p, p, d, d, i, p, d, d, p, p]
     lib.ident_simulate.restype = lg

@@ -17,7 +17,7 @@ from fmu_plant.model.scara import STATE_NAMES, ParameterError, ScaraParams
 
 from .clib import library
 
-__all__ = ["STATE_NAMES", "ScaraParams", "ScaraModel", "ParameterError", "load_position"]
+__all__ = ["STATE_NAMES", "ScaraParams", "ScaraModel", "ParameterError", "load_position", "load_pose4"]
 
 FRICTION_KINDS = ("sigmoid", "none")
 
@@ -36,6 +36,15 @@ def load_position(theta1, theta2, L: float, E: float) -> tuple[np.ndarray, np.nd
     library().scara_load_batch(float(L), float(E), t1.size, t1.ctypes.data, t2.ctypes.data, x.ctypes.data,
                                y.ctypes.data)  # fmt: skip
     return x, y
+
+
+def load_pose4(x: np.ndarray, L: float, E: float) -> np.ndarray:
+    """The four-axis machine's load pose from its states ``(n, 16)``: ``(n, 4)`` of x, y, z [m] and the hand's
+    angle [rad] (``fmu_plant/model/scara4_dyn.c``, the plant's own kinematics)."""
+    X, batch = _rows(x, 16)
+    out = np.empty((len(X), 4))
+    library().scara4_load_batch(float(L), float(E), len(X), X.ctypes.data, out.ctypes.data)
+    return out.reshape(batch + (4,))
 
 
 class ScaraModel:

@@ -23,8 +23,9 @@ import ctypes
 
 import numpy as np
 
+from fmu_plant.model.scara import ScaraParams
+
 from .clib import library
-from .model import ScaraParams
 
 __all__ = ["UkfModel", "ScaraDyn", "process_model", "scara_dyn", "propagate", "propagate_batch", "NZ"]
 

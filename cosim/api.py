@@ -500,9 +500,17 @@ def identify(
 
 
 def build_fmu(
-    out: str | Path | None = None, fmi: int = 2, variant: str = "builtin", force: bool = False, quiet: bool = True
+    out: str | Path | None = None,
+    fmi: int = 2,
+    variant: str = "builtin",
+    force: bool = False,
+    quiet: bool = True,
+    model: str = "scara",
 ) -> Path:
-    """Build the built-in plant FMU (cached by source hash); copied to ``out`` if given. Returns its path."""
+    """Build the built-in plant FMU (cached by source hash); copied to ``out`` if given. Returns its path.
+
+    ``model``: ``scara`` (the two-axis arm) or ``scara4`` (the four-axis machine: lift and wrist added).
+    """
     from fmu_plant.build import BuildError
     from fmu_plant.build import build_fmu as _build
 
@@ -513,6 +521,6 @@ def build_fmu(
             raise InputError("a directory: give the path of the .fmu file to write", file=str(out))
         check_out_dir(Path(out).parent, key="--out")
     try:
-        return Path(_build(out=out, fmi=fmi, variant=variant, force=force, quiet=quiet))
+        return Path(_build(out=out, fmi=fmi, variant=variant, force=force, quiet=quiet, model=model))
     except (BuildError, ValueError) as exc:
         raise InputError(str(exc).splitlines()[0] if str(exc) else type(exc).__name__) from None

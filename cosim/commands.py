@@ -70,7 +70,8 @@ def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
     )
     for s in summary["specs"]:
         verdict = "skipped" if s["skipped"] else ("pass" if s["passed"] else "FAIL")
-        print(f"  {s['name']:<24} {_num(s['value']):>10} <= {s['limit']:.1e} m  {verdict}", file=stream)
+        unit = s.get("unit", "m")
+        print(f"  {s['name']:<24} {_num(s['value']):>10} <= {s['limit']:.1e} {unit}  {verdict}", file=stream)
     m = summary["metrics"]
     print(
         f"  mean |e_abs| {_num(m.get('abs_error_mean_m'))} m, sharing violations {m['sharing_violations']}, "
@@ -239,7 +240,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_build_fmu(args: argparse.Namespace) -> int:
     from . import api
 
-    print(api.build_fmu(out=args.out, fmi=args.fmi, variant=args.variant, force=args.force, quiet=not args.verbose))
+    print(api.build_fmu(out=args.out, fmi=args.fmi, variant=args.variant, force=args.force, quiet=not args.verbose,
+                        model=args.model))  # fmt: skip
     return EXIT_OK
 
 
@@ -445,12 +447,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     f = _add(
         sub,
         "build-fmu",
-        "build the built-in SCARA plant FMU (cached by source hash)",
+        "build a built-in plant FMU (cached by source hash)",
         "Build the built-in plant as an FMI 2.0 or 3.0 Co-Simulation FMU with fmpy's build tooling (a C "
         "compiler and cmake); the build is cached by the sources' hash.",
-        ["cosim build-fmu --fmi 3 --out SCARA.fmu", "cosim build-fmu --variant vendor-demo --out vendor.fmu"],
-    )
+        ["cosim build-fmu --fmi 3 --out SCARA.fmu", "cosim build-fmu --variant vendor-demo --out vendor.fmu",
+         "cosim build-fmu --model scara4 --out SCARA4.fmu"],
+    )  # fmt: skip
     f.add_argument("--out", metavar="PATH", help="copy the FMU here (default: print the cached path)")
+    f.add_argument("--model", choices=("scara", "scara4"), default="scara",
+                   help="scara: the two-axis arm (default); scara4: the four-axis machine (lift, wrist)")  # fmt: skip
     f.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     f.add_argument("--variant", default="builtin", help="builtin | vendor-demo (other names, degrees)")
     f.add_argument("--force", action="store_true", help="rebuild even if cached")

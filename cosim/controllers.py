@@ -21,6 +21,8 @@ def make_controller(
 ):
     """The scenario's controller on the controller-rate reference ``ref`` (``ref_fine``: at the plant rate)."""
     c = scn.controller
+    if c.kind == "open_loop":
+        return _open_loop(scn, file, ref)
     if c.kind == "fmu":
         from pathlib import Path
 
@@ -64,3 +66,40 @@ def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str, ref
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.estimator.ukf") from None
     return UkfEstimator(ref, params, opts, ref_fine=ref_fine)
+
+
+def _open_loop(scn: Scenario, file: str, ref: ReferenceTable):
+    """The scripted voltages: per input a constant, steps or a ramp, then the table's columns over them; with
+    ``feedforward`` the reference's ``u*`` added."""
+    from pathlib import Path
+
+    from controller.open_loop import OpenLoop, held, ramp
+
+    cfg, K = scn.controller.open_loop, scn.topology.K
+    names = [f"u{m}" for m in range(1, K + 1)]
+    profiles: list = [0.0] * K
+    for name, sig in cfg.u.items():
+        if name not in names:
+            raise InputError(f"this plant has the inputs {', '.join(names)}", file=file,
+                             key=f"controller.open_loop.u.{name}")  # fmt: skip
+        i = names.index(name)
+        profiles[i] = held(sig.steps) if hasattr(sig, "steps") else ramp(sig.ramp) if hasattr(sig, "ramp") else sig
+    if cfg.table:
+        import pandas as pd
+
+        base = Path(scn.source().get("base_dir") or ".")
+        path = Path(cfg.table) if Path(cfg.table).is_absolute() else base / cfg.table
+        key = "controller.open_loop.table"
+        try:
+            table = pd.read_csv(path)
+        except (OSError, ValueError) as exc:
+            raise InputError(f"cannot read the table ({type(exc).__name__}: {exc})", file=file, key=key,
+                             value=str(path)) from None  # fmt: skip
+        if "t" not in table.columns or not any(n in table.columns for n in names):
+            raise InputError(f"expected a column t and columns of {', '.join(names)}", file=file, key=key,
+                             value=str(path))  # fmt: skip
+        make = held if cfg.interpolation == "hold" else ramp
+        for n in names:
+            if n in table.columns:
+                profiles[names.index(n)] = make(table[["t", n]].to_numpy(dtype=float))
+    return OpenLoop(scn.controller.rate_hz, profiles, offset=ref.u_star if cfg.feedforward else None)

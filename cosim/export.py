@@ -76,7 +76,7 @@ def _info(scn: Scenario) -> list[tuple[str, float, str]]:
         ("plant_step", scn.plant.step, "the communication step the FMU expects: the plant's [s]"),
         ("duration", scn.duration, "the precomputed reference's length [s]; past it the final pose is held"),
         ("encoder_resolution", scn.sensors.resolution, "encoder code width [rad]"),
-        ("encoder_zero_offset", scn.sensors.zero_offset_rad, "encoder code offset [rad]"),
+        ("encoder_zero_offset", scn.sensors.zero_offset, "encoder code offset [rad]"),
         ("n_patterns", float(scn.topology.n_pat), f"service patterns of the wiring {scn.topology}"),
     ]
     if c.kind == "mpc":
@@ -275,7 +275,7 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         (root / "resources").mkdir()
         data = write_data(
             root / "resources" / "controller.bin", ctrl, scn.ratio, scn.plant.step, scn.sensors.resolution,
-            scn.sensors.zero_offset_rad, [v for _, v, _ in info],
+            scn.sensors.zero_offset, [v for _, v, _ in info],
         )  # fmt: skip
         h.update(data.read_bytes())
         from .fmu.controller import match_fields

@@ -15,9 +15,9 @@ from controller.reference import Pose, ReferenceTable, Trajectory, polar_to_join
 
 from . import precompute
 from .errors import InputError
-from .fmu.plant import INPUT_NAMES, OUTPUT_NAMES, FmuPlant, PlantError
+from .fmu.plant import FmuPlant, PlantError
 from .master import Recording, simulate
-from .scenario import Scenario
+from .scenario import Scenario, plant_model
 from .sensors import Encoder
 
 __all__ = [
@@ -36,13 +36,15 @@ __all__ = [
 
 
 def nominal_params(scn: Scenario, file: str = "<scenario>") -> ScaraParams:
-    """The controller's nominal model: the nominal parameters (docs/model.md) plus ``controller.model.parameters``.
+    """The controller's nominal model: the plant model's nominal parameters (docs/model.md) plus
+    ``controller.model.parameters``.
 
     It does not follow ``plant.parameters``: a plant change the controller is
     not told about is model-plant mismatch, which is what robustness studies need.
     """
+    cls = plant_model(scn).params
     try:
-        return ScaraParams().replace(**scn.controller.model.parameters)
+        return cls().replace(**scn.controller.model.parameters)
     except ParameterError as exc:
         raise InputError(str(exc), file=file, key="controller.model.parameters") from None
 
@@ -77,7 +79,7 @@ def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path
 
         variant = scn.plant.fmu.partition(":")[2] or "builtin"
         try:
-            return build_fmu(fmi=scn.plant.fmi, variant=variant)
+            return build_fmu(fmi=scn.plant.fmi, variant=variant, model=scn.plant.model)
         except (BuildError, ValueError) as exc:
             raise InputError(str(exc).splitlines()[0], file=file, key="plant.fmu") from None
     path = Path(scn.plant.fmu)
@@ -91,13 +93,23 @@ def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path
 _PAD_CTRL = 64  # controller samples past the end: prediction horizons read ahead
 
 
-def references(scn: Scenario, params: ScaraParams, file: str = "<scenario>") -> tuple[ReferenceTable, ReferenceTable]:
-    """The reference at the plant rate and at the controller rate, padded past the end of the run."""
+def references(scn: Scenario, params, file: str = "<scenario>") -> tuple[ReferenceTable, ReferenceTable]:
+    """The reference at the plant rate and at the controller rate, padded past the end of the run (for the
+    four-axis machine: the arm's move with the lift and the hand held, ``controller.reference4``)."""
+    arm = params
+    if scn.plant.model == "scara4":
+        from controller.reference4 import arm_params
+
+        arm = arm_params(params)
     try:
-        traj = make_trajectory(scn, params, file)
+        traj = make_trajectory(scn, arm, file)
     except ValueError as exc:  # e.g. waypoint times that collapse in floating point
         raise InputError(str(exc), file=file, key="trajectory") from None
-    ref_plant = precompute.reference(traj, params, scn.plant.step, scn.n_ticks + 1 + _PAD_CTRL * scn.ratio)
+    ref_plant = precompute.reference(traj, arm, scn.plant.step, scn.n_ticks + 1 + _PAD_CTRL * scn.ratio)
+    if scn.plant.model == "scara4":
+        from controller.reference4 import four_axis_reference
+
+        ref_plant = four_axis_reference(ref_plant, params)
     return ref_plant, ref_plant.every(scn.ratio)
 
 
@@ -131,26 +143,24 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
     check_memory(scn, file)
     _start_library_build(notify)  # compiles while the plant FMU builds and the reference is computed
     fmu_path = resolve_fmu(scn, base_dir, file)
+    model = plant_model(scn)
+    names = model.inputs + model.state_names
     for contract in list(scn.plant.variables) + list(scn.plant.scale):
-        if contract not in INPUT_NAMES + OUTPUT_NAMES:
+        if contract not in names:
             key = "plant.variables" if contract in scn.plant.variables else "plant.scale"
-            raise InputError(
-                f"expected a contract name ({', '.join(INPUT_NAMES + OUTPUT_NAMES)})",
-                file=file,
-                key=f"{key}.{contract}",
-            )
+            raise InputError(f"expected a contract name ({', '.join(names)})", file=file, key=f"{key}.{contract}")
     _preflight(fmu_path, scn, file)
     params = nominal_params(scn, file)
     ref_plant, ref_ctrl = references(scn, params, file)
     full_state = scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
-    plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale)
+    plant = FmuPlant(fmu_path, mapping=scn.plant.variables, full_state=full_state, scale=scn.plant.scale, model=model)
     try:
         start = _initial_state(plant, scn, ref_plant.x_star[0], file)
         controller = make_controller(scn, ref_ctrl, params, file, ref_fine=ref_plant)
     except BaseException:
         plant.terminate()
         raise
-    encoder = Encoder(scn.sensors.resolution, scn.sensors.zero_offset_rad)
+    encoder = encoder_of(scn)
     sha = hashlib.sha256(fmu_path.read_bytes()).hexdigest()
     return RunContext(
         scn,
@@ -166,6 +176,14 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
         sha,
         start,
     )
+
+
+def encoder_of(scn: Scenario) -> Encoder:
+    """The scenario's encoders: one model for all motors, or one per motor where they differ."""
+    sen, K = scn.sensors, scn.topology.K
+    if sen.uniform:
+        return Encoder(sen.resolution, sen.zero_offset)
+    return Encoder(sen.resolutions(K), sen.zero_offsets(K))
 
 
 def _start_library_build(notify) -> None:
@@ -254,7 +272,8 @@ def _preflight(fmu_path: Path, scn: Scenario, file: str) -> None:
 def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) -> dict[str, float]:
     """Start values that put the plant at ``x*(0)`` (the plant contract, docs/vendor-fmus.md)."""
     start = {}
-    for i, contract in enumerate(OUTPUT_NAMES):
+    outputs, n_pos = plant.output_names, len(plant.model.positions)
+    for i, contract in enumerate(outputs):
         fmu_name = plant.mapping[contract]
         v = plant.by_name.get(fmu_name)
         if v is None:
@@ -263,7 +282,7 @@ def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) ->
             continue
         if getattr(v, "initial", None) == "exact" or v.causality in ("parameter", "input"):
             start[contract] = float(x0[i])
-        elif i < 4 or x0[i] != 0.0:
+        elif i < n_pos or x0[i] != 0.0:
             raise InputError(
                 f"output {fmu_name!r} cannot take a start value (initial={v.initial!r}); name a parameter "
                 f"that sets it under plant.initial.{contract}",
@@ -271,11 +290,11 @@ def _initial_state(plant: FmuPlant, scn: Scenario, x0: np.ndarray, file: str) ->
                 key=f"plant.initial.{contract}",
             )
     for contract, param in scn.plant.initial.items():
-        if contract not in OUTPUT_NAMES:
-            raise InputError(f"expected one of {', '.join(OUTPUT_NAMES)}", file=file, key=f"plant.initial.{contract}")
+        if contract not in outputs:
+            raise InputError(f"expected one of {', '.join(outputs)}", file=file, key=f"plant.initial.{contract}")
         if param not in plant.by_name:
             raise InputError(f"the FMU has no parameter {param!r}", file=file, key=f"plant.initial.{contract}")
-        start[f"__param__{param}"] = float(x0[OUTPUT_NAMES.index(contract)])
+        start[f"__param__{param}"] = float(x0[outputs.index(contract)])
     return start
 
 

@@ -48,6 +48,11 @@ NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 class PlantCfg(Strict):
     """The plant FMU and how it is driven."""
 
+    model: Literal["scara", "scara4"] = Field(
+        "scara",
+        description="the plant model: scara, the two-axis arm (2 motors); scara4, the arm on a lift with a wrist that "
+        "turns the hand (4 motors). The built-in FMU of that model, or the contract a vendor FMU is mapped onto",
+    )
     fmu: str = Field(
         "builtin",
         description=(
@@ -76,15 +81,21 @@ class PlantCfg(Strict):
     )
 
 
-class SensorsCfg(Strict):
-    """The motor encoders: quantisation of the motor angles the controller sees."""
+Bits = Annotated[int, Field(ge=1, le=32)]
 
-    encoder_bits: Annotated[int, Field(ge=1, le=32)] | None = Field(
-        12, description="motor encoder resolution, counts per motor revolution = 2^bits"
+
+class SensorsCfg(Strict):
+    """The motor encoders: quantisation of the motor angles the controller sees. Each key takes one value for every
+    encoder, or a list with one value per motor (so that the encoders of a machine may differ)."""
+
+    encoder_bits: Bits | list[Bits] | None = Field(
+        12, description="motor encoder resolution, counts per motor revolution = 2^bits (or a list, per motor)"
     )
-    resolution_rad: PosFloat | None = Field(None, description="the encoder quantum directly, instead of encoder_bits")
-    zero_offset_rad: Finite = Field(
-        0.0, description="encoder zero offset z: the reading is q round((theta_m - z) / q) + z"
+    resolution_rad: PosFloat | list[PosFloat] | None = Field(
+        None, description="the encoder quantum directly, instead of encoder_bits (or a list, per motor)"
+    )
+    zero_offset_rad: Finite | list[Finite] = Field(
+        0.0, description="encoder zero offset z: the reading is q round((theta_m - z) / q) + z (or a list, per motor)"
     )
 
     @model_validator(mode="after")
@@ -95,11 +106,46 @@ class SensorsCfg(Strict):
             self.encoder_bits = None
         elif self.encoder_bits is None:
             raise ValueError("one of encoder_bits or resolution_rad is required")
+        for key in ("encoder_bits", "resolution_rad", "zero_offset_rad"):
+            v = getattr(self, key)
+            if isinstance(v, list) and not v:
+                raise KeyedError(key, "an empty list: give one value, or one per motor")
         return self
+
+    def resolutions(self, K: int) -> list[float]:
+        """The code width of each of ``K`` encoders [rad]."""
+        if self.resolution_rad is not None:
+            return _per_motor(self.resolution_rad, K)
+        return [2 * math.pi / 2**b for b in _per_motor(self.encoder_bits, K)]
+
+    def zero_offsets(self, K: int) -> list[float]:
+        return _per_motor(self.zero_offset_rad, K)
+
+    @property
+    def uniform(self) -> bool:
+        """Whether every encoder is the same (one resolution and one zero offset for all)."""
+        return all(len(set(v)) <= 1 for v in (self._list("res"), self._list("z")))
+
+    def _list(self, which: str) -> list:
+        v = (self.resolution_rad if self.resolution_rad is not None else self.encoder_bits) if which == "res" else (
+            self.zero_offset_rad)  # fmt: skip
+        return v if isinstance(v, list) else [v]
 
     @property
     def resolution(self) -> float:
-        return self.resolution_rad if self.resolution_rad is not None else 2 * math.pi / 2**self.encoder_bits
+        """The code width of every encoder [rad] (encoders that differ have no single one: :meth:`resolutions`)."""
+        v = self._list("res")[0]
+        return v if self.resolution_rad is not None else 2 * math.pi / 2**v
+
+    @property
+    def zero_offset(self) -> float:
+        """The zero offset of every encoder [rad] (see :attr:`resolution`)."""
+        return float(self._list("z")[0])
+
+
+def _per_motor(value, K: int) -> list:
+    """One value for every motor, or a list with one per motor (checked against K where the scenario is read)."""
+    return list(value) if isinstance(value, list) else [value] * K
 
 
 class ExtendRetractCfg(Strict):
@@ -309,11 +355,51 @@ class ModelCfg(Strict):
         return self
 
 
+class StepsCfg(Strict):
+    """A voltage held from each point's time on (before the first: its value)."""
+
+    steps: list[tuple[Finite, Finite]] = Field(description="[[t, u], ...]: from t [s] on, u [V]")
+
+
+class RampCfg(Strict):
+    """A voltage linear between the points (held before the first and after the last)."""
+
+    ramp: list[tuple[Finite, Finite]] = Field(description="[[t, u], ...]: u [V] at t [s], linear between")
+
+
+class OpenLoopCfg(Strict):
+    """Scripted voltages, no feedback: the first thing to run on a new plant FMU."""
+
+    u: dict[str, Finite | StepsCfg | RampCfg] = Field(
+        {}, description="per input (u1 .. uK): a constant [V], {steps: [[t, u], ...]} or {ramp: [[t, u], ...]}"
+    )
+    table: str | None = Field(
+        None, description="a CSV file (relative to the scenario) with a column t [s] and columns u1 .. uK [V]"
+    )
+    interpolation: Literal["hold", "linear"] = Field("hold", description="between the table's rows")
+    feedforward: bool = Field(
+        False,
+        description="add the reference's u* (the voltages that move the reference and hold it against gravity, "
+        "from the model's inverse dynamics) to the scripted ones",
+    )
+
+    @model_validator(mode="after")
+    def _points(self):
+        for name, sig in self.u.items():
+            pts = getattr(sig, "steps", None) or getattr(sig, "ramp", None)
+            if pts is not None:
+                ts = [t for t, _ in pts]
+                if not pts or ts != sorted(ts):
+                    raise KeyedError(f"u.{name}", "expected at least one [t, u] point, in increasing t")
+        return self
+
+
 class ControllerCfg(Strict):
     """The controller: kind, rate, who the amplifiers serve, and its block."""
 
-    kind: Literal["lti", "mpc", "fmu"] = Field(
-        description="lti: the industrial baseline; mpc: the offset-free MPC; fmu: an exported controller FMU"
+    kind: Literal["lti", "mpc", "fmu", "open_loop"] = Field(
+        description="lti: the industrial baseline; mpc: the offset-free MPC; fmu: an exported controller FMU; "
+        "open_loop: scripted voltages, no feedback"
     )
     parameters: dict[str, Finite] = Field(
         {},
@@ -342,6 +428,7 @@ class ControllerCfg(Strict):
     lti: LtiCfg | None = Field(None, description="the LTI's tuning (kind: lti)")
     mpc: MpcCfg | None = Field(None, description="the MPC's options (kind: mpc)")
     estimator: EstimatorCfg | None = Field(None, description="where the MPC's state comes from (kind: mpc)")
+    open_loop: OpenLoopCfg | None = Field(None, description="the scripted voltages (kind: open_loop)")
     model: ModelCfg = Field(ModelCfg(), description="the controller's nominal model")
     command_delay: bool | Literal["sample", "step"] = Field(
         False,
@@ -356,6 +443,15 @@ class ControllerCfg(Strict):
             raise KeyedError("fmu", "applies to kind: fmu only")
         if self.kind != "fmu" and self.parameters:
             raise KeyedError("parameters", "applies to kind: fmu only (set the controller's own keys instead)")
+        if self.kind != "open_loop" and self.open_loop is not None:
+            raise KeyedError("open_loop", f"this block does not apply to kind: {self.kind}")
+        if self.kind == "open_loop":
+            for block in ("lti", "mpc", "estimator"):
+                if getattr(self, block) is not None:
+                    raise KeyedError(block, "this block does not apply to kind: open_loop")
+            self.open_loop = self.open_loop or OpenLoopCfg()
+            self.rate_hz = self.rate_hz or 5000.0
+            return self
         if self.kind == "fmu":
             for block in ("lti", "mpc", "estimator"):
                 if getattr(self, block) is not None:
@@ -383,8 +479,9 @@ class SpecCfg(Strict):
     """One pass/fail criterion on an error signal."""
 
     name: str = Field(description="the spec's name in reports and JUnit")
-    signal: Literal["e_line", "e_abs"] = Field(
-        description="e_line: signed distance from the reference line; e_abs: distance from the reference point [m]"
+    signal: Literal["e_line", "e_abs", "e_z", "e_hand"] = Field(
+        description="e_line: signed distance from the reference line; e_abs: distance from the reference point [m]; "
+        "on the four-axis plant also e_z: height error [m] and e_hand: the hand's angle error [rad]"
     )
     abs_max: PosFloat | None = Field(None, description="limit on |signal| [m]")
     max: PosFloat | None = Field(None, description="limit on the signal [m]")
@@ -458,6 +555,23 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _controller_for_model(self):
+        """What controls this plant model: the two-axis arm's controllers only it; scripted inputs only its own."""
+        c = self.controller
+        if self.plant.model != "scara":
+            if c.kind not in ("open_loop", "fmu"):
+                raise KeyedError("controller.kind", f"{c.kind} controls the two-axis arm; on the "
+                                 f"{self.plant.model} plant run kind: open_loop (scripted voltages)")  # fmt: skip
+            if c.model.identify or c.model.from_plant:
+                key = "identify" if c.model.identify else "from_plant"
+                raise KeyedError(f"controller.model.{key}", "identification fits the two-axis arm's model")
+        K = plant_motors(self)
+        for name in c.open_loop.u if c.open_loop is not None else ():
+            if name not in [f"u{m}" for m in range(1, K + 1)]:
+                raise KeyedError(f"controller.open_loop.u.{name}", f"this plant has the inputs u1 .. u{K}")
+        return self
+
+    @model_validator(mode="after")
     def _amplifiers(self):
         """``amplifiers`` as a partition of the plant's motors; ``sharing`` read into it, then dropped, so that the
         two spellings of one wiring resolve (and hash) the same."""
@@ -482,10 +596,31 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _spec_signals(self):
+        for i, spec in enumerate(self.specs):
+            if spec.signal in ("e_z", "e_hand") and self.plant.model == "scara":
+                raise KeyedError(f"specs[{i}].signal", f"{spec.signal} needs a plant with a lift and a wrist "
+                                 "(plant.model: scara4)")  # fmt: skip
+        return self
+
+    @model_validator(mode="after")
+    def _encoders_per_motor(self):
+        K = plant_motors(self)
+        sen = self.sensors
+        for key in ("encoder_bits", "resolution_rad", "zero_offset_rad"):
+            v = getattr(sen, key)
+            if isinstance(v, list) and len(v) != K:
+                raise KeyedError(f"sensors.{key}", f"{len(v)} values for {K} motors: give one, or one per motor")
+        if not sen.uniform and self.controller.kind in ("mpc", "fmu"):
+            raise KeyedError("sensors", "the MPC's estimator (and an exported controller) reads every encoder with one "
+                             "resolution and zero offset: give one value for all")  # fmt: skip
+        return self
+
+    @model_validator(mode="after")
     def _model_parameters(self):
-        _check_params(self.controller.model.parameters, "controller.model.parameters")
+        _check_params(self.controller.model.parameters, "controller.model.parameters", plant_model(self).params)
         if self.plant.fmu == "builtin" or self.plant.fmu.startswith("builtin:"):
-            _check_params(self.plant.parameters, "plant.parameters")
+            _check_params(self.plant.parameters, "plant.parameters", plant_model(self).params)
         elif self.controller.model.from_plant:
             raise KeyedError(
                 "controller.model.from_plant",
@@ -553,33 +688,40 @@ class Scenario(Strict):
         return dict(self._source)
 
 
+def plant_model(scn):
+    """The scenario's plant model (:class:`fmu_plant.model.PlantModel`): the contract its FMU offers."""
+    from fmu_plant.model import model_named
+
+    return model_named(scn.plant.model)
+
+
 def plant_motors(scn) -> int:
-    """The number of motors of the scenario's plant: those of the plant contract's model (the two-axis SCARA)."""
-    from fmu_plant.model import SCARA
-
-    return SCARA.motors
+    """The number of motors of the scenario's plant model."""
+    return plant_model(scn).motors
 
 
-def _check_params(params: dict, key: str) -> None:
-    """Names and values against the model's parameter table (units, bounds): the built-in plant's, or the
-    controller's model."""
-    from controller.model import ParameterError, ScaraParams
+def _check_params(params: dict, key: str, table=None) -> None:
+    """Names and values against a model's parameter table (units, bounds): the built-in plant's, or the
+    controller's model (the two-axis arm's)."""
+    from fmu_plant.model.params import ParameterError
+    from fmu_plant.model.scara import ScaraParams
 
-    names = ScaraParams.names()
+    cls = table or ScaraParams
+    names = cls.names()
     for name, value in params.items():
         if name not in names or (key == "plant.parameters" and name == "v_s"):
             known = [n for n in names if not (key == "plant.parameters" and n == "v_s")]
             raise KeyedError(f"{key}.{name}", f"unknown parameter{did_you_mean(name, known)}")
         if isinstance(value, str) or isinstance(value, bool):
-            raise KeyedError(f"{key}.{name}", f"expected a number [{ScaraParams.unit(name)}], got {value!r}")
+            raise KeyedError(f"{key}.{name}", f"expected a number [{cls.unit(name)}], got {value!r}")
     try:
-        ScaraParams().replace(**params)
+        cls().replace(**params)
     except ParameterError as exc:
         msg = str(exc)
         bad = next((n for n in params if msg.startswith(f"parameter {n}:")), None)
         if bad is None:
             raise KeyedError(key, msg) from None
-        raise KeyedError(f"{key}.{bad}", msg.split(": ", 1)[1] + f" [{ScaraParams.unit(bad)}]") from None
+        raise KeyedError(f"{key}.{bad}", msg.split(": ", 1)[1] + f" [{cls.unit(bad)}]") from None
 
 
 register_union_tags("JointPoint", "PolarPoint")  # the two waypoint forms: alternatives, not keys of the file

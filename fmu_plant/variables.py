@@ -12,7 +12,7 @@ from dataclasses import dataclass, replace
 
 from .model import scara4 as S4
 from .model.scara import SCARA, STATE_DESCRIPTIONS, ScaraParams
-from .model.scara4 import SCARA4, Scara4Params, lifted_mass
+from .model.scara4 import SCARA4, Scara4Params, hold_deflection
 
 __all__ = ["Variable", "variables", "VARIANTS", "DEFAULT_ALPHA_RETRACTED"]
 
@@ -55,7 +55,7 @@ def default_state4(params: Scara4Params | None = None) -> list[float]:
     p = params or Scara4Params()
     th1 = math.pi + DEFAULT_ALPHA_RETRACTED
     th2 = math.pi - DEFAULT_ALPHA_RETRACTED
-    hold = p.screw * lifted_mass(p) * p.g / p.k3  # screw-side deflection that carries the weight
+    hold = hold_deflection(p)  # the screw-side deflection that carries the weight
     q = [th1, th2, 0.0, 0.0, p.n1 * th1, p.n2 * th2, p.n3 * hold, 0.0]
     return q + [0.0] * 8
 
@@ -125,17 +125,41 @@ _VENDOR_NAMES = {
 _DEG = 180.0 / math.pi
 
 
-def _vendor_demo() -> list[Variable]:
+_VENDOR_NAMES4 = {
+    **_VENDOR_NAMES,
+    "u3": "Amp.cmd3",
+    "u4": "Amp.cmd4",
+    "z": "Lift.z",
+    "psi": "Wrist.q",
+    "theta_m3": "Motor3.phi",
+    "theta_m4": "Motor4.phi",
+    "dz": "Lift.v",
+    "dpsi": "Wrist.qd",
+    "dtheta_m3": "Motor3.w",
+    "dtheta_m4": "Motor4.w",
+}
+
+
+def _vendor(builtin, names: dict[str, str]) -> list[Variable]:
+    """A built-in variable list with the contract's variables renamed, their angles in degrees."""
     out = []
-    for v in _builtin():
-        if v.name in _VENDOR_NAMES:
+    for v in builtin():
+        if v.name in names:
             if v.unit in ("rad", "rad/s"):
                 unit = "deg" if v.unit == "rad" else "deg/s"
                 start = None if v.start is None else v.start * _DEG
                 v = replace(v, unit=unit, start=start, scale=_DEG)
-            v = replace(v, name=_VENDOR_NAMES[v.name])
+            v = replace(v, name=names[v.name])
         out.append(v)
     return out
+
+
+def _vendor_demo() -> list[Variable]:
+    return _vendor(_builtin, _VENDOR_NAMES)
+
+
+def _vendor_demo4() -> list[Variable]:
+    return _vendor(_builtin4, _VENDOR_NAMES4)
 
 
 VARIANTS = {
@@ -172,7 +196,8 @@ VARIANT_DEFINES = {
 }
 
 
-VARIANTS4 = {"builtin": _builtin4}  # the four-axis machine's variants
+# the four-axis machine's variants: the same names and defines, over its own variables
+VARIANTS4 = {name: _builtin4 for name in VARIANTS} | {"vendor-demo": _vendor_demo4}
 
 
 def variables(variant: str = "builtin", model: str = "scara") -> list[Variable]:

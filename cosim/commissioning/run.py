@@ -79,7 +79,7 @@ def experiments_for(scn: Scenario, data: list[ExperimentData], file: str) -> lis
         out.append(
             Experiment(
                 d.name, d.dt, d.y, d.u, lti, lti.reference.x_star[0].copy(), excitation(exp, n, d.dt),
-                escn.sensors.resolution, escn.sensors.zero_offset_rad,
+                escn.sensors.resolution, escn.sensors.zero_offset,
             )
         )  # fmt: skip
     return out
@@ -124,6 +124,9 @@ def identify_scenario(
     say = say or (lambda message: None)
     src = scn.source()
     file = src.get("file") or "<scenario>"
+    if scn.plant.model != "scara":
+        raise InputError(f"{scn.plant.model}: identification fits the two-axis arm's model (plant.model: scara)",
+                         file=file, key="plant.model")  # fmt: skip
     base = Path(src.get("base_dir") or Path.cwd())
     nominal = nominal_params(scn, file)
     cfg = scn.identify

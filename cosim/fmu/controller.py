@@ -40,7 +40,7 @@ def match_fields(scn) -> dict:
         "plant_step": scn.plant.step,
         "rate_hz": scn.controller.rate_hz,
         "encoder_resolution": scn.sensors.resolution,
-        "encoder_zero_offset": scn.sensors.zero_offset_rad,
+        "encoder_zero_offset": scn.sensors.zero_offset,
         "amplifiers": scn.controller.amplifiers,
     }
 
@@ -155,7 +155,7 @@ class FmuController:
 
         emb = check_match(scn, path, file)
         self.path, self.rate_hz = path, scn.controller.rate_hz
-        self.q, self.z = scn.sensors.resolution, scn.sensors.zero_offset_rad
+        self.q, self.z = scn.sensors.resolution, scn.sensors.zero_offset
         self.dt = scn.plant.step
         md = read_model_description(str(path))
         self.guid = md.guid

@@ -24,7 +24,7 @@ from ..errors import InputError, RunAborted
 
 __all__ = ["FmuPlant", "PlantError", "INPUT_NAMES", "OUTPUT_NAMES", "REQUIRED_OUTPUTS"]
 
-# the plant contract of the two-axis SCARA, from its definition
+# the plant contract of the two-axis SCARA, from its definition (another model's: FmuPlant(model=...))
 INPUT_NAMES = SCARA.inputs
 OUTPUT_NAMES = SCARA.state_names
 REQUIRED_OUTPUTS = SCARA.positions
@@ -67,6 +67,9 @@ class FmuPlant:
     scale : dict, optional
         Contract name -> factor with ``SI = factor * FMU value``, for units the
         model description does not define; otherwise units are read from it.
+    model : PlantModel, optional
+        The plant contract: inputs ``u1 .. uK``, the state outputs, the measured motor angles (default: the
+        two-axis SCARA's, :data:`fmu_plant.model.SCARA`).
     """
 
     def __init__(
@@ -76,8 +79,14 @@ class FmuPlant:
         full_state: bool = False,
         instance_name: str = "plant",
         scale: dict[str, float] | None = None,
+        model=None,
     ) -> None:
         from fmpy import extract, read_model_description
+
+        model = model or SCARA
+        self.model = model
+        inputs, states = model.inputs, model.state_names  # the contract of this model
+        self.input_names, self.output_names = inputs, states
 
         self.path = Path(path)
         if not self.path.is_file():
@@ -97,19 +106,19 @@ class FmuPlant:
                 f"{self.path.name}: FMI {self.md.fmiVersion} is not supported (need 2.0 or 3.0)", key="plant.fmu"
             )
         self.v3 = self.md.fmiVersion == "3.0"
-        self.mapping = {name: name for name in INPUT_NAMES + OUTPUT_NAMES}
+        self.mapping = {name: name for name in inputs + states}
         self.mapping.update(mapping or {})
         self.by_name = {v.name: v for v in self.md.modelVariables}
-        need = INPUT_NAMES + (OUTPUT_NAMES if full_state else REQUIRED_OUTPUTS)
+        need = inputs + (states if full_state else model.positions)
         for contract in need:
             fmu_name = self.mapping[contract]
             if fmu_name not in self.by_name:
                 raise InputError(
                     f"the FMU has no variable {fmu_name!r} for contract {contract!r}", key=f"plant.variables.{contract}"
                 )
-        self.out_names = tuple(c for c in OUTPUT_NAMES if self.mapping[c] in self.by_name)
+        self.out_names = tuple(c for c in states if self.mapping[c] in self.by_name)
         self.units = {}  # contract name -> (factor to SI, how it was found)
-        for contract in INPUT_NAMES + self.out_names:
+        for contract in inputs + self.out_names:
             self.units[contract] = self._unit(contract, (scale or {}).get(contract))
         self.log_lines: list[str] = []
         self._unzipdir = tempfile.mkdtemp(prefix="scara-plant-")
@@ -118,18 +127,18 @@ class FmuPlant:
         self._fmu = None
         self.time = 0.0
 
-        vr_in = [self.by_name[self.mapping[c]].valueReference for c in INPUT_NAMES]
+        vr_in = [self.by_name[self.mapping[c]].valueReference for c in inputs]
         vr_out = [self.by_name[self.mapping[c]].valueReference for c in self.out_names]
-        self.K = len(INPUT_NAMES)
+        self.K = len(inputs)
         self._vr_in = (ctypes.c_uint * self.K)(*vr_in)
         self._u = (ctypes.c_double * self.K)()
         self._vr_out = (ctypes.c_uint * len(vr_out))(*vr_out)
         self._y = (ctypes.c_double * len(vr_out))()
         self._y_np = np.ctypeslib.as_array(self._y)
-        self.outputs = np.zeros(len(OUTPUT_NAMES))  # contract order; NaN where absent
-        self._out_index = np.array([OUTPUT_NAMES.index(c) for c in self.out_names])
-        self._f_in = [self.units[c][0] for c in INPUT_NAMES]
-        idx = [OUTPUT_NAMES.index(c) for c in MEASURED_NAMES]
+        self.outputs = np.zeros(len(states))  # contract order; NaN where absent
+        self._out_index = np.array([states.index(c) for c in self.out_names])
+        self._f_in = [self.units[c][0] for c in inputs]
+        idx = [states.index(c) for c in model.measured]
         contiguous = idx == list(range(idx[0], idx[0] + len(idx)))
         # the motor angles' columns of ``outputs``: a slice where they are adjacent (a view, not a copy)
         self.measured_index = slice(idx[0], idx[-1] + 1) if contiguous else np.array(idx)
@@ -137,7 +146,7 @@ class FmuPlant:
         self._y_si = np.empty(len(self.out_names))  # scratch: no allocation per step
         # the last call into the FMU (codes in cosim.master); a supervisor may put this in shared memory
         self.trace = np.zeros(1, dtype=np.int64)
-        if len(self.out_names) < len(OUTPUT_NAMES):
+        if len(self.out_names) < len(states):
             self.outputs[:] = np.nan
 
     def _unit(self, contract: str, declared: float | None) -> tuple[float, str]:

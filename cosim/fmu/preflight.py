@@ -42,7 +42,6 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
     """Run the checks; ``scn`` (a :class:`~cosim.scenario.Scenario`) supplies mapping, step and parameters."""
     from fmpy import read_model_description
 
-    from .plant import INPUT_NAMES, OUTPUT_NAMES, REQUIRED_OUTPUTS
     from .units import KIND_OF, UnitProblem, si_factor
 
     out: list[Check] = []
@@ -121,11 +120,15 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         add("communication step", "PASS", f"plant.step {step:g} s")
 
     by_name = {v.name: v for v in md.modelVariables}
-    mapping = {n: n for n in INPUT_NAMES + OUTPUT_NAMES}
+    model = _model(scn, by_name)
+    inputs, states, required = model.inputs, model.state_names, model.positions
+    add("plant model", "PASS", f"{model.name}: {model.motors} motors, {len(states)} states"
+        + ("" if scn is not None else " (told by its variables; --scenario names it)"))  # fmt: skip
+    mapping = {n: n for n in inputs + states}
     if scn is not None:
         mapping.update(scn.plant.variables)
     full_state = scn is not None and scn.controller.kind == "mpc" and scn.controller.estimator.kind == "full_state"
-    need = INPUT_NAMES + (OUTPUT_NAMES if full_state else REQUIRED_OUTPUTS)
+    need = inputs + (states if full_state else required)
     scale = scn.plant.scale if scn is not None else {}
     for contract in need:
         name = mapping[contract]
@@ -133,7 +136,7 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         if v is None:
             add(f"variable {contract}", "FAIL", f"no variable {name!r} (map it under plant.variables.{contract})")
             continue
-        want = "input" if contract in INPUT_NAMES else "output"
+        want = "input" if contract in inputs else "output"
         problems = []
         status = "PASS"
         if v.type == "Float32":  # fmpy exchanges Float64 only: every value would be read as garbage
@@ -163,7 +166,7 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
             status, how = "FAIL", str(exc)
         detail = f"{name!r}: " + "; ".join(problems + [how])
         add(f"variable {contract}", status, detail)
-        if want == "output" and contract in OUTPUT_NAMES[:4] and status != "FAIL":
+        if want == "output" and contract in required and status != "FAIL":
             initial = getattr(v, "initial", None)
             if initial != "exact" and not (scn is not None and contract in scn.plant.initial):
                 add(
@@ -195,8 +198,21 @@ def preflight(fmu_path, scn=None, smoke: bool = True, validate: bool = True) -> 
         if failed:
             out.append(Check("smoke run", "SKIP", f"not run: {', '.join(failed)} failed"))
         else:
-            out.append(_smoke(path, mapping, full_state, scn))
+            out.append(_smoke(path, mapping, full_state, scn, model))
     return out
+
+
+def _model(scn, by_name: dict):
+    """The plant model the FMU is checked against: the scenario's, or without one the richest built-in model
+    whose contract names the FMU has (a four-axis FMU is checked as a four-motor plant)."""
+    from fmu_plant.model import MODELS, SCARA
+
+    if scn is not None:
+        return MODELS[scn.plant.model]
+    for model in sorted(MODELS.values(), key=lambda m: -m.motors):
+        if all(n in by_name for n in model.inputs + model.positions):
+            return model
+    return SCARA
 
 
 def _parameters_check(params: dict, by_name: dict) -> Check:
@@ -223,7 +239,7 @@ def _parameters_check(params: dict, by_name: dict) -> Check:
     return Check("plant.parameters", "PASS", f"{len(params)} parameter(s) found in the model description")
 
 
-def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
+def _smoke(path: Path, mapping: dict, full_state: bool, scn, model) -> Check:
     """Instantiate, initialise and take 10 steps with zero input, in a process of its own.
 
     A crash or a hang of the FMU's binary is then a FAIL line, not the end of ``cosim check-fmu``.
@@ -243,15 +259,17 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
             full_state=full_state,
             instance_name="check-fmu",
             scale=scn.plant.scale if scn is not None else None,
+            model=model,
         ) as p:
             p.trace = trace
             p.instantiate(parameters=params)
             for i in range(10):
-                p.set_inputs((0.0, 0.0))
+                p.set_inputs(np.zeros(model.motors))
                 p.do_step(i * step, step)
                 y = p.read()
-            shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(p.out_names, y[:4], strict=False))
-            if not np.all(np.isfinite(y[:4])):
+            npos = len(model.positions)
+            shown = ", ".join(f"{n}={v:.6g}" for n, v in zip(p.out_names, y[:npos], strict=False))
+            if not np.all(np.isfinite(y[:npos])):
                 raise ValueError("outputs not finite")
             return f"10 steps of {step:g} s, outputs finite ({shown})"
 
@@ -262,7 +280,7 @@ def _smoke(path: Path, mapping: dict, full_state: bool, scn) -> Check:
     if result[0] == "error":
         return Check("smoke run", "FAIL", result[1])
     try:
-        where = FmuPlant(path, mapping=mapping, full_state=full_state).call_name(result[2])
+        where = FmuPlant(path, mapping=mapping, full_state=full_state, model=model).call_name(result[2])
     except Exception:
         where = f"call {result[2]}"
     if result[0] == "crashed":

@@ -37,11 +37,15 @@ KNOWN = {
         "mrad/s": 1e-3,
     },
     "voltage": {"V": 1.0, "mV": 1e-3, "kV": 1e3},
+    "length": {"m": 1.0, "mm": 1e-3, "um": 1e-6},
+    "speed": {"m/s": 1.0, "mm/s": 1e-3},
 }
 EXPONENTS = {
     "angle": {"rad": 1},
     "rate": {"rad": 1, "s": -1},
     "voltage": {"kg": 1, "m": 2, "s": -3, "A": -1},
+    "length": {"m": 1},
+    "speed": {"m": 1, "s": -1},
 }
 _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 

@@ -29,9 +29,10 @@ MM = 1e3
 ALT = {
     "path": "The load's path in the plane, reference against actual, and a zoom of each spec window",
     "joints": "Both joint angles against their references, and the joint tracking errors",
+    "lift_hand": "The load's height and the hand's angle against their references, and their errors",
     "abs_error": "Absolute error of the load over the run on a log scale, with zooms on the spec windows",
     "line_error": "Line error of the load against its spec limits",
-    "commands": "Both amplifier commands with the amplifier limits, and which motor the amplifier served",
+    "commands": "Each motor's amplifier command with the amplifier limits, and which motor the amplifier served",
     "estimation": "Estimation error of the estimated angles and velocities, and the estimated disturbance states",
     "step_times": "Distribution of the controller's step times against the sample period",
     "history": "Objective of every trial against the trial number, with the best so far and the pass line",
@@ -168,6 +169,31 @@ def joints_fig(runs: list[RunData]):
         ax.legend(loc="best", fontsize=7)
         axes[1, j].set_ylabel(f"{name} - {name}* [urad]")
         axes[1, j].set_title(f"joint {j + 1}: tracking error")
+        axes[1, j].set_xlabel("t [s]")
+        axes[1, j].grid(True, alpha=0.3)
+    return fig
+
+
+def lift_hand_fig(runs: list[RunData]):
+    """The four-axis arm's other two axes: the load's height and the hand's angle against their references."""
+    plt = plt_module()
+    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.09, hspace=0.3, wspace=0.3)
+    ref = runs[0].ts
+    rows = (("z_load", "load's height", "mm", 1e3, "e_z", "um", UM), ("hand_angle", "hand's angle", "deg", 180 / np.pi,
+            "e_hand", "mrad", 1e3))  # fmt: skip
+    for j, (name, what, unit, scale, err, eunit, escale) in enumerate(rows):
+        ax = axes[0, j]
+        ax.plot(*_env(ref["t"], ref[f"{name}_ref"] * scale), "k--", lw=1.0, label="reference")
+        for c, r in zip(_colours(len(runs)), runs, strict=True):
+            ax.plot(*_env(r.ts["t"], r.ts[name] * scale), color=c, lw=0.8, label=r.label)
+            axes[1, j].plot(*_env(r.ts["t"], r.ts[err] * escale), color=c, lw=0.7, label=r.label)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.set_title(f"the {what}")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=7)
+        axes[1, j].set_ylabel(f"{err} [{eunit}]")
+        axes[1, j].set_title(f"the {what}: error")
         axes[1, j].set_xlabel("t [s]")
         axes[1, j].grid(True, alpha=0.3)
     return fig
@@ -386,6 +412,7 @@ def step_times_fig(runs: list[RunData]):
 DRAW = {
     "path": path_fig,
     "joints": joints_fig,
+    "lift_hand": lift_hand_fig,
     "abs_error": abs_error_fig,
     "line_error": line_error_fig,
     "commands": commands_fig,
@@ -400,6 +427,8 @@ def names_for(runs) -> list[str]:
     if not runs or not any(len(r.ts) for r in runs):
         return []
     out = ["path", "joints", "abs_error", "line_error", "commands"]
+    if all("e_z" in r.ts.columns for r in runs):
+        out.insert(2, "lift_hand")
     if any(_has_estimates(r) for r in runs):
         out.append("estimation")
     if any(_has_steps(r) for r in runs):

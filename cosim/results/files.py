@@ -20,6 +20,7 @@ from .metrics import (
     input_columns,
     load_errors,
     motor_moving_fraction,
+    pose_errors4,
 )
 
 __all__ = ["timeseries_frame", "controller_frame", "summarise", "load_run"]
@@ -29,9 +30,13 @@ def timeseries_frame(ctx, rec: Recording) -> pd.DataFrame:
     n = rec.rows
     ref = ctx.ref_plant
     cols: dict[str, np.ndarray] = {"t": rec.t}
-    for i, name in enumerate(STATE_NAMES):
+    names = getattr(ctx.plant, "output_names", STATE_NAMES)
+    for i, name in enumerate(names):
         cols[name] = rec.x[:, i]
     cols["theta1_ref"], cols["theta2_ref"] = ref.theta[:n, 0], ref.theta[:n, 1]
+    four = ctx.scn.plant.model == "scara4"
+    if four:
+        cols["z_ref"], cols["psi_ref"] = ref.theta[:n, 2], ref.theta[:n, 3]
     K = rec.u.shape[1]
     for m in range(K):
         cols[f"theta_m{m + 1}_ref"] = ref.theta_m[:n, m]
@@ -43,7 +48,11 @@ def timeseries_frame(ctx, rec: Recording) -> pd.DataFrame:
     if K == 2:  # deprecated: the paper's sigma (1 serves motor 1), for readers of the older column
         shared = ctx.scn.topology.shares
         cols["sigma"] = 1.0 - rec.pattern if shared else np.full(n, np.nan)
-    cols.update(load_errors(rec.x[:, 0], rec.x[:, 1], ref.theta[:n, 0], ref.theta[:n, 1], ctx.params.L, ctx.params.E))
+    if four:
+        cols.update(pose_errors4(rec.x, ref.x_star[:n], ctx.params.L, ctx.params.E))
+    else:
+        cols.update(load_errors(rec.x[:, 0], rec.x[:, 1], ref.theta[:n, 0], ref.theta[:n, 1], ctx.params.L,
+                                ctx.params.E))  # fmt: skip
     return pd.DataFrame(cols)
 
 
@@ -79,9 +88,8 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
     scn = ctx.scn
     completed = rec.error is None and rec.rows == scn.n_ticks + 1
     t_end = float(ts["t"].iloc[-1]) if len(ts) else 0.0
-    specs = evaluate_specs(
-        scn.specs, ts["t"].to_numpy(), {"e_line": ts["e_line"].to_numpy(), "e_abs": ts["e_abs"].to_numpy()}, t_end
-    )
+    signals = {k: ts[k].to_numpy() for k in ("e_line", "e_abs", "e_z", "e_hand") if k in ts.columns}
+    specs = evaluate_specs(scn.specs, ts["t"].to_numpy(), signals, t_end)
     step = rec.step_time_s[: len(rec.ctrl_t)] if rec.step_time_s is not None else np.zeros(0)
     period = 1.0 / scn.controller.rate_hz
     fallbacks = sum(1 for info in rec.ctrl_info if info.get("fallback"))
@@ -139,11 +147,11 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
 
 def what_was_run(ctx) -> dict:
     """What a report says was run: controller, estimator, encoders, payload, amplifiers, FMU, changed parameters."""
-    from controller.model import ScaraParams
+    from ..scenario import plant_model
 
     scn = ctx.scn
-    c = scn.controller
-    nominal = ScaraParams()
+    c, sen = scn.controller, scn.sensors
+    nominal = plant_model(scn).params()
     plant_params = dict(scn.plant.parameters)
     builtin = scn.plant.fmu == "builtin" or scn.plant.fmu.startswith("builtin:")
     changed = {k: v for k, v in plant_params.items() if not (builtin and getattr(nominal, k, None) == v)}
@@ -151,13 +159,14 @@ def what_was_run(ctx) -> dict:
         "description": scn.description,
         "duration_s": scn.duration,
         "trajectory": scn.trajectory.kind,
+        "plant_model": scn.plant.model,
         "controller": c.kind,
         "rate_hz": c.rate_hz,
         "amplifiers": c.amplifiers,
         "command_delay": c.command_delay,
         "encoder_bits": scn.sensors.encoder_bits,
-        "encoder_resolution_rad": scn.sensors.resolution,
-        "encoder_zero_offset_rad": scn.sensors.zero_offset_rad,
+        "encoder_resolution_rad": sen.resolution if sen.uniform else sen.resolutions(scn.topology.K),
+        "encoder_zero_offset_rad": sen.zero_offset if sen.uniform else sen.zero_offsets(scn.topology.K),
         "payload_kg": float(plant_params.get("M_L", nominal.M_L)) if builtin else plant_params.get("M_L"),
         "plant_parameters_changed": changed,
         "model_parameters": dict(c.model.parameters),
@@ -187,6 +196,9 @@ def what_was_run(ctx) -> dict:
             )
     elif c.kind == "fmu":
         out["controller_fmu"] = {"path": c.fmu, "guid": getattr(ctx.controller, "guid", None)}
+    elif c.kind == "open_loop":
+        ol = c.open_loop
+        out["open_loop"] = {"inputs": sorted(ol.u), "table": ol.table, "interpolation": ol.interpolation}
     else:
         out["lti"] = {"kp": list(c.lti.kp), "gain_scale": c.lti.gain_scale, "integrator_hz": c.lti.integrator_hz}
     return out

@@ -30,9 +30,26 @@ def load_errors(theta1, theta2, theta1_ref, theta2_ref, L: float, E: float) -> d
 
     x, y = load_position(theta1, theta2, L, E)
     xr, yr = load_position(theta1_ref, theta2_ref, L, E)
-    e_line = (y * xr - x * yr) / np.sqrt(xr**2 + yr**2)
-    e_abs = np.hypot(xr - x, yr - y)
-    return {"x_load": x, "y_load": y, "x_load_ref": xr, "y_load_ref": yr, "e_line": e_line, "e_abs": e_abs}
+    return {"x_load": x, "y_load": y, "x_load_ref": xr, "y_load_ref": yr, **_plane_errors(x, y, xr, yr)}
+
+
+def _plane_errors(x, y, xr, yr) -> dict[str, np.ndarray]:
+    """The line error (signed distance from the reference's radial line) and the absolute error in the plane."""
+    return {"e_line": (y * xr - x * yr) / np.sqrt(xr**2 + yr**2), "e_abs": np.hypot(xr - x, yr - y)}
+
+
+def pose_errors4(x: np.ndarray, x_ref: np.ndarray, L: float, E: float) -> dict[str, np.ndarray]:
+    """The four-axis machine's load: its position (the hand's angle included), the line and absolute errors in
+    the plane as :func:`load_errors`, the height error ``e_z`` [m] and the hand's angle error ``e_hand`` [rad]."""
+    from controller.model import load_pose4
+
+    p, r = load_pose4(x, L, E), load_pose4(x_ref, L, E)
+    xr, yr = r[:, 0], r[:, 1]
+    out = {"x_load": p[:, 0], "y_load": p[:, 1], "x_load_ref": xr, "y_load_ref": yr}
+    out.update(_plane_errors(p[:, 0], p[:, 1], xr, yr))
+    out["z_load"], out["z_load_ref"], out["e_z"] = p[:, 2], r[:, 2], p[:, 2] - r[:, 2]
+    out["hand_angle"], out["hand_angle_ref"], out["e_hand"] = p[:, 3], r[:, 3], p[:, 3] - r[:, 3]
+    return out
 
 
 @dataclass
@@ -46,8 +63,15 @@ class SpecResult:
     window: list[float] | None
     at_t: float | None  # time of the worst sample
 
+    @property
+    def unit(self) -> str:
+        return SIGNAL_UNITS[self.signal]
+
     def as_dict(self) -> dict:
-        return asdict(self)
+        return {**asdict(self), "unit": self.unit}
+
+
+SIGNAL_UNITS = {"e_line": "m", "e_abs": "m", "e_z": "m", "e_hand": "rad"}  # what a spec may bound, and in what
 
 
 def _in_window(t: np.ndarray, a: float, b: float) -> np.ndarray:

@@ -48,7 +48,10 @@ def _verdict(s: dict) -> str:
 
 
 def _spec_value(s: dict) -> str:
-    scale, unit = (UM, " um") if s["limit"] < 1e-4 else (MM, " mm")
+    if s.get("unit", "m") != "m":
+        scale, unit = 1.0, " " + s["unit"]
+    else:
+        scale, unit = (UM, " um") if s["limit"] < 1e-4 else (MM, " mm")
     return f"{_fmt(s['value'], scale, unit)} / {_fmt(s['limit'], scale, unit)}"
 
 
@@ -94,17 +97,32 @@ def _what_rows(s: dict) -> list[str]:
             rows.append(("estimator", text + "".join(f", {x}" for x in extra)))
         else:
             rows.append(("estimator", "full state (the plant's true state)"))
+    elif ctrl == "fmu":
+        c = w.get("controller_fmu") or {}
+        rows.append(("controller", f"controller FMU {c.get('path')}, GUID {c.get('guid')}"))
+    elif ctrl == "open_loop":
+        o = w.get("open_loop") or {}
+        what = ", ".join(o.get("inputs") or []) or "none"
+        text = f"open loop (scripted voltages, no feedback): {what}"
+        text += f", table {o['table']}" if o.get("table") else ""
+        rows.append(("controller", text))
     else:
         lti = w.get("lti") or {}
         rows.append(("controller", f"switched LTI baseline, kp {lti.get('kp')}, gain scale {lti.get('gain_scale')}"))
     delay = w.get("command_delay")
     late = {True: ", each command one sample late", "sample": ", each command one sample late",
             "step": ", each command one plant step late"}.get(delay, "")  # fmt: skip
+    if w.get("plant_model", "scara") != "scara":
+        rows.append(("plant model", w["plant_model"]))
     rows.append(("rate", f"{w['rate_hz']:g} Hz" + late))
     rows.append(("amplifiers", _wiring(w)))
-    bits = w.get("encoder_bits")
-    enc = f"{bits} bit" if bits else f"{w.get('encoder_resolution_rad'):.4g} rad resolution"
-    rows.append(("encoders", f"{enc}, zero offset {w.get('encoder_zero_offset_rad'):.4g} rad"))
+    bits, res, zero = w.get("encoder_bits"), w.get("encoder_resolution_rad"), w.get("encoder_zero_offset_rad")
+
+    def each(v, fmt):
+        return " / ".join(format(x, fmt) for x in v) if isinstance(v, list) else format(v, fmt)
+
+    enc = f"{each(bits, 'd')} bit" if bits else f"{each(res, '.4g')} rad resolution"
+    rows.append(("encoders", f"{enc}, zero offset {each(zero, '.4g')} rad"))
     if w.get("payload_kg") is not None:
         rows.append(("payload", f"{w['payload_kg']:g} kg"))
     if w.get("plant_parameters_changed"):

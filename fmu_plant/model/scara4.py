@@ -13,7 +13,8 @@ import numpy as np
 
 from .params import ParameterError, Params, PlantModel, param
 
-__all__ = ["STATE_NAMES", "STATE_UNITS", "STATE_DESCRIPTIONS", "Scara4Params", "SCARA4", "lifted_mass"]
+__all__ = ["STATE_NAMES", "STATE_UNITS", "STATE_DESCRIPTIONS", "Scara4Params", "SCARA4", "lifted_mass",
+           "hold_deflection"]  # fmt: skip
 
 STATE_NAMES = (
     "theta1",
@@ -137,6 +138,11 @@ class Scara4Params(Params):
 def lifted_mass(p: Scara4Params) -> float:
     """Everything the screw lifts: the carriage with the drive, the arm, the wrist, the hand and the payload."""
     return p.m_c + p.m1 + p.m_e + p.m2 + p.m_w + p.m3 + p.M_L
+
+
+def hold_deflection(p: Scara4Params) -> float:
+    """The lift's screw-side deflection that carries the weight at rest: ``p m_z g / k3`` [rad]."""
+    return p.screw * lifted_mass(p) * p.g / p.k3
 
 
 SCARA4 = PlantModel(

@@ -194,3 +194,8 @@ void scara4_load(double L, double E, const double x[SCARA4_NX], double pose[4]) 
     pose[2] = x[2];
     pose[3] = hand;
 }
+
+void scara4_load_batch(double L, double E, long n, const double *x, double *pose) {
+    long r;
+    for (r = 0; r < n; r++) scara4_load(L, E, x + SCARA4_NX * r, pose + 4 * r);
+}

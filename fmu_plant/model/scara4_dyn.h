@@ -58,4 +58,7 @@ double scara4_energy(const Scara4Dyn *dy, const double x[SCARA4_NX]);
 /* The load: x, y [m] of its centre, z [m] and the hand's angle phi + psi [rad]. */
 void scara4_load(double L, double E, const double x[SCARA4_NX], double pose[4]);
 
+/* The same over n states (n x 16) into pose (n x 4), for Python. */
+void scara4_load_batch(double L, double E, long n, const double *x, double *pose);
+
 #endif
