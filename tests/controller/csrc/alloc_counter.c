@@ -36,10 +36,29 @@ static int watched(void *caller) {
     return 0;
 }
 
+/* dladdr is slow and a Python process allocates millions of times: each call site's answer is kept in an
+ * open-addressing table of words (site << 1 | watched), claimed by compare-and-swap so threads may share it. */
+#define SITES (1 << 16)
+static unsigned long sites[SITES];
+
+static int watched_cached(void *caller) {
+    const unsigned long a = (unsigned long)caller;
+    unsigned long i = (a >> 3) * 2654435761UL, k;
+    for (k = 0; k < 64; k++, i++) {
+        unsigned long *slot = &sites[i & (SITES - 1)], word = __atomic_load_n(slot, __ATOMIC_ACQUIRE), want;
+        if (word != 0 && (word >> 1) == a) return (int)(word & 1);
+        if (word != 0) continue;
+        want = (a << 1) | (unsigned long)watched(caller);
+        if (__atomic_compare_exchange_n(slot, &word, want, 0, __ATOMIC_ACQ_REL, __ATOMIC_ACQUIRE)) return (int)(want & 1);
+        if ((word >> 1) == a) return (int)(word & 1);
+    }
+    return watched(caller); /* the table is crowded here: ask every time */
+}
+
 static void note(void *caller) {
     if (busy) return;
     busy = 1;
-    if (watched(caller)) __atomic_add_fetch(&count, 1, __ATOMIC_SEQ_CST);
+    if (watched_cached(caller)) __atomic_add_fetch(&count, 1, __ATOMIC_SEQ_CST);
     busy = 0;
 }
 
