@@ -55,6 +55,8 @@ def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None
     from .scenario_files import derive
     from .scenario_files import load_scenario as load_file
 
+    set = _overrides_arg(set)  # noqa: A001
+    overlay = overlay if isinstance(overlay, dict) else _path_arg(overlay, "overlay")
     if isinstance(source, (str, Path)):
         scn, _ = load_file(source, set, overlay)
         return scn
@@ -63,6 +65,34 @@ def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None
     if isinstance(source, dict):
         return derive(source, {"file": "<dict>", "base_dir": str(Path.cwd())}, overlay, set)
     raise InputError(f"expected a scenario file, a mapping or a Scenario, got {type(source).__name__}")
+
+
+def _path_arg(value, key: str) -> Path | None:
+    """A path argument of the API, or :class:`InputError` naming it."""
+    if value is None:
+        return None
+    if isinstance(value, (str, Path)) or hasattr(value, "__fspath__"):
+        return Path(value)
+    raise InputError(f"expected a path, got {type(value).__name__} {value!r}", key=key)
+
+
+def _overrides_arg(value) -> Overrides:
+    """``set=``: a mapping of dotted keys, a list of ``KEY=VALUE`` strings, or one such string."""
+    if value is None:
+        return None
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, dict):
+        bad = next((k for k in value if not isinstance(k, str)), None)
+        if bad is not None:
+            raise InputError(f"expected dotted keys (strings), got {bad!r}", key="set")
+        return value
+    if isinstance(value, (list, tuple)):
+        bad = next((v for v in value if not isinstance(v, str)), None)
+        if bad is not None:
+            raise InputError(f"expected KEY=VALUE strings, got {bad!r}", key="set")
+        return list(value)
+    raise InputError(f"expected a mapping or a list of KEY=VALUE, got {type(value).__name__}", key="set")
 
 
 def _commissioned(scn: Scenario, notify=None) -> Scenario:
@@ -121,7 +151,8 @@ def run(
     Returns
     -------
     Run
-        ``status`` ``"completed"`` or ``"aborted"`` (a failure midway: what was recorded up to
+        ``status`` ``"completed"``, ``"interrupted"`` (SIGINT or SIGTERM: what was recorded up to it) or
+        ``"aborted"`` (a failure midway: what was recorded up to
         it, and ``error``); ``passed`` when every evaluated spec holds.
 
     Raises
@@ -129,12 +160,16 @@ def run(
     InputError
         Bad input, before anything runs (the scenario, its FMU, ``out``; a second writer of ``out``).
     """
+    from .budget import check_run
     from .results.lock import ResultsLock, check_out_dir
     from .results.run import check_may_write
     from .runner import run_scenario
 
     wall = time.perf_counter()
     scn = load_scenario(scenario, set=set, overlay=overlay)
+    check_run(scn)
+    out = _path_arg(out, "out")
+    junit = _path_arg(junit, "junit")
     if junit is not None:
         if Path(junit).is_dir():
             raise InputError("a directory: give the path of the JUnit file to write", file=str(junit), key="--junit")
@@ -208,6 +243,7 @@ def sweep(
     """
     from .studies.sweep import run_sweep
 
+    out = _path_arg(out, "out")
     out = Path(out) if out is not None else Path("results") / "sweeps" / Path(path).stem
     table, out_dir = run_sweep(
         path, out, workers=workers, progress=progress, scheduler=scheduler, figures=figures, overlay=overlay
@@ -294,7 +330,11 @@ def validate(path: str | Path) -> tuple[str, Any]:
 
         spec = load_tune(path)
         return kind, {"runs": spec.n_runs, "space": [d.key for d in spec.space], "evaluate": spec.labels}
-    return "scenario", load_scenario(path).resolved()
+    from .budget import check_run
+
+    scn = load_scenario(path)
+    check_run(scn)
+    return "scenario", scn.resolved()
 
 
 def schema(kind: str = "scenario") -> dict:
@@ -347,7 +387,14 @@ def report(paths: list[str | Path] | str | Path, format: str = "md", figures: st
         raise InputError(f"expected md or html, got {format!r}", key="--format")
     for d in dirs:
         if not d.is_dir():
-            raise InputError("results directory not found", file=str(d))
+            raise InputError("results directory not found" if not d.exists() else "a file, not a results directory",
+                             file=str(d))  # fmt: skip
+    if figures is not None:
+        from .results.lock import check_out_dir
+
+        if Path(figures).exists() and not Path(figures).is_dir():
+            raise InputError("a file: --figures takes a directory to write the PNG files into", file=str(figures))
+        check_out_dir(Path(figures).parent if not Path(figures).exists() else Path(figures), key="--figures")
     if len(dirs) == 1 and not (dirs[0] / "summary.json").is_file():
         d = dirs[0]
         study = d / "report.md" if (d / "trials.csv").is_file() else None
@@ -395,6 +442,7 @@ def export_controller(
     overlay=None,
     overwrite: bool = False,
     quiet: bool = True,
+    notify=None,
 ) -> Path:
     """Export a scenario's controller as a Co-Simulation FMU that other masters run.
 
@@ -411,10 +459,16 @@ def export_controller(
     """
     from fmu_plant.build import BuildError
 
+    from .budget import check_run
+    from .export import GLUE, check_exportable
     from .export import export_controller as _export
 
     scn = load_scenario(scenario, set=set, overlay=overlay)
-    out = Path(out)
+    check_run(scn)
+    if fmi not in GLUE:
+        raise InputError(f"expected 2 or 3, got {fmi!r}", key="--fmi")
+    check_exportable(scn, scn.source().get("file") or "<scenario>")
+    out = _path_arg(out, "out")
     if out.is_dir():
         raise InputError("a directory: give the path of the .fmu file to write", file=str(out), key="--out")
     if out.exists() and not overwrite:
@@ -424,6 +478,8 @@ def export_controller(
     from .results.lock import check_out_dir
 
     check_out_dir(out.parent, key="--out")
+    if notify is not None:
+        notify(f"precomputing and building {out} ...")
     try:
         return _export(_commissioned(scn), out, fmi=fmi, quiet=quiet)
     except BuildError as exc:

@@ -34,25 +34,59 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _on_sigterm(signum, frame) -> None:
+    from .errors import Interrupted
+
+    raise Interrupted(signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    if main_thread and signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):  # stop as on Ctrl-C
+        signal.signal(signal.SIGTERM, _on_sigterm)
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_BAD_INPUT
+    import os
+
+    from .budget import ENV
+
+    budget_before = os.environ.get(ENV)
     try:
+        if getattr(args, "budget", None):
+            _raise_budget(args.budget)
         return int(args.func(args))
     except CosimError as exc:
         print(f"cosim {args.command}: {exc}", file=sys.stderr)
         return exc.exit_code
-    except KeyboardInterrupt:
-        print(f"cosim {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # the reader went away (``cosim validate X | head``): stop quietly, no traceback
-        import os
+    except KeyboardInterrupt as exc:
+        from .errors import signal_of
 
+        print(f"cosim {args.command}: interrupted; what was finished is kept", file=sys.stderr)
+        return 128 + signal_of(exc)
+    except BrokenPipeError:  # the reader went away (``cosim validate X | head``): stop quietly, no traceback
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # so the exit's flush cannot fail again
         return EXIT_OK
+    finally:  # the command's budget, not the caller's: main() may run again in this process
+        if budget_before is None:
+            os.environ.pop(ENV, None)
+        else:
+            os.environ[ENV] = budget_before
+
+
+def _raise_budget(items: list[str]) -> None:
+    """``--budget``: checked, then passed on through the environment (a sweep's worker processes see it too)."""
+    import os
+
+    from .budget import ENV, Budget
+
+    Budget.current(items)  # one line naming the bad item, before any work
+    os.environ[ENV] = ",".join(x for x in (os.environ.get(ENV), *items) if x)
 
 
 def entry() -> None:  # pragma: no cover - the console script

@@ -60,11 +60,16 @@ def _num(v) -> str:
     return "-" if v is None else f"{v:.3e}"
 
 
+def _nothing_judged(summary: dict) -> bool:
+    return summary["status"] == "completed" and not any(not s["skipped"] for s in summary["specs"])
+
+
 def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
     overrides = (summary.get("source") or {}).get("overrides") or {}
     label = summary["name"] + (f" (with overrides: {', '.join(overrides)})" if overrides else "")
     print(
         f"{label}: {summary['status']}, {'PASSED' if summary['passed'] else 'FAILED'}"
+        f"{' (no spec was judged: a run passes on its specs)' if _nothing_judged(summary) else ''}"
         f"  ({summary['timing']['wall_s']:.1f} s wall for {summary['timing']['sim_s']:.2f} s simulated)",
         file=stream,
     )
@@ -89,7 +94,9 @@ def _print_verdict(summary: dict, out_dir: Path, stream=sys.stdout) -> None:
             file=stream,
         )
     if summary["error"]:
-        print(f"  aborted: {summary['error']}", file=stream)
+        word = "interrupted" if summary["status"] == "interrupted" else "aborted"
+        print(f"  {word}: {summary['error'].removeprefix('interrupted ')}" if word == "interrupted" else
+              f"  aborted: {summary['error']}", file=stream)  # fmt: skip
     print(f"  results: {out_dir}", file=stream)
 
 
@@ -98,15 +105,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scn = api.load_scenario(args.scenario, set=args.set, overlay=args.overlay)
     out = Path(args.out) if args.out else api.default_out(scn)
+    if args.junit and Path(args.junit).is_file():
+        _note("run")(f"replacing the existing {args.junit}")
     run = api.run(
         scn, out=out, junit=args.junit, progress=not args.quiet, overwrite=args.overwrite, notify=_note("run")
     )
-    if run.status != "completed":
+    if run.status == "interrupted":
+        code = 128 + int(run.summary.get("interrupted_by") or 2)
+    elif run.status != "completed":
         code = EXIT_ABORTED
     else:
         code = EXIT_OK if run.passed else EXIT_SPEC_FAILED
-    if not args.quiet or code == EXIT_ABORTED:
-        _print_verdict(run.summary, out, sys.stdout if code != EXIT_ABORTED else sys.stderr)
+    quiet = code in (EXIT_OK, EXIT_SPEC_FAILED)
+    if not args.quiet or not quiet:
+        _print_verdict(run.summary, out, sys.stdout if quiet else sys.stderr)
     return code
 
 
@@ -178,9 +190,13 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
         raise InputError("a directory: give the path of the report file to write", file=args.out, key="--out")
     text = api.report(args.dirs, fmt, args.figures)
+    if args.out and Path(args.out).is_file():
+        _note("report")(f"replacing the existing {args.out}")
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text)
+        from .results.atomic import write_text
+
+        write_text(Path(args.out), text)
         print(args.out)
     else:
         sys.stdout.write(text)
@@ -233,7 +249,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     b = api.bench(repeat=args.repeat, miqp_instances=args.miqp_instances, progress=progress)
     print(format_bench(b))
     if args.json:
-        Path(args.json).write_text(json.dumps(b, indent=2))
+        from .results.atomic import write_text
+
+        write_text(Path(args.json), json.dumps(b, indent=2))
     return EXIT_OK
 
 
@@ -248,11 +266,9 @@ def _cmd_build_fmu(args: argparse.Namespace) -> int:
 def _cmd_export_controller(args: argparse.Namespace) -> int:
     from . import api
 
-    if not args.quiet:
-        print(f"cosim export-controller: precomputing and building {args.out} ...", file=sys.stderr)
     path = api.export_controller(
         args.scenario, args.out, fmi=args.fmi, set=args.set, overlay=args.overlay, overwrite=args.overwrite,
-        quiet=not args.verbose,
+        quiet=not args.verbose, notify=None if args.quiet else _note("export-controller"),
     )  # fmt: skip
     print(path)
     return EXIT_OK
@@ -286,6 +302,11 @@ def _cmd_schema(args: argparse.Namespace) -> int:
 
     print(json.dumps(api.schema(args.kind), indent=2))
     return EXIT_OK
+
+
+def _budget_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--budget", action="append", default=[], metavar="NAME=VALUE",
+                   help="raise a limit: memory_mb, runs, workers, sequences (see Troubleshooting)")  # fmt: skip
 
 
 def _parallel_arguments(p: argparse.ArgumentParser) -> None:
@@ -327,6 +348,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--overwrite", action="store_true", help="replace another run's results in --out (refused otherwise)"
     )
     r.add_argument("--quiet", action="store_true", help="no progress bar, no summary on success")
+    _budget_argument(r)
     r.set_defaults(func=_cmd_run)
 
     w = _add(
@@ -346,6 +368,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--figures", action="store_true", help="render each run's figures now (default: later, by cosim report DIR)"
     )
     w.add_argument("--quiet", action="store_true", help="no progress bar")
+    _budget_argument(w)
     w.set_defaults(func=_cmd_sweep)
 
     t = _add(
@@ -364,6 +387,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--storage", metavar="URL", help="Optuna storage URL (default sqlite:///<out>/study.db)")
     t.add_argument("--overlay", metavar="FILE", help="dotted-key overrides of the base scenario (e.g. identified.yaml)")
     t.add_argument("--quiet", action="store_true", help="no progress bar")
+    _budget_argument(t)
     t.set_defaults(func=_cmd_tune)
 
     b = _add(
@@ -432,6 +456,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         ["cosim validate scenarios/mpc_ukf_switched_12bit.yaml", "cosim validate scenarios/table2_sweep.yaml"],
     )
     v.add_argument("file", metavar="FILE")
+    _budget_argument(v)
     v.set_defaults(func=_cmd_validate)
 
     s = _add(
@@ -487,6 +512,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--overwrite", action="store_true", help="replace an existing FMU at --out")
     x.add_argument("--verbose", action="store_true", help="show cmake's output")
     x.add_argument("--quiet", action="store_true", help="no progress messages")
+    _budget_argument(x)
     x.set_defaults(func=_cmd_export_controller)
 
     register_identify(sub, _add)

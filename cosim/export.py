@@ -21,7 +21,7 @@ from xml.sax.saxutils import quoteattr
 from .errors import InputError
 from .scenario import Scenario
 
-__all__ = ["export_controller"]
+__all__ = ["export_controller", "check_exportable", "GLUE"]
 
 _ROOT = Path(__file__).resolve().parents[1]
 # the project's generic FMI glue (the plant's too) over the controller's model adaptor
@@ -92,7 +92,7 @@ def _info(scn: Scenario) -> list[tuple[str, float, str]]:
     return rows
 
 
-def _check_exportable(scn: Scenario, file: str) -> None:
+def check_exportable(scn: Scenario, file: str) -> None:
     c = scn.controller
     if c.kind == "mpc":
         if c.estimator.kind != "ukf":
@@ -260,7 +260,7 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
     file = scn.source().get("file") or "<scenario>"
     if fmi not in GLUE:
         raise InputError("expected 2 or 3", file=file, key="--fmi", value=fmi)
-    _check_exportable(scn, file)
+    check_exportable(scn, file)
     ctrl = controller_for(scn)
     info = _info(scn)
     from controller.clib import sources as library_sources

@@ -19,7 +19,7 @@ import numpy as np
 from controller.base import Controller, Measurement
 from controller.topology import Topology
 
-from .errors import CosimError, RunAborted
+from .errors import CosimError, RunAborted, interrupted_message, signal_of
 from .fmu.plant import CALL_CONTROLLER, FmuPlant
 from .sensors import Encoder
 
@@ -43,6 +43,7 @@ class Recording:
     overrun_holds: int = 0
     error: str | None = None
     loop_s: float = 0.0
+    interrupted: int = 0  # the signal that stopped the run (0: none)
 
     def trimmed(self) -> Recording:
         import dataclasses
@@ -200,6 +201,9 @@ def simulate(
                 bar.update(500 if i else 1)
     except CosimError as exc:
         rec.error = str(exc)
+    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: stop here, keep what was recorded
+        rec.interrupted = signal_of(exc)
+        rec.error = interrupted_message(rec.interrupted, i * dt)
     except Exception as exc:  # a controller bug must not lose the run's data
         rec.error = f"{type(exc).__name__} at t = {i * dt:.6g} s: {exc}"
     finally:

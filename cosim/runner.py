@@ -14,6 +14,7 @@ from controller.model import ParameterError, ScaraParams
 from controller.reference import Pose, ReferenceTable, Trajectory, polar_to_joint
 
 from . import precompute
+from .budget import check_run
 from .errors import InputError
 from .fmu.plant import FmuPlant, PlantError
 from .master import Recording, simulate
@@ -26,7 +27,6 @@ __all__ = [
     "instantiate",
     "execute",
     "loop_options",
-    "check_memory",
     "nominal_params",
     "make_trajectory",
     "resolve_fmu",
@@ -140,7 +140,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
     from .controllers import make_controller
 
     t0 = time.perf_counter()
-    check_memory(scn, file)
+    check_run(scn, file=file)  # the budget, and the memory available
     _start_library_build(notify)  # compiles while the plant FMU builds and the reference is computed
     fmu_path = resolve_fmu(scn, base_dir, file)
     model = plant_model(scn)
@@ -203,42 +203,6 @@ def instantiate(ctx: RunContext) -> None:
         ctx.plant.instantiate(parameters=ctx.scn.plant.parameters, start=ctx.start)
     except PlantError as exc:  # before the run starts: the FMU is bad input
         raise InputError(str(exc), file=ctx.file, key="plant.fmu") from None
-
-
-# Bytes per recorded plant row across the recording, the reference tables and the written frames:
-# measured about 1.1 kB per row for an MPC + UKF run; the figure leaves room above that.
-_BYTES_PER_ROW = 2048
-
-
-def check_memory(scn: Scenario, file: str) -> None:
-    """Refuse, before anything is allocated, a run whose recording cannot fit in the memory available."""
-    rows = scn.n_ticks + 1
-    need = rows * _BYTES_PER_ROW
-    avail = _available_memory()
-    if avail is not None and need > 0.5 * avail:
-        raise InputError(
-            f"{scn.duration:g} s at {1 / scn.plant.step:g} Hz is {rows:,} recorded rows, about "
-            f"{need / 2**30:.3g} GiB of memory, more than half of the {avail / 2**30:.3g} GiB available; "
-            "shorten the run or record at a coarser plant.step",
-            file=file,
-            key="duration",
-        )
-
-
-def _available_memory() -> int | None:
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        import os
-
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
 
 
 _CHECKED: dict[tuple, list] = {}

@@ -207,10 +207,11 @@ class LtiCfg(Strict):
     lead_zero_hz: PosFloat = Field(3.0, description="lead zero")
     lead_pole_hz: PosFloat = Field(75.0, description="lead pole")
     notch_hz: PosFloat = Field(48.5, description="notch centre (the transmission mode)")
-    notch_zeta_zero: Annotated[float, Field(ge=0)] = Field(0.05, description="notch depth: damping of its zeros")
-    notch_zeta_pole: PosFloat = Field(0.3, description="notch width: damping of its poles")
+    notch_zeta_zero: Annotated[float, Field(ge=0, le=10)] = Field(0.05, description="notch depth: damping of its zeros")
+    notch_zeta_pole: Annotated[float, Field(ge=1e-3, le=10)] = Field(0.3, description="notch width: damping of its "
+                                                                      "poles (at least 0.001: the filter must decay)")
     lowpass_hz: PosFloat = Field(150.0, description="second-order low-pass corner")
-    lowpass_zeta: PosFloat = Field(0.7, description="low-pass damping")
+    lowpass_zeta: Annotated[float, Field(ge=1e-3, le=10)] = Field(0.7, description="low-pass damping (at least 0.001)")
     gain_scale: PosFloat = Field(1.0, description="factor on both loops' gain (a detuning knob for studies)")
 
 
@@ -295,6 +296,14 @@ class UkfCfg(Strict):
     )
     payload_walk_std: PosFloat = Field(0.05, description="random walk of the payload [kg per sqrt(s)]")
     payload_init_std: PosFloat = Field(0.1, description="prior spread of the payload around the model's M_L [kg]")
+
+    @model_validator(mode="after")
+    def _sigma_points(self):
+        # the unscented transform needs alpha^2 (n + kappa) > 0 for its points to exist and spread
+        n = 10 + 2 * self.estimate_friction + self.estimate_payload
+        if not n + self.kappa > 0:
+            raise KeyedError("kappa", f"expected kappa > -{n} (the filter's {n} states), got {self.kappa:g}")
+        return self
 
     @model_validator(mode="after")
     def _r_scale_with_points(self):
@@ -466,6 +475,12 @@ class ControllerCfg(Strict):
                     raise KeyedError(block, "this block does not apply to kind: lti")
             self.lti = self.lti or LtiCfg()
             self.rate_hz = self.rate_hz or 5000.0
+            nyquist = self.rate_hz / 2
+            for key in ("integrator_hz", "lead_zero_hz", "lead_pole_hz", "notch_hz", "lowpass_hz"):
+                f = getattr(self.lti, key)
+                if not f < nyquist:
+                    raise KeyedError(f"lti.{key}", f"{f:g} Hz: expected below the controller's Nyquist frequency "
+                                     f"{nyquist:g} Hz (half of rate_hz)")  # fmt: skip
         else:
             if self.lti is not None:
                 raise KeyedError("lti", "this block does not apply to kind: mpc")
@@ -526,8 +541,8 @@ class OptionsCfg(Strict):
 class Scenario(Strict):
     """A scenario file: one co-simulation run."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.\-]+$", max_length=100)] = Field(
-        description="the run's name (results/<name>/)"
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_][A-Za-z0-9_.\-]*$", max_length=100)] = Field(
+        description="the run's name (results/<name>/): letters, digits, _ . -, not starting with a dot"
     )
     description: str = Field("", description="free text, shown in reports")
     duration: PosFloat = Field(description="simulated time, a whole number of plant steps")
@@ -541,6 +556,16 @@ class Scenario(Strict):
     options: OptionsCfg = Field(OptionsCfg(), description="how the run is executed")
     identify: IdentifyCfg = Field(IdentifyCfg(), description="identification of the plant (cosim identify)")
     _source: dict = PrivateAttr(default_factory=dict)
+
+    @model_validator(mode="after")
+    def _spec_names(self):
+        seen: dict[str, int] = {}
+        for i, spec in enumerate(self.specs):
+            if spec.name in seen:
+                raise KeyedError(f"specs[{i}].name", f"{spec.name!r} names specs[{seen[spec.name]}] already: each "
+                                 "spec needs its own name (reports and JUnit tell them apart by it)")  # fmt: skip
+            seen[spec.name] = i
+        return self
 
     @model_validator(mode="after")
     def _waypoints_in_run(self):
@@ -651,10 +676,12 @@ class Scenario(Strict):
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             plant_hz = 1.0 / self.plant.step
             divisors = [plant_hz / k for k in range(1, 11) if abs(plant_hz / k - round(plant_hz / k)) < 1e-9]
+            want = (f"expected one of {', '.join(f'{d:g}' for d in divisors)}" if divisors else
+                    "expected the plant rate divided by a whole number")  # fmt: skip
             raise KeyedError(
                 "controller.rate_hz",
                 f"{self.controller.rate_hz:g} does not divide the plant rate {plant_hz:g} Hz "
-                f"(plant.step = {self.plant.step:g} s); expected one of {', '.join(f'{d:g}' for d in divisors)}",
+                f"(plant.step = {self.plant.step:g} s); {want}",
             )
         n = self.duration / self.plant.step
         if abs(n - round(n)) > 1e-9 * n:

@@ -90,10 +90,14 @@ def _split(item: str, file: str) -> tuple[str, Any]:
     key = key.strip()
     if not key or any(not p for p in key.split(".")):
         raise InputError(f"expected a dotted key such as controller.mpc.Ns, got {key!r}", file=file)
+    if len(raw) > 10_000:
+        raise InputError(f"{key}: a value of {len(raw)} characters (at most 10000)", file=file)
     try:
         value = yaml.load(raw, Loader=_Loader) if raw.strip() else ""  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError:
         value = raw
+    except (ValueError, OverflowError, RecursionError) as exc:  # e.g. an integer of 5,000 digits
+        raise InputError(f"{key}: cannot read {raw[:40]!r}... ({str(exc).split(';')[0]})", file=file) from None
     return key, value
 
 

@@ -132,7 +132,8 @@ class IdentifyCfg(Strict):
             raise KeyedError("parameters", "a parameter is listed twice")
         for name, (lo, hi) in self.bounds.items():
             if name not in self.parameters:
-                raise KeyedError(f"bounds.{name}", f"not fitted: expected one of {', '.join(self.parameters)}")
+                fitted = f"expected one of {', '.join(self.parameters)}" if self.parameters else "nothing is fitted"
+                raise KeyedError(f"bounds.{name}", f"not fitted: {fitted}")
             if not hi > lo or lo < 0:
                 raise KeyedError(f"bounds.{name}", f"[{lo:g}, {hi:g}]: expected 0 <= low < high")
         names = [e.name for e in self.experiments]

@@ -24,6 +24,8 @@ __all__ = [
     "validate_model",
     "register_union_tags",
     "read_yaml",
+    "read_text",
+    "load_yaml_text",
     "yaml_loader",
 ]
 
@@ -187,6 +189,10 @@ def _format(exc: ValidationError, root: Any) -> tuple[str, str]:
         return key, "unknown key" + hint
     if err["type"] == "missing":
         return key, "required key is missing"
+    if err["type"] == "string_pattern_mismatch":  # the names that become file and folder names
+        return key, f"expected letters, digits, '_', '.' and '-', not starting with '.' (got {value!r})"
+    if isinstance(value, str) and len(value) > 200:
+        value = value[:200] + "..."
     if isinstance(value, dict):
         return key, msg
     return key, f"{msg} (got {value!r})"
@@ -206,8 +212,65 @@ def validate_model(model: type[BaseModel], data: Any, file: str, kind: str, key_
         raise InputError(msg, file=file, key=(key_prefix + key) if key else None, value=value) from None
 
 
+MAX_YAML_BYTES = 1_000_000  # a scenario, sweep or tune file is a few kB; tables come as CSV
+MAX_YAML_NODES = 200_000  # nodes of the document with every alias expanded (an alias bomb has billions)
+
+
 class _Loader(yaml.SafeLoader):
-    """YAML 1.1 reads ``2.2e4`` (no dot, no exponent sign) as a string; read it as the number it means."""
+    """YAML 1.1 reads ``2.2e4`` (no dot, no exponent sign) as a string; read it as the number it means. A key
+    given twice is an error (YAML takes the last silently), and so is a document whose aliases expand it past
+    ``MAX_YAML_NODES`` nodes."""
+
+    def compose_document(self):
+        node = super().compose_document()
+        _expanded_size(node)
+        return node
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen: dict = {}
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                line = key_node.start_mark.line + 1
+                try:
+                    if key in seen:
+                        raise yaml.constructor.ConstructorError(
+                            None, None, f"key {key!r} given twice (lines {seen[key]} and {line})", key_node.start_mark
+                        )
+                    seen[key] = line
+                except TypeError:  # an unhashable key: the base class says so
+                    continue
+        return super().construct_mapping(node, deep=deep)
+
+
+def _expanded_size(root) -> int:
+    """Nodes of the document with aliases expanded, counted over the node graph (each node once, memoised)."""
+    sizes: dict[int, int] = {}
+    open_: set[int] = set()  # begun, not finished: met again below itself, the alias refers to itself
+    stack = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        if id(node) in sizes:
+            continue
+        if not done and id(node) in open_:
+            raise yaml.composer.ComposerError(
+                None, None, "an alias refers to the node that holds it (a recursive document)", node.start_mark
+            )
+        children = [c for pair in node.value for c in pair] if isinstance(node, yaml.MappingNode) else (
+            node.value if isinstance(node, yaml.SequenceNode) else [])  # fmt: skip
+        if not done:
+            open_.add(id(node))
+            stack.append((node, True))
+            stack.extend((c, False) for c in children if id(c) not in sizes)
+            continue
+        sizes[id(node)] = n = 1 + sum(sizes.get(id(c), 1) for c in children)
+        if n > MAX_YAML_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"its aliases expand it past {MAX_YAML_NODES} nodes (an alias bomb?)", node.start_mark
+            )
+    return sizes[id(root)]
 
 
 _Loader.add_implicit_resolver(
@@ -217,16 +280,44 @@ _Loader.add_implicit_resolver(
 )
 
 
-def read_yaml(path: str | Path) -> Any:
-    path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", file=str(path))
+def load_yaml_text(text: str, file: str) -> Any:
+    """YAML text read safely (see :class:`_Loader`), any problem one :class:`InputError` naming ``file``."""
+    if len(text) > MAX_YAML_BYTES:
+        raise InputError(f"{len(text)} bytes: larger than any scenario, sweep or tune file (at most "
+                         f"{MAX_YAML_BYTES})", file=file)  # fmt: skip
     try:
-        return yaml.load(path.read_text(), Loader=_Loader)  # noqa: S506 (a SafeLoader)
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}: " if mark else ""
-        raise InputError(f"{where}not valid YAML ({getattr(exc, 'problem', exc)})", file=str(path)) from None
+        raise InputError(f"{where}not valid YAML ({getattr(exc, 'problem', exc)})", file=file) from None
+    except (ValueError, OverflowError, RecursionError) as exc:  # e.g. an integer of 5,000 digits
+        raise InputError(f"not valid YAML ({str(exc).split(';')[0]})", file=file) from None
+
+
+def read_text(path: str | Path, limit: int = MAX_YAML_BYTES) -> str:
+    """A text file read whole, or :class:`InputError`: missing, a directory, too large, not UTF-8."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("a directory, not a file", file=str(path))
+    if not path.is_file():
+        raise InputError("file not found", file=str(path))
+    try:
+        size = path.stat().st_size
+        if size > limit:
+            raise InputError(f"{size} bytes: larger than expected (at most {limit})", file=str(path))
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read it ({exc.strerror or exc})", file=str(path)) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"not UTF-8 text (byte 0x{data[exc.start]:02x} at offset {exc.start})",
+                         file=str(path)) from None  # fmt: skip
+
+
+def read_yaml(path: str | Path) -> Any:
+    return load_yaml_text(read_text(path), str(path))
 
 
 yaml_loader = _Loader  # the loader --set values are read with too

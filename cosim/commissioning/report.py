@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..results.atomic import write_bytes, write_text
 from .run import RESOLUTION_FLOOR, Identification
 
 __all__ = ["summary", "write_outputs", "markdown", "figures"]
@@ -165,15 +166,15 @@ def write_outputs(ident: Identification, out: Path, figs: bool = True) -> dict:
     if ident.result is not None:
         header = (f"# The controller's model identified on {s['plant']['fmu']} ({s['status']}).\n"
                   f"# Use: cosim run SCENARIO.yaml --overlay identified.yaml\n")  # fmt: skip
-        (out / "identified.yaml").write_text(header + yaml.safe_dump(ident.overlay(), sort_keys=False))
+        write_text(out / "identified.yaml", header + yaml.safe_dump(ident.overlay(), sort_keys=False))
     pngs = figures(ident) if figs else {}
     links = {}
     if pngs:
         (out / "figures").mkdir(exist_ok=True)
         for name, png in pngs.items():
-            (out / "figures" / f"{name}.png").write_bytes(png)
+            write_bytes(out / "figures" / f"{name}.png", png)
             links[name] = f"figures/{name}.png"
-    (out / "report.md").write_text(markdown(s, links))
-    (out / "report.html").write_text(markdown_to_html(markdown(s), pngs, f"identification of {s['scenario']}"))
-    (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
+    write_text(out / "report.md", markdown(s, links))
+    write_text(out / "report.html", markdown_to_html(markdown(s), pngs, f"identification of {s['scenario']}"))
+    write_text(out / "summary.json", json.dumps(s, indent=2) + "\n")
     return s

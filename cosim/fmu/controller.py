@@ -24,6 +24,9 @@ __all__ = ["FmuController", "embedded_scenario", "check_match"]
 
 def embedded_scenario(path: Path) -> dict:
     """What the controller FMU was exported from (``resources/scenario.json``)."""
+    from .preflight import check_archive
+
+    check_archive(path)
     try:
         with zipfile.ZipFile(path) as z:
             return json.loads(z.read("resources/scenario.json"))

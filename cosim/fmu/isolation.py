@@ -206,12 +206,13 @@ def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, wh
     alive_r, alive_w = os.pipe()  # closes when the child ends, however it ends
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the supervised child
         code = 0
         try:
             os.close(alive_r)
-            quiet_faults()
+            quiet_faults(parent)
             _child(ctx, sh, emit_to(log.fileno()), instantiate, options)
         except BaseException as exc:  # noqa: B036 - nothing may escape into the parent's code
             try:
@@ -265,6 +266,12 @@ def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tupl
                 killed = f"watchdog: no plant or controller step completed for {watchdog:g} s"
                 os.kill(pid, signal.SIGKILL)
                 break
+    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: the child stops, what it recorded is kept
+        from ..errors import signal_of
+
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        return 0, f"interrupted:{signal_of(exc)}"
     except BaseException:
         os.kill(pid, signal.SIGKILL)
         os.waitpid(pid, 0)
@@ -309,6 +316,12 @@ def _collect(ctx, sh: _Shared, msgs: list, status: int, killed: str | None) -> R
     )
     t_now = max(rows - 1, 0) * dt
     where = ctx.plant.call_name(call)
+    if killed and killed.startswith("interrupted:"):
+        from ..errors import interrupted_message
+
+        rec.interrupted = int(killed.split(":")[1])
+        rec.error = interrupted_message(rec.interrupted, t_now)
+        return rec
     if done is not None and done[0] == "done":
         rec.error, rec.loop_s, rec.sharing_violations, rec.overrun_holds = done[1:]
         if os.WIFSIGNALED(status) or killed:  # the loop had finished: only terminate/free was hit

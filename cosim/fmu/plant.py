@@ -90,7 +90,14 @@ class FmuPlant:
 
         self.path = Path(path)
         if not self.path.is_file():
-            raise InputError(f"FMU file not found: {self.path}", key="plant.fmu")
+            what = "a directory, not an FMU file" if self.path.is_dir() else "FMU file not found"
+            raise InputError(f"{what}: {self.path}", key="plant.fmu")
+        from .preflight import check_archive
+
+        try:
+            check_archive(self.path)
+        except InputError as exc:
+            raise InputError(exc.message, file=str(self.path), key="plant.fmu") from None
         try:
             self.md = read_model_description(str(self.path), validate=False)
         except Exception as exc:  # fmpy raises bare Exceptions for bad archives

@@ -49,12 +49,29 @@ def messages(fd: int) -> list:
     return out
 
 
-def quiet_faults() -> None:
-    """In the child: the supervisor reports a crash; a Python fault dump (pytest turns one on) is noise."""
+def quiet_faults(parent: int | None = None) -> None:
+    """In the child: the supervisor reports a crash; a Python fault dump (pytest turns one on) is noise. The
+    child dies with ``parent`` (its pid before the fork), a SIGKILL of the parent included."""
     import faulthandler
 
     faulthandler.disable()
     signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C ends the child; the parent writes what was recorded
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(parent)
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """Have the kernel kill this process when its parent ends, however it ends (Linux: PR_SET_PDEATHSIG); if
+    the parent is already gone (it died between the fork and this call), end now."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            ctypes.CDLL(None).prctl(1, int(signal.SIGKILL), 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except (OSError, AttributeError):
+            pass
+    if parent is not None and os.getppid() != parent:
+        os._exit(1)
 
 
 def signame(sig: int) -> str:
@@ -76,11 +93,12 @@ def call_isolated(fn, timeout_s: float = 60.0):
     out = tempfile.TemporaryFile(prefix="cosim-call-")
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:
         code = 0
         try:
-            quiet_faults()
+            quiet_faults(parent)
             emit = emit_to(out.fileno())
             try:
                 emit(("ok", fn(trace)))

@@ -8,6 +8,7 @@ compared (it measures the machine, not the controller).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..errors import InputError
@@ -18,18 +19,19 @@ METRICS = ("abs_error_mean_m", "abs_error_max_m", "line_error_max_m", "sharing_v
 
 
 def _load(d: Path) -> dict:
-    import json
+    from .reading import read_json
 
-    f = Path(d) / "summary.json"
-    if not f.is_file():
-        raise InputError("not a results directory (no summary.json)", file=str(d))
-    return json.loads(f.read_text())
+    if not Path(d).is_dir():
+        raise InputError("no such results directory" if not Path(d).exists() else "a file, not a results directory",
+                         file=str(d))  # fmt: skip
+    return read_json(Path(d) / "summary.json")
 
 
 def compare_dirs(new: Path, base: Path, rtol: float = 0.05, atol: float = 1e-9) -> tuple[bool, list[dict]]:
     """``(regressed, rows)``: one row per compared figure."""
-    if rtol < 0 or atol < 0:
-        raise InputError(f"tolerances must be >= 0, got rtol={rtol}, atol={atol}", key="--rtol/--atol")
+    for key, tol in (("--rtol", rtol), ("--atol", atol)):
+        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+            raise InputError(f"expected a finite number >= 0, got {tol!r}", key=key)
     n, b = _load(new), _load(base)
     rows = []
     if b.get("status") == "completed" and n.get("status") != "completed":
@@ -82,11 +84,10 @@ def flat_keys(d, prefix: str = "") -> dict:
 def scenario_differences(new: Path, base: Path) -> tuple[list[tuple[str, object, object]], list[str]]:
     """The resolved-scenario keys in which two runs differ, ``(key, baseline, new)``, and those of them
     that neither run's overrides account for (then they are not one scenario with other settings)."""
-    import yaml
+    from .reading import read_resolved
 
     def resolved(d: Path) -> dict:
-        f = Path(d) / "scenario.resolved.yaml"
-        return flat_keys(yaml.safe_load(f.read_text())) if f.is_file() else {}
+        return flat_keys(read_resolved(d))
 
     a, b = resolved(base), resolved(new)
     diffs = [(k, a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -93,7 +92,8 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
     step = rec.step_time_s[: len(rec.ctrl_t)] if rec.step_time_s is not None else np.zeros(0)
     period = 1.0 / scn.controller.rate_hz
     fallbacks = sum(1 for info in rec.ctrl_info if info.get("fallback"))
-    passed = completed and all(s.passed for s in specs if not s.skipped)
+    judged = [s for s in specs if not s.skipped]
+    passed = completed and bool(judged) and all(s.passed for s in judged)  # nothing judged is no pass
     resolved = scn.resolved()
     md_version = ctx.plant.md.fmiVersion if ctx.plant.md is not None else None
 
@@ -102,10 +102,12 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
 
     return {
         "name": scn.name,
-        "status": "completed" if completed else "aborted",
+        "status": "completed" if completed else ("interrupted" if rec.interrupted else "aborted"),
+        "interrupted_by": int(rec.interrupted) or None,
         "passed": bool(passed),
         "error": rec.error,
         "specs": [s.as_dict() for s in specs],
+        "specs_judged": len(judged),
         "metrics": {
             "abs_error_mean_m": float(ts["e_abs"].mean()) if len(ts) else None,
             "abs_error_max_m": float(ts["e_abs"].max()) if len(ts) else None,
@@ -207,13 +209,15 @@ def what_was_run(ctx) -> dict:
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
     """Read back a results directory: its summary and time series (a folder written before the service pattern
     was recorded is read as one: its ``sigma`` column becomes ``pattern``, its ``sharing`` the amplifiers)."""
-    run_dir = Path(run_dir)
     from ..errors import InputError
+    from .reading import read_frame, read_json
 
-    if not (run_dir / "summary.json").is_file():
-        raise InputError("not a results directory (no summary.json)", file=str(run_dir))
-    summary = json.loads((run_dir / "summary.json").read_text())
-    ts = pd.read_parquet(run_dir / "timeseries.parquet")
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise InputError("no such results directory" if not run_dir.exists() else "a file, not a results directory",
+                         file=str(run_dir))  # fmt: skip
+    summary = read_json(run_dir / "summary.json")
+    ts = read_frame(run_dir / "timeseries.parquet")
     return upgrade(summary, ts)
 
 

@@ -30,6 +30,10 @@ def check_out_dir(path: str | Path, key: str = "--out") -> Path:
         if p.exists() and not p.is_dir():
             what = "is a file" if p == path else f"lies under the file {p}"
             raise InputError("expected a directory for the results, but this path " + what, file=str(path), key=key)
+    existing = next((p for p in (path, *path.parents) if p.exists()), None)
+    if existing is not None and not os.access(existing, os.W_OK | os.X_OK):
+        where = "" if existing == path else f" ({existing} is read-only)"
+        raise InputError(f"cannot write here: permission denied{where}", file=str(path), key=key)
     return path
 
 

@@ -16,7 +16,9 @@ from xml.sax.saxutils import quoteattr
 import pandas as pd
 
 from . import figures as figs_mod
+from .atomic import write_bytes, write_text
 from .files import load_run
+from .reading import read_frame
 
 __all__ = [
     "write_report",
@@ -150,7 +152,7 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None, 
     lines = []
     if len(summaries) == 1:
         s = summaries[0]
-        verdict = "PASSED" if s["passed"] else ("ABORTED" if s["status"] == "aborted" else "FAILED")
+        verdict = "PASSED" if s["passed"] else (s["status"].upper() if s["status"] != "completed" else "FAILED")
         lines += [f"## {_esc(labels[0] if labels else s['name'])}: {verdict}", ""]
         if s["error"]:
             lines += [f"**Run aborted:** {_esc(s['error'])}", ""]
@@ -274,7 +276,7 @@ def _cls(cell: str) -> str:
 def _run_data(run_dir: Path, label: str | None = None) -> figs_mod.RunData:
     summary, ts = load_run(run_dir)
     f = Path(run_dir) / "controller.parquet"
-    ctrl = pd.read_parquet(f) if f.is_file() else None
+    ctrl = read_frame(f) if f.is_file() else None
     return figs_mod.RunData(label or summary["name"], summary, ts, ctrl)
 
 
@@ -283,7 +285,7 @@ def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame, ctrl: pd.DataF
     figs = figures([figs_mod.RunData(summary["name"], summary, ts, ctrl)]) if len(ts) else {}
     (out_dir / "figures").mkdir(exist_ok=True)
     for name, png in figs.items():
-        (out_dir / "figures" / f"{name}.png").write_bytes(png)
+        write_bytes(out_dir / "figures" / f"{name}.png", png)
     return figs
 
 
@@ -304,20 +306,16 @@ def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str,
     if figs is None:
         figs = write_figures(out_dir, summary, ts)
     links = {k: f"figures/{k}.png" for k in figs}
-    (out_dir / "report.md").write_text(markdown([summary], links))
-    (out_dir / "report.html").write_text(html_page([summary], figs))
+    write_text(out_dir / "report.md", markdown([summary], links))
+    write_text(out_dir / "report.html", html_page([summary], figs))
 
 
 def comparison_labels(run_dirs: list[Path], summaries: list[dict]) -> list[str]:
     """Each run by its directory, and the scenario keys in which it differs from the first run."""
-    import yaml
-
     from .compare import flat_keys
+    from .reading import read_resolved
 
-    flat = []
-    for d in run_dirs:
-        f = Path(d) / "scenario.resolved.yaml"
-        flat.append(flat_keys(yaml.safe_load(f.read_text())) if f.is_file() else {})
+    flat = [flat_keys(read_resolved(d)) for d in run_dirs]
     labels = []
     for i, d in enumerate(run_dirs):
         a, b = flat[0], flat[i]
@@ -349,7 +347,7 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None
     if figures_dir:
         figures_dir.mkdir(parents=True, exist_ok=True)
         for name, png in figs.items():
-            (figures_dir / f"{name}.png").write_bytes(png)
+            write_bytes(figures_dir / f"{name}.png", png)
     if fmt == "md":
         if figures_dir:
             links = {k: str(figures_dir / f"{k}.png") for k in figs}
@@ -395,4 +393,4 @@ def write_junit(path: Path, summary: dict) -> None:
     )
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(xml)
+    write_text(path, xml)

@@ -11,6 +11,7 @@ import pandas as pd
 import yaml
 
 from ..errors import InputError
+from .atomic import write_text, write_with
 from .files import controller_frame, load_run, summarise, timeseries_frame
 from .lock import LOCK_NAME, ResultsLock
 
@@ -71,10 +72,11 @@ class Run:
     def load(cls, path: str | Path) -> Run:
         """Read a results directory back."""
         path = Path(path)
+        from .reading import read_frame, read_resolved
+
         summary, ts = load_run(path)
-        ctrl = pd.read_parquet(path / "controller.parquet") if (path / "controller.parquet").is_file() else None
-        scn_file = path / "scenario.resolved.yaml"
-        scenario = yaml.safe_load(scn_file.read_text()) if scn_file.is_file() else {}
+        ctrl = read_frame(path / "controller.parquet") if (path / "controller.parquet").is_file() else None
+        scenario = read_resolved(path)
         return cls(summary, ts, ctrl, scenario, path)
 
     # -- the verdict -------------------------------------------------------
@@ -135,9 +137,12 @@ class Run:
 
         check_may_write(path, self.summary, overwrite)
         wall_start = time.perf_counter() - self.summary["timing"]["wall_s"]
-        self.timeseries.to_parquet(path / "timeseries.parquet", index=False)
-        self.controller.to_parquet(path / "controller.parquet", index=False)
-        (path / "scenario.resolved.yaml").write_text(yaml.safe_dump(self.scenario, sort_keys=False))
+        old = path / "summary.json"
+        if old.is_file():  # the folder stops being a finished run before any of its files changes
+            old.unlink()
+        write_with(path / "timeseries.parquet", lambda f: self.timeseries.to_parquet(f, index=False))
+        write_with(path / "controller.parquet", lambda f: self.controller.to_parquet(f, index=False))
+        write_text(path / "scenario.resolved.yaml", yaml.safe_dump(self.scenario, sort_keys=False))
         stale = path / "figures"
         if stale.is_dir():
             for f in stale.glob("*.png"):
@@ -147,7 +152,7 @@ class Run:
         # out, so summary.json and the reports show one and the same figure
         self.summary["timing"]["wall_s"] = time.perf_counter() - wall_start
         write_report(path, self.summary, self.timeseries, figs)
-        (path / "summary.json").write_text(json.dumps(self.summary, indent=2))
+        write_text(path / "summary.json", json.dumps(self.summary, indent=2))  # last: the folder is complete
         if junit is not None:
             write_junit(Path(junit), self.summary)
         self.path = path
@@ -165,7 +170,7 @@ class Run:
         raise InputError(f"expected md or html, got {format!r}", key="format")
 
     def _repr_html_(self) -> str:
-        verdict = "PASSED" if self.passed else ("ABORTED" if self.status != "completed" else "FAILED")
+        verdict = "PASSED" if self.passed else (self.status.upper() if self.status != "completed" else "FAILED")
         colour = "#2a2" if self.passed else "#c22"
         rows = "".join(
             f"<tr><td>{html.escape(s['name'])}</td><td>{_num(s['value'])}</td><td>{s['limit']:.1e}</td>"

@@ -8,6 +8,7 @@ table or the study; workers only run scenarios (:func:`cosim.studies.worker.run_
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -51,6 +52,14 @@ class RunExecutor:
         return self
 
     def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt) and self._pool is not None:
+            # SIGINT or SIGTERM: the runs in progress are abandoned now (a run's folder without its summary is
+            # run again on resume), not waited for
+            for proc in list(getattr(self._pool, "_processes", {}).values()):
+                try:
+                    proc.kill()
+                except (OSError, AttributeError):
+                    pass
         self.close(wait=exc_type is None)
 
     def close(self, wait: bool = True) -> None:
@@ -86,7 +95,10 @@ class RunExecutor:
     def _new_pool(self, workers: int):
         from concurrent.futures import ProcessPoolExecutor
 
-        return ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1 if self.fresh_process else None)
+        from ..fmu.supervise import die_with_parent
+
+        return ProcessPoolExecutor(max_workers=workers, max_tasks_per_child=1 if self.fresh_process else None,
+                                   initializer=die_with_parent, initargs=(os.getpid(),))  # fmt: skip
 
     def _run_local(self, jobs: list[Job]) -> Iterator[tuple[Job, dict]]:
         from concurrent.futures import as_completed

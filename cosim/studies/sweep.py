@@ -23,7 +23,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from ..budget import check_run, check_runs, check_workers
 from ..errors import InputError
+from ..results.atomic import write_text, write_with
 from ..scenario import parse_scenario, read_yaml, scenario_hash
 from ..scenario_files import apply_overrides
 from .worker import done_summary
@@ -261,6 +263,10 @@ def expand_spec(
                 )
         if not isinstance(vary, dict):
             raise InputError("expected KEY: {distribution} entries", file=file, key=f"{kp}montecarlo.vary")
+    # the count before any expansion: a grid of a billion points is refused, not enumerated ("where" can only
+    # drop points, so this bounds the runs from above)
+    bound = len(variants) * math.prod(len(v) for v in grid.values()) * draws
+    check_runs(bound, file=file, what="runs (variants x grid points x draws, before where:)")
     runs: list[SweepRun] = []
     keys = list(grid)
     for vname, vover in variants.items():
@@ -281,6 +287,7 @@ def expand_spec(
                     )
                 data = apply_overrides(vdata, {**point, **drawn, **(last or {})}, file=file)
                 scn = parse_scenario(data, file=f"{file} (run {len(runs)}: {point | drawn})")
+                check_run(scn, file=f"{file} (run {len(runs)}: {point | drawn})")
                 resolved = scn.resolved()
                 labels = {"variant": vname} if len(variants) > 1 or vname else {}
                 labels.update(point)
@@ -301,6 +308,15 @@ def flatten_overrides(d: dict, prefix: str = "") -> dict[str, Any]:
         else:
             out[key] = v
     return out
+
+
+def _writable(table: pd.DataFrame) -> pd.DataFrame:
+    """A swept key whose values include a list or a mapping (one value per encoder, say) as JSON text in every
+    row, so that a column mixing them with numbers writes to Parquet and reads the same from the CSV."""
+    for c in table.columns:
+        if table[c].dtype == object and table[c].map(lambda v: isinstance(v, (list, dict))).any():
+            table[c] = table[c].map(lambda v: None if v is None else json.dumps(v))
+    return table
 
 
 def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
@@ -344,10 +360,9 @@ def run_sweep(
     from ..results.lock import ResultsLock, check_out_dir
     from ..scenario_files import load_overlay
 
+    workers = check_workers(workers)
     runs, opts = expand_sweep(path, load_overlay(overlay) if overlay is not None else None)
     out = check_out_dir(out)
-    if workers is not None and workers < 1:
-        raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
     with ResultsLock(out, f"cosim sweep {path}"):
         _claim(out, Path(path))
         return _run_sweep(path, runs, opts, out, workers, progress, scheduler, figures), out
@@ -370,7 +385,7 @@ def _claim(out: Path, path: Path) -> None:
     elif (out / "summary.json").is_file() or (out / "trials.csv").is_file():
         what = "a run" if (out / "summary.json").is_file() else "a tuning study"
         raise InputError(f"holds the results of {what}, not of a sweep; choose another --out", file=str(out))
-    ident.write_text(json.dumps({"file": mine}, indent=2))
+    write_text(ident, json.dumps({"file": mine}, indent=2))
 
 
 def _run_sweep(
@@ -386,19 +401,28 @@ def _run_sweep(
             todo.append(run)
     workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
     bar = _bar(progress, len(runs), len(runs) - len(todo))
-    failed = 0
-    for run, summary in _execute(todo, out, workers, scheduler, figures):
-        rows[run.index] = _row(run, summary, False)
-        failed += summary.get("status") != "completed" or not summary.get("passed")
+    failed, interrupted = 0, None
+    try:
+        for run, summary in _execute(todo, out, workers, scheduler, figures):
+            rows[run.index] = _row(run, summary, False)
+            failed += summary.get("status") != "completed" or not summary.get("passed")
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(failed=failed)
+    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: the table of what finished, then stop
+        interrupted = exc
+    finally:
         if bar is not None:
-            bar.update(1)
-            bar.set_postfix(failed=failed)
-    if bar is not None:
-        bar.close()
-    table = pd.DataFrame([rows[i] for i in sorted(rows)])
-    table.to_parquet(out / "sweep.parquet", index=False)
-    table.to_csv(out / "sweep.csv", index=False)
-    (out / "sweep.md").write_text(_markdown(table))
+            bar.close()
+    table = _writable(pd.DataFrame([rows[i] for i in sorted(rows)]))
+    write_with(out / "sweep.parquet", lambda f: table.to_parquet(f, index=False))
+    write_with(out / "sweep.csv", lambda f: table.to_csv(f, index=False))
+    note = ""
+    if interrupted is not None:
+        note = f"**Interrupted**: {len(rows)} of {len(runs)} runs finished; the same command resumes the rest.\n\n"
+    write_text(out / "sweep.md", note + (_markdown(table) if len(table) else "No run finished.\n"))
+    if interrupted is not None:
+        raise interrupted
     if opts.get("pivot"):
         from .sweep_report import write_pivot
 

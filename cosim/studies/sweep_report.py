@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import InputError
+from ..results.atomic import write_text, write_with
 
 __all__ = ["write_pivot"]
 
@@ -24,7 +25,7 @@ def write_pivot(table: pd.DataFrame, spec: dict, out: Path, file: str = "<sweep>
     done = table[table["status"] == "completed"]
     piv = done.pivot_table(index=spec["index"], columns=spec["columns"], values=spec["value"], aggfunc="mean")
     piv = piv * scale
-    piv.to_csv(out / f"{name}.csv")
+    write_with(out / f"{name}.csv", lambda f: piv.to_csv(f))
     lines = [
         f"| {spec['index']} \\ {spec['columns']} | " + " | ".join(str(c) for c in piv.columns) + " |",
         "|---|" + "---|" * len(piv.columns),
@@ -32,7 +33,7 @@ def write_pivot(table: pd.DataFrame, spec: dict, out: Path, file: str = "<sweep>
     for idx, row in piv.iterrows():
         lines.append(f"| {idx} | " + " | ".join("" if np.isnan(v) else f"{v:.3g}" for v in row) + " |")
     unit = f" (x {scale:g})" if scale != 1.0 else ""
-    (out / f"{name}.md").write_text(f"{spec['value']}{unit}\n\n" + "\n".join(lines) + "\n")
+    write_text(out / f"{name}.md", f"{spec['value']}{unit}\n\n" + "\n".join(lines) + "\n")
     _heatmap(piv, spec, out / f"{name}.png", unit)
     return piv
 
@@ -55,5 +56,5 @@ def _heatmap(piv: pd.DataFrame, spec: dict, path: Path, unit: str) -> None:
             if np.isfinite(data[i, j]):
                 ax.text(j, i, f"{data[i, j]:.3g}", ha="center", va="center", color="w", fontsize=8)
     fig.colorbar(im, ax=ax, label=f"{spec['value']}{unit}")
-    fig.savefig(path, dpi=110)
+    write_with(path, lambda f: fig.savefig(f, dpi=110, format="png"))
     plt.close(fig)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..budget import check_runs, check_workers
 from ..errors import InputError
 from ..scenario import parse_scenario, read_yaml
 from ..scenario_files import apply_overrides
@@ -283,13 +284,13 @@ def run_tune(
     """
     from ..results.lock import ResultsLock, check_out_dir
 
-    if trials < 1:
-        raise InputError(f"expected at least 1, got {trials}", key="--trials")
-    if workers is not None and workers < 1:
-        raise InputError(f"expected a number of workers >= 1, got {workers}", key="--workers")
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise InputError(f"expected a whole number >= 1, got {trials!r}", key="--trials")
+    workers = check_workers(workers)
     from ..scenario_files import load_overlay
 
     spec = load_tune(path, load_overlay(overlay) if overlay is not None else None)
+    check_runs(trials * max(1, spec.n_runs), file=str(path), what=f"runs ({trials} trials x {spec.n_runs} runs each)")
     out = check_out_dir(Path(out) if out else Path("results") / "tune" / spec.name)
     with ResultsLock(out, f"cosim tune {path}"):
         return _run_tune(spec, trials, workers, scheduler, out, storage, progress)

@@ -9,6 +9,8 @@ from pathlib import Path
 import pandas as pd
 import yaml
 
+from ..results.atomic import write_bytes, write_text, write_with
+
 __all__ = ["trials_frame", "write_outputs"]
 
 
@@ -39,9 +41,8 @@ def write_outputs(spec, study, out: Path) -> None:
     """Write ``trials.parquet``, ``trials.csv``, ``best.yaml``, ``report.md``, ``report.html``, ``figures/``."""
     table = trials_frame(spec, study)
     _atomic(out / "trials.csv", table.to_csv(index=False))
-    tmp = out / ".trials.parquet.tmp"
-    table.astype({c: "object" for c in table.columns if table[c].dtype == object}).to_parquet(tmp, index=False)
-    tmp.replace(out / "trials.parquet")
+    frame = table.astype({c: "object" for c in table.columns if table[c].dtype == object})
+    write_with(out / "trials.parquet", lambda f: frame.to_parquet(f, index=False))
     best = _best(study)
     if best is not None:
         _atomic(out / "best.yaml", _best_yaml(spec, best))
@@ -74,9 +75,7 @@ def _plain(v):
 
 
 def _atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
+    write_text(path, text)
 
 
 def _figures(spec, study, fig_dir: Path) -> dict[str, bytes]:
@@ -113,7 +112,7 @@ def _figures(spec, study, fig_dir: Path) -> dict[str, bytes]:
             out["importances"] = to_png(_tidy(ax))
     fig_dir.mkdir(parents=True, exist_ok=True)
     for name, png in out.items():
-        (fig_dir / f"{name}.png").write_bytes(png)
+        write_bytes(fig_dir / f"{name}.png", png)
     return out
 
 

@@ -10,6 +10,7 @@ import json
 import time
 from pathlib import Path
 
+from ..results.atomic import write_text
 from ..scenario import parse_scenario
 
 __all__ = ["run_one", "done_summary", "failed", "death_message"]
@@ -33,7 +34,12 @@ def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> d
             scn = commissioned(scn)
         ctx = prepare(scn, Path(base_dir), run_dir)
         rec = execute(ctx)
-        return write_results(ctx, rec, Path(run_dir), wall, figures=figures)
+        summary = write_results(ctx, rec, Path(run_dir), wall, figures=figures)
+        if rec.interrupted:  # the signal reached this run: the sweep stops too (its folder says interrupted)
+            from ..errors import Interrupted
+
+            raise Interrupted(rec.interrupted)
+        return summary
     except Exception as exc:  # recorded in the table; the sweep goes on
         Path(run_dir).mkdir(parents=True, exist_ok=True)
         summary = {
@@ -45,7 +51,7 @@ def run_one(data: dict, base_dir: str, run_dir: str, figures: bool = False) -> d
             "metrics": {},
             "timing": {"wall_s": time.perf_counter() - wall},
         }
-        (Path(run_dir) / "error.json").write_text(json.dumps(summary, indent=2))
+        write_text(Path(run_dir) / "error.json", json.dumps(summary, indent=2))
         return summary
 
 

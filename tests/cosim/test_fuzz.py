@@ -67,6 +67,9 @@ NASTY = [
     {"int": [5, 1]},
     [1.0e-4],
     {"a": {"b": 1}},
+    "..",
+    "../escape",
+    "x" * 20000,
 ]
 
 
@@ -147,21 +150,7 @@ def test_fuzz_scenario_files(tmp_path_factory, capsys, m):
     f = _write(tmp, "scenario.yaml", doc)
     code = main(["run", str(f), "--quiet", "--out", str(tmp / "out")])
     check(code, capsys.readouterr().err, tmp / "out")
-
-
-def _fuzz_command(tmp_path_factory, capsys, kind: str, doc, *args: str) -> None:
-    """A mutated sweep or tune file (beside a valid scenario) through ``cosim KIND``: never a traceback."""
-    tmp = tmp_path_factory.mktemp(kind)
-    _write(tmp, "scenario.yaml", SCENARIO)
-    f = _write(tmp, f"{kind}.yaml", doc)
-    code = main([kind, str(f), "--quiet", *args, "--workers", "1", "--out", str(tmp / "out")])
-    check(code, capsys.readouterr().err, tmp / "out")
-
-
-@FUZZ
-@given(m=mutation(SWEEP))
-def test_fuzz_sweep_files(tmp_path_factory, capsys, m):
-    _fuzz_command(tmp_path_factory, capsys, "sweep", m[0])
+    assert {p.name for p in tmp.iterdir()} <= {"scenario.yaml", "out"}  # nothing written beside --out
 
 
 def _mutant(doc, path, value):
@@ -172,6 +161,23 @@ def _mutant(doc, path, value):
         node = node[part]
     node[path[-1]] = value
     return doc, path, "replace", value
+
+
+def _fuzz_command(tmp_path_factory, capsys, kind: str, doc, *args: str) -> None:
+    """A mutated sweep or tune file (beside a valid scenario) through ``cosim KIND``: never a traceback."""
+    tmp = tmp_path_factory.mktemp(kind)
+    _write(tmp, "scenario.yaml", SCENARIO)
+    f = _write(tmp, f"{kind}.yaml", doc)
+    code = main([kind, str(f), "--quiet", *args, "--workers", "1", "--out", str(tmp / "out")])
+    check(code, capsys.readouterr().err, tmp / "out")
+    assert {p.name for p in tmp.iterdir()} <= {"scenario.yaml", f"{kind}.yaml", "out"}
+
+
+@FUZZ
+@given(m=mutation(SWEEP))
+@example(m=_mutant(SWEEP, ("grid", "sensors.zero_offset_rad", 0), [3, 1]))  # once a list beside numbers: no table
+def test_fuzz_sweep_files(tmp_path_factory, capsys, m):
+    _fuzz_command(tmp_path_factory, capsys, "sweep", m[0])
 
 
 @FUZZ
@@ -224,6 +230,10 @@ RAW = [
     "'",
     "1e-9",
     "builtin:nonexistent",
+    "1" * 5000,
+    "&a [*a]",
+    "..",
+    "{a: 1, a: 2}",
 ]
 
 
@@ -240,6 +250,7 @@ def test_fuzz_set_and_overlay_values(tmp_path_factory, capsys, key, raw, as_over
     else:
         args += ["--set", f"{key}={raw}"]
     check(main(args), capsys.readouterr().err, tmp / "out")
+    assert {p.name for p in tmp.iterdir()} <= {"scenario.yaml", "overlay.yaml", "out"}
 
 
 @pytest.mark.parametrize("target", ["DIR", "MISSING", "FILE"])
@@ -258,3 +269,53 @@ def test_paths_that_are_directories_missing_or_not_yaml(tmp_path, capsys, comman
     check(code, cap.err)
     if command == "check-fmu" and target == "FILE":  # a file that is no FMU: said in one line
         assert "not an FMU" in cap.err
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("finished")
+    f = _write(tmp, "scenario.yaml", SCENARIO)
+    assert main(["run", str(f), "--quiet", "--out", str(tmp / "run")]) == 0
+    return tmp / "run"
+
+
+DAMAGE = ["truncate", "garble", "delete", "directory", "empty", "json-list", "json-null"]
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_damaged_results_folders(tmp_path_factory, capsys, finished, data):
+    """A finished run's folder with one file damaged: ``report``, ``compare`` and ``cosim.load_run`` answer with
+    a verdict or one line, never a traceback."""
+    import shutil
+
+    import cosim
+    from cosim.errors import InputError
+
+    tmp = tmp_path_factory.mktemp("damaged")
+    d = tmp / "run"
+    shutil.copytree(finished, d)
+    files = sorted(p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file() and p.name != ".cosim.lock")
+    f = d / data.draw(st.sampled_from(files))
+    how = data.draw(st.sampled_from(DAMAGE))
+    raw = f.read_bytes()
+    if how == "truncate":
+        f.write_bytes(raw[: data.draw(st.integers(0, max(0, len(raw) - 1)))])
+    elif how == "garble":
+        f.write_bytes(data.draw(st.binary(min_size=1, max_size=200)))
+    elif how == "delete":
+        f.unlink()
+    elif how == "directory":
+        f.unlink()
+        f.mkdir()
+    elif how == "empty":
+        f.write_bytes(b"")
+    else:
+        f.write_text("[1, 2]" if how == "json-list" else "null")
+    for args in (["report", str(d)], ["report", str(d), "--format", "html"], ["compare", str(d), str(finished)],
+                 ["compare", str(finished), str(d)]):  # fmt: skip
+        check(main(args), capsys.readouterr().err)
+    try:
+        cosim.load_run(d)
+    except InputError as exc:
+        assert str(d) in str(exc)

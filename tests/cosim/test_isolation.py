@@ -124,7 +124,7 @@ def test_check_fmu_smoke_run_crash_is_a_fail_line(tmp_path, capsys):
     [
         (["options.watchdog_s=0"], "options.watchdog_s"),
         (["options.watchdog_s=-1"], "options.watchdog_s"),
-        (["duration=1e7"], "duration: 1e+07 s at 5000 Hz is 50,000,000,001 recorded rows"),
+        (["duration=1e7"], "duration: this run needs about 180,000,150 MB (50,000,000,000 plant steps"),
     ],
 )
 def test_bad_options_and_a_run_too_large_for_memory(tmp_path, capsys, sets, match):
