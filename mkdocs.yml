@@ -54,6 +54,8 @@ plugins:
           paths: ["."]
           options:
             docstring_style: numpy
+            extensions:
+              - docs/griffe_sphinx_roles.py:SphinxRoles
             show_source: false
             show_root_heading: true
             members_order: source

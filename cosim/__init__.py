@@ -9,7 +9,8 @@ The Python API is re-exported here, loaded on first use (``import cosim.scenario
 Layers. Imports run one way, from the top down; no module imports one above it, lazily or not
 (a test holds this):
 
-1. ``cli``, ``commands``: the command line: arguments in, exit codes out.
+1. ``cli``, ``commands`` (and ``commands_identify``, ``commands_cache``): the command line: arguments in,
+   exit codes out; ``python -m cosim`` (``__main__``) over it.
 2. ``api``: the Python API; every sub-command is a thin layer over it.
 3. ``studies`` (sweeps, tuning, their executors and reports), ``bench``, ``export`` (the controller
    FMU) and ``commissioning`` (identification: experiments on the plant, the fit, its report).
@@ -22,13 +23,12 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
 8. ``fmu`` (plant, controller FMU, preflight, units, supervise) and ``sensors``.
 9. ``scenario_files`` (overrides, overlays, loading) over ``scenario`` (the model; its ``identify:``
    section in ``scenario_identify``) over ``validation`` (the words of every bad-input error), and
-   ``versions``, ``errors``.
+   ``versions``, ``errors``, ``budget`` (the resource budget every command checks before work) and ``cache``
+   (the on-disk cache's parts).
 
 Below ``cosim`` lie ``controller`` (the real-time controller: its C library, its Python binding, and the FMI
 glue of its exported FMU) and ``fmu_plant``.
 """
-
-from __future__ import annotations
 
 __version__ = "0.1.0"
 
@@ -40,6 +40,7 @@ API_NAMES = (
     "load_scenario",
     "run",
     "load_run",
+    "compare",
     "default_out",
     "sweep",
     "tune",
@@ -71,4 +72,4 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *__all__])
+    return sorted([*__all__, "__version__"])  # the API, not this module's machinery

@@ -199,6 +199,36 @@ def load_run(path: str | Path) -> Run:
     return Run.load(path)
 
 
+def compare(new: str | Path | Run, baseline: str | Path | Run, *, rtol: float = 0.05, atol: float = 1e-9):
+    """The regression gate (``cosim compare``): ``new`` against ``baseline``, each a results folder or a saved
+    :class:`Run`.
+
+    A figure (a spec's value, an error metric; lower is better) regresses when it exceeds
+    ``baseline (1 + rtol) + atol`` in SI units; a spec that passed and now fails always does. Timing is not
+    compared. Returns a :class:`~cosim.results.compare.Comparison` (``regressed``, ``rows``, ``differences``;
+    ``str()`` of it is the command's table).
+
+    >>> c = cosim.compare("results/new", "results/baseline", rtol=0.1)  # doctest: +SKIP
+    >>> c.regressed, [r["figure"] for r in c.rows if r["verdict"] == "REGRESSION"]  # doctest: +SKIP
+    """
+    from .results.compare import compare as _compare
+
+    def folder(x, key: str) -> Path:
+        if isinstance(x, Run):
+            if x.path is None:
+                raise InputError("this run was never saved: compare saved runs (Run.save, or out=)", key=key)
+            return Path(x.path)
+        p = _path_arg(x, key)
+        if p is None:
+            raise InputError("expected a results folder", key=key)
+        return p
+
+    for key, tol in (("rtol", rtol), ("atol", atol)):
+        if isinstance(tol, bool) or not isinstance(tol, (int, float)):
+            raise InputError(f"expected a finite number >= 0, got {tol!r}", key=key)
+    return _compare(folder(new, "new"), folder(baseline, "baseline"), float(rtol), float(atol))
+
+
 @dataclass
 class SweepResult:
     """A sweep's table (one row per run: swept values, metrics, verdict, status) and its folder."""

@@ -11,8 +11,20 @@ __all__ = ["main", "build_parser"]
 
 
 class _Parser(argparse.ArgumentParser):
+    argv: list[str] = []  # what main() was given, for the hint below
+
     def error(self, message: str) -> None:  # argparse's own errors: exit 2, one line
+        if message.startswith("unrecognized arguments"):
+            message += _pair_hint(self.argv)
         self.exit(EXIT_BAD_INPUT, f"cosim: error: {message}\n")
+
+
+def _pair_hint(argv: list[str]) -> str:
+    """``--set duration 1.5`` leaves ``1.5`` unrecognized: say that the option takes one ``KEY=VALUE``."""
+    for opt, key, value in zip(argv, argv[1:], argv[2:], strict=False):
+        if opt in ("--set", "--budget") and "=" not in key and not value.startswith("-"):
+            return f" ({opt} takes one KEY=VALUE: write {opt} {key}={value})"
+    return ""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -48,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     if main_thread and signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):  # stop as on Ctrl-C
         signal.signal(signal.SIGTERM, _on_sigterm)
     parser = build_parser()
+    _Parser.argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()

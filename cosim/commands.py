@@ -9,6 +9,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .commands_cache import CODES as CACHE_CODES
+from .commands_cache import register as register_cache
 from .commands_identify import CODES as IDENTIFY_CODES
 from .commands_identify import register as register_identify
 from .errors import EXIT_ABORTED, EXIT_BAD_INPUT, EXIT_OK, EXIT_SPEC_FAILED
@@ -33,6 +35,7 @@ _CODES = {
     "identify": IDENTIFY_CODES,
     "validate": "0  the file is valid (the resolved form is printed)\n  2  bad input",
     "schema": "0  printed\n  2  bad input",
+    "cache": CACHE_CODES,
 }
 
 
@@ -204,22 +207,11 @@ def _cmd_report(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from .results.compare import compare_dirs, format_comparison, scenario_differences
+    from . import api
 
-    regressed, rows = compare_dirs(Path(args.new), Path(args.baseline), args.rtol, args.atol)
-    diffs, beyond = scenario_differences(Path(args.new), Path(args.baseline))
-    sys.stdout.write(format_comparison(rows))
-    if diffs:
-        shown = ", ".join(f"{k} ({a!r} -> {b!r})" for k, a, b in diffs[:8])
-        more = f" and {len(diffs) - 8} more" if len(diffs) > 8 else ""
-        print(f"scenario keys that differ (baseline -> new): {shown}{more}")
-    if beyond:
-        print(
-            f"warning: the runs differ beyond their overrides ({', '.join(beyond[:5])}"
-            f"{', ...' if len(beyond) > 5 else ''}): they are not one scenario with other settings"
-        )
-    print("REGRESSION" if regressed else "no regression", f"(rtol {args.rtol:g}, atol {args.atol:g} in SI units)")
-    return EXIT_SPEC_FAILED if regressed else EXIT_OK
+    result = api.compare(args.new, args.baseline, rtol=args.rtol, atol=args.atol)
+    sys.stdout.write(str(result))
+    return EXIT_SPEC_FAILED if result.regressed else EXIT_OK
 
 
 def _cmd_check_fmu(args: argparse.Namespace) -> int:
@@ -516,3 +508,4 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.set_defaults(func=_cmd_export_controller)
 
     register_identify(sub, _add)
+    register_cache(sub, _add)

@@ -9,7 +9,22 @@ from controller.reference import ReferenceTable
 from .errors import InputError
 from .scenario import Scenario
 
-__all__ = ["make_controller"]
+__all__ = ["make_controller", "controller_fmu_path"]
+
+
+def controller_fmu_path(scn, file: str):
+    """The controller FMU of ``kind: fmu``, a relative path taken from the scenario file's folder; or
+    :class:`InputError` naming the path tried and what it was relative to."""
+    from pathlib import Path
+
+    given = Path(scn.controller.fmu)
+    base = Path(scn.source().get("base_dir") or ".")
+    path = given if given.is_absolute() else base / given
+    if not path.is_file():
+        where = "" if given.is_absolute() else f", relative to the scenario file's folder {base.resolve()}"
+        what = "a directory, not an FMU file" if path.is_dir() else "no such file"
+        raise InputError(f"{what}: tried {path.resolve()}{where}", file=file, key="controller.fmu")
+    return path
 
 
 def make_controller(
@@ -24,15 +39,9 @@ def make_controller(
     if c.kind == "open_loop":
         return _open_loop(scn, file, ref)
     if c.kind == "fmu":
-        from pathlib import Path
-
         from .fmu.controller import FmuController
 
-        base = Path(scn.source().get("base_dir") or ".")
-        path = Path(c.fmu) if Path(c.fmu).is_absolute() else base / c.fmu
-        if not path.is_file():
-            raise InputError("no such file", file=file, key="controller.fmu", value=c.fmu)
-        return FmuController(path, scn, file)
+        return FmuController(controller_fmu_path(scn, file), scn, file)
     if c.kind == "lti":
         cfg = c.lti.model_dump()
         tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"])})

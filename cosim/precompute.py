@@ -11,7 +11,8 @@ every input *and of the source of* :mod:`controller` (a code change is a new
 key); each is written to a temporary file and renamed into place, so
 parallel workers never read a half-written entry. A damaged entry is
 rebuilt. The least recently used entries are removed once the cache holds
-more than ``SCARA_COSIM_PRECOMPUTE_MAX_MB`` (default 2000 MB).
+more than ``SCARA_COSIM_PRECOMPUTE_MAX_MB`` (default 500 MB; ``cosim cache`` shows and
+clears it).
 ``SCARA_COSIM_PRECOMPUTE_CACHE=0`` turns the cache off.
 """
 
@@ -87,7 +88,9 @@ def cached_arrays(kind: str, parts: dict, build: Callable[[], dict[str, np.ndarr
 
 
 def _prune(root: Path) -> None:
-    limit = float(os.environ.get("SCARA_COSIM_PRECOMPUTE_MAX_MB", "2000")) * 1e6
+    from .cache import precompute_limit_mb
+
+    limit = precompute_limit_mb() * 1e6
     entries = []
     for p in root.glob("*.npz"):
         try:

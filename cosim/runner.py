@@ -15,6 +15,7 @@ from controller.reference import Pose, ReferenceTable, Trajectory, polar_to_join
 
 from . import precompute
 from .budget import check_run
+from .cache import precompute_limit_mb
 from .errors import InputError
 from .fmu.plant import FmuPlant, PlantError
 from .master import Recording, simulate
@@ -137,12 +138,15 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
     ``notify(message)``: told of slow one-off steps before they start (compiling kernels).
     Every check against the FMU comes before the first costly step.
     """
-    from .controllers import make_controller
+    from .controllers import controller_fmu_path, make_controller
 
     t0 = time.perf_counter()
     check_run(scn, file=file)  # the budget, and the memory available
+    precompute_limit_mb()  # a bad cap is bad input, said now rather than at the first cache write
     _start_library_build(notify)  # compiles while the plant FMU builds and the reference is computed
     fmu_path = resolve_fmu(scn, base_dir, file)
+    if scn.controller.kind == "fmu":
+        controller_fmu_path(scn, file)  # before the reference and the precompute
     model = plant_model(scn)
     names = model.inputs + model.state_names
     for contract in list(scn.plant.variables) + list(scn.plant.scale):

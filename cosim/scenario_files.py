@@ -12,7 +12,7 @@ from pydantic import BaseModel
 
 from .errors import InputError
 from .scenario import Scenario, parse_scenario
-from .validation import check_kind, read_yaml
+from .validation import check_kind, file_kind, read_yaml
 from .validation import yaml_loader as _Loader
 
 __all__ = ["apply_overrides", "load_scenario", "derive", "overrides_tag", "load_overlay"]
@@ -140,12 +140,35 @@ def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
             raise InputError("expected a mapping of keys at top level", file=file)
         items = list(layer.items()) if isinstance(layer, dict) else [_split(o, where) for o in layer]
         data = apply_overrides(data, layer, file=where)
+        data = _drop_other_kinds_blocks(data, [k for k, _ in items])
         for k, v in items:
             flat.pop(k, None)  # a later layer's value of a key is the one in force, and comes last
             flat[k] = v
     scn = parse_scenario(data, file=file)
     scn._source = {**src, "overrides": json.loads(json.dumps(flat, default=str))}
     return scn
+
+
+# The controller's blocks each kind reads; an override of controller.kind leaves the others of the base behind.
+_BLOCKS_OF_KIND = {
+    "lti": {"lti"},
+    "mpc": {"mpc", "estimator"},
+    "open_loop": {"open_loop"},
+    "fmu": {"fmu", "parameters"},
+}
+_KIND_BLOCKS = set().union(*_BLOCKS_OF_KIND.values())
+
+
+def _drop_other_kinds_blocks(data: Any, keys: list[str]) -> Any:
+    """After a layer that sets ``controller.kind``: the base's blocks of the other kinds are dropped (the layer's
+    own keys stay, and are judged), so that ``--set controller.kind=lti`` on an MPC scenario just works."""
+    ctrl = data.get("controller") if isinstance(data, dict) else None
+    if "controller.kind" not in keys or not isinstance(ctrl, dict) or ctrl.get("kind") not in _BLOCKS_OF_KIND:
+        return data
+    keep = _BLOCKS_OF_KIND[ctrl["kind"]]
+    given = {k.split(".")[1] for k in keys if k.startswith("controller.") and k.count(".") >= 1}
+    ctrl = {k: v for k, v in ctrl.items() if k not in _KIND_BLOCKS or k in keep or k in given}
+    return {**data, "controller": ctrl}
 
 
 def overrides_tag(overrides: dict[str, Any]) -> str:
@@ -161,6 +184,14 @@ def load_overlay(path: str | Path) -> dict[str, Any]:
         return {}
     if not isinstance(data, dict):
         raise InputError(f"expected a mapping of dotted keys to values, got {type(data).__name__}", file=str(path))
+    kind = file_kind(data)
+    if kind in ("sweep", "tune", "results") or (kind == "scenario" and {"name", "duration"} <= set(data)
+                                                  and set(data) & {"controller", "trajectory", "plant"}):  # fmt: skip
+        what = {"sweep": "a sweep file", "tune": "a tune file", "results": "a run's summary"}.get(kind)
+        what = what or "a whole scenario"
+        raise InputError(f"{what}, not an overlay: an overlay holds only the keys to change (as identified.yaml and "
+                         "best.yaml do); run a scenario with cosim run, or keep only its keys that differ",
+                         file=str(path))  # fmt: skip
 
     def flat(d: dict, prefix: str = "") -> dict[str, Any]:
         out: dict[str, Any] = {}

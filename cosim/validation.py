@@ -54,10 +54,13 @@ def did_you_mean(word: str, choices) -> str:
 
 
 def file_kind(data: Any) -> str | None:
-    """``scenario``, ``sweep`` or ``tune``, judged by a file's top-level keys (None: none of these)."""
+    """``scenario``, ``sweep`` or ``tune``, judged by a file's top-level keys (None: none of these); ``results``
+    for a run's ``summary.json``, which no command takes as input."""
     if not isinstance(data, dict):
         return None
     keys = set(data)
+    if {"status", "provenance", "timing"} <= keys:
+        return "results"
     if keys & {"space", "evaluate", "objective", "sampler"}:
         return "tune"
     if keys & {"grid", "variants", "montecarlo", "pivot", "where"} and not keys & {"controller", "trajectory"}:
@@ -73,6 +76,9 @@ COMMAND_OF = {"scenario": "cosim run", "sweep": "cosim sweep", "tune": "cosim tu
 def check_kind(data: Any, expected: str, file: str) -> None:
     """Refuse a file of another kind, naming the command that takes it."""
     kind = file_kind(data)
+    if kind == "results":
+        raise InputError(f"this is a run's summary (a results file), not a {expected} file: the scenario it ran is "
+                         "scenario.resolved.yaml beside it, and cosim report shows the run", file=file)  # fmt: skip
     if kind is not None and kind != expected:
         raise InputError(f"this is a {kind} file, not a {expected} file: use {COMMAND_OF[kind]}", file=file)
 

@@ -196,6 +196,21 @@ def test_the_site_builds_strictly(tmp_path):
     assert (tmp_path / "site" / "index.html").is_file()
     html = (tmp_path / "site" / "index.html").read_text()
     assert "fonts.googleapis" not in html and "cdn." not in html  # offline: nothing from outside
+    api = (tmp_path / "site" / "reference" / "api" / "index.html").read_text()
+    raw = RAW_MARKUP.findall(api)
+    assert not raw, f"raw docstring markup on the API page: {raw[:5]}"
+    assert api.count('class="autorefs autorefs-internal"') >= 10  # the roles became links
+
+
+RAW_MARKUP = re.compile(
+    r":(?:class|func|meth|attr|mod|data|exc|obj):(?:<code>|`)|doctest: *\+|<blockquote>\s*<blockquote>"
+)
+
+
+def test_the_raw_markup_check_finds_what_it_looks_for():
+    for bad in (":class:<code>Run</code>", ":func:`run`", "x  # doctest: +SKIP", "<blockquote>\n<blockquote>"):
+        assert RAW_MARKUP.search(bad), bad
+    assert not RAW_MARKUP.search('<a class="autorefs" href="#cosim.api.run"><code>run()</code></a>')
 
 
 # -- user-facing text says what the product does, not how it was made ------------------------------------------

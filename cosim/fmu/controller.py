@@ -24,7 +24,7 @@ __all__ = ["FmuController", "embedded_scenario", "check_match"]
 
 def embedded_scenario(path: Path) -> dict:
     """What the controller FMU was exported from (``resources/scenario.json``)."""
-    from .preflight import check_archive
+    from .archive import check_archive
 
     check_archive(path)
     try:

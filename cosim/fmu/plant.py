@@ -92,7 +92,7 @@ class FmuPlant:
         if not self.path.is_file():
             what = "a directory, not an FMU file" if self.path.is_dir() else "FMU file not found"
             raise InputError(f"{what}: {self.path}", key="plant.fmu")
-        from .preflight import check_archive
+        from .archive import check_archive
 
         try:
             check_archive(self.path)

@@ -9,11 +9,12 @@ compared (it measures the machine, not the controller).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import InputError
 
-__all__ = ["compare_dirs", "format_comparison", "scenario_differences", "flat_keys"]
+__all__ = ["Comparison", "compare", "compare_dirs", "format_comparison", "scenario_differences", "flat_keys"]
 
 METRICS = ("abs_error_mean_m", "abs_error_max_m", "line_error_max_m", "sharing_violations", "solver_fallbacks")
 
@@ -24,7 +25,57 @@ def _load(d: Path) -> dict:
     if not Path(d).is_dir():
         raise InputError("no such results directory" if not Path(d).exists() else "a file, not a results directory",
                          file=str(d))  # fmt: skip
+    if not (Path(d) / "summary.json").exists() and (Path(d) / "sweep.csv").is_file():
+        raise InputError("a sweep's folder, not a run's: compare two of its runs (the folders in it), or read "
+                         "its table (sweep.csv)", file=str(d))  # fmt: skip
     return read_json(Path(d) / "summary.json")
+
+
+@dataclass
+class Comparison:
+    """Two runs compared: the verdict, one row per figure, and the scenario keys in which they differ.
+
+    Attributes
+    ----------
+    regressed : bool
+        A figure is worse than ``baseline (1 + rtol) + atol``, or a spec that passed now fails.
+    rows : list of dict
+        ``figure``, ``unit``, ``baseline``, ``new``, ``change`` and ``verdict`` of each compared figure.
+    differences : list of tuple
+        ``(key, baseline, new)`` for each resolved-scenario key that differs.
+    beyond_overrides : list of str
+        Those of the differing keys that neither run's overrides account for.
+    """
+
+    new: Path
+    baseline: Path
+    rtol: float
+    atol: float
+    regressed: bool
+    rows: list[dict] = field(default_factory=list)
+    differences: list[tuple] = field(default_factory=list)
+    beyond_overrides: list[str] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        text = format_comparison(self.rows)
+        if self.differences:
+            shown = ", ".join(f"{k} ({a!r} -> {b!r})" for k, a, b in self.differences[:8])
+            more = f" and {len(self.differences) - 8} more" if len(self.differences) > 8 else ""
+            text += f"scenario keys that differ (baseline -> new): {shown}{more}\n"
+        if self.beyond_overrides:
+            b = self.beyond_overrides
+            listed = ", ".join(b[:5]) + (", ..." if len(b) > 5 else "")
+            text += (f"warning: the runs differ beyond their overrides ({listed}): they are not one scenario with "
+                     "other settings\n")  # fmt: skip
+        verdict = "REGRESSION" if self.regressed else "no regression"
+        return text + f"{verdict} (rtol {self.rtol:g}, atol {self.atol:g} in SI units)\n"
+
+
+def compare(new: Path, baseline: Path, rtol: float = 0.05, atol: float = 1e-9) -> Comparison:
+    """The regression gate of ``cosim compare`` on two results folders."""
+    regressed, rows = compare_dirs(Path(new), Path(baseline), rtol, atol)
+    diffs, beyond = scenario_differences(Path(new), Path(baseline))
+    return Comparison(Path(new), Path(baseline), rtol, atol, regressed, rows, diffs, beyond)
 
 
 def compare_dirs(new: Path, base: Path, rtol: float = 0.05, atol: float = 1e-9) -> tuple[bool, list[dict]]:

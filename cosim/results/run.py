@@ -215,6 +215,16 @@ def check_may_write(path: Path, summary: dict, overwrite: bool = False) -> None:
         return (s.get("source") or {}).get("overrides") or {}
 
     same = old.get("name") == summary.get("name") and overrides(old) == overrides(summary)
+    if not same and old.get("name") == summary.get("name"):
+        a, b = overrides(old), overrides(summary)
+        moved = [f"{k}: {a.get(k, '(not set)')} -> {b.get(k, '(not set)')}" for k in sorted(set(a) | set(b))
+                 if a.get(k) != b.get(k)]  # fmt: skip
+        raise InputError(
+            f"holds a run of this scenario ({old.get('name')!r}) with other overrides ({'; '.join(moved[:4])}"
+            f"{'; ...' if len(moved) > 4 else ''}); choose another --out (without --out each set of overrides "
+            "has its own folder), or pass --overwrite to replace it",
+            file=str(path),
+        )
     if not same:
         raise InputError(
             f"holds the results of another run ({old.get('name')!r}{', with overrides' if overrides(old) else ''}); "

@@ -10,9 +10,11 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # (prefix, rank): the longest matching prefix decides; a higher rank sits higher
 LAYERS = [
+    ("cosim.__main__", 10),
     ("cosim.cli", 9),
     ("cosim.commands", 9),
     ("cosim.commands_identify", 9),
+    ("cosim.commands_cache", 9),
     ("cosim.api", 8),
     ("cosim.studies", 7),
     ("cosim.bench", 7),
@@ -31,6 +33,8 @@ LAYERS = [
     ("cosim.scenario_identify", 1),
     ("cosim.validation", 1),
     ("cosim.versions", 1),
+    ("cosim.budget", 1),
+    ("cosim.cache", 1),
     ("cosim.errors", 1),
 ]
 
@@ -135,7 +139,8 @@ def test_no_import_circle():
 
 
 def test_the_cli_is_imported_by_no_other_module():
-    importers = sorted(m for m, t in _edges(_modules()).items() if "cosim.cli" in t and m != "cosim.cli")
+    importers = sorted(m for m, t in _edges(_modules()).items()
+                       if "cosim.cli" in t and m not in ("cosim.cli", "cosim.__main__"))  # fmt: skip
     assert importers == [], importers
 
 

@@ -1,0 +1,114 @@
+"""What a new user meets: each mistake tried as one would make it, answered in one line naming the real mistake
+(exit 2, nothing run); the API the docs describe (``cosim.compare``, ``dir(cosim)``, ``python -m cosim``)."""
+
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+import cosim
+from cosim.cli import main
+from tests.cosim.test_hostile import LTI, SCENARIOS, one_line
+
+
+@pytest.fixture(scope="module")
+def done(tmp_path_factory):
+    """A finished short run (its folder and its scenario file)."""
+    tmp = tmp_path_factory.mktemp("first")
+    f = tmp / "s.yaml"
+    f.write_text(yaml.safe_dump(LTI))
+    assert main(["run", str(f), "--quiet", "--out", str(tmp / "run")]) == 0
+    return f, tmp / "run"
+
+
+def test_a_summary_given_to_run_is_named_as_one(done, capsys, tmp_path):
+    _, run = done
+    code = main(["run", str(run / "summary.json"), "--out", str(tmp_path / "o")])
+    one_line(capsys, code, match="this is a run's summary (a results file), not a scenario file")
+    assert not (tmp_path / "o").exists()
+
+
+def test_compare_on_a_sweeps_folder_says_so(done, capsys, tmp_path):
+    sweep = tmp_path / "sw"
+    sweep.mkdir()
+    (sweep / "sweep.csv").write_text("run,status\n")
+    one_line(capsys, main(["compare", str(sweep), str(done[1])]), match="a sweep's folder, not a run's")
+
+
+def test_a_whole_scenario_as_overlay_names_the_overlay(done, capsys, tmp_path):
+    other = SCENARIOS / "mpc_ukf_switched_12bit.yaml"
+    code = main(["run", str(done[0]), "--overlay", str(other), "--out", str(tmp_path / "o")])
+    err = one_line(capsys, code, match="a whole scenario, not an overlay")
+    assert str(other) in err and str(done[0]) not in err
+
+
+def test_set_with_a_space_hints_key_equals_value(done, capsys):
+    with pytest.raises(SystemExit) as exc:  # argparse's own error, in one line
+        main(["run", str(done[0]), "--set", "duration", "1.5"])
+    one_line(capsys, exc.value.code, match="--set takes one KEY=VALUE: write --set duration=1.5")
+
+
+def test_other_overrides_into_an_existing_out_name_what_differs(done, capsys):
+    f, run = done
+    code = main(["run", str(f), "--set", "duration=0.01", "--out", str(run)])
+    one_line(capsys, code, match="holds a run of this scenario ('lti_switched_12bit') with other overrides "
+                                 "(duration: (not set) -> 0.01)")  # fmt: skip
+    assert cosim.load_run(run).summary["timing"]["sim_s"] == pytest.approx(LTI["duration"])  # untouched
+
+
+def test_switching_the_controller_kind_by_set_drops_the_base_blocks(tmp_path, capsys):
+    mpc = SCENARIOS / "mpc_ukf_switched_12bit.yaml"
+    scn = cosim.load_scenario(mpc, set=["controller.kind=lti"])
+    assert scn.controller.kind == "lti" and scn.controller.mpc is None and scn.controller.estimator is None
+    # a block the same overrides give is judged, not dropped
+    with pytest.raises(cosim.InputError, match="controller.mpc: this block does not apply to kind: lti"):
+        cosim.load_scenario(mpc, set=["controller.kind=lti", "controller.mpc.N=3"])
+    # kind: fmu then asks only for what it lacks, in one line
+    code = main(["run", str(mpc), "--set", "controller.kind=fmu", "--out", str(tmp_path / "o")])
+    one_line(capsys, code, match="controller.fmu: kind: fmu needs the path of the controller FMU")
+
+
+def test_the_controller_fmu_path_says_what_was_tried_relative_to_what(tmp_path, capsys):
+    mpc = SCENARIOS / "mpc_ukf_switched_12bit.yaml"
+    code = main(["run", str(mpc), "--set", "controller.kind=fmu", "--set", "controller.fmu=ctrl.fmu",
+                 "--out", str(tmp_path / "o")])  # fmt: skip
+    err = one_line(capsys, code, match=f"tried {SCENARIOS / 'ctrl.fmu'}")
+    assert f"relative to the scenario file's folder {SCENARIOS}" in err and not (tmp_path / "o").exists()
+
+
+def test_export_of_a_full_state_controller_is_refused_before_building(capsys, tmp_path):
+    code = main(["export-controller", str(SCENARIOS / "mpc_fullstate_switched.yaml"), "--out", str(tmp_path / "c.fmu")])
+    err = one_line(capsys, code, match="a drive has no full state")
+    assert "precomputing" not in err and not (tmp_path / "c.fmu").exists()
+
+
+# -- the API the docs describe -------------------------------------------------------------------------------------
+def test_compare_in_the_api_is_the_command(done, tmp_path, capsys):
+    f, run = done
+    worse = tmp_path / "worse"
+    assert main(["run", str(f), "--set", "sensors.encoder_bits=6", "--quiet", "--out", str(worse)]) in (0, 1)
+    c = cosim.compare(worse, run, rtol=0.0, atol=0.0)
+    capsys.readouterr()
+    code = main(["compare", str(worse), str(run), "--rtol", "0", "--atol", "0"])
+    assert str(c) == capsys.readouterr().out and code == (1 if c.regressed else 0)
+    assert c.regressed and any(r["verdict"].startswith("REGRESSION") for r in c.rows)
+    assert ("sensors.encoder_bits", 12, 6) in c.differences and not c.beyond_overrides
+    same = cosim.compare(run, cosim.load_run(run), rtol=0.0, atol=0.0)
+    assert not same.regressed and all(r["verdict"] == "ok" for r in same.rows)
+    with pytest.raises(cosim.InputError, match="rtol"):
+        cosim.compare(run, run, rtol="0.1")
+
+
+def test_dir_of_the_package_is_its_api():
+    names = dir(cosim)
+    assert "compare" in names and "run" in names and "InputError" in names
+    assert not [n for n in names if n.startswith("_") and n != "__version__"] and "annotations" not in names
+    assert all(hasattr(cosim, n) for n in names)
+
+
+def test_python_dash_m_cosim_is_the_command(done):
+    r = subprocess.run([sys.executable, "-m", "cosim", "validate", str(done[0])], capture_output=True, text=True)
+    assert r.returncode == 0 and "lti_switched_12bit" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "cosim", "run", "missing.yaml"], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.strip() == "cosim run: missing.yaml: file not found"
