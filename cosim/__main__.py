@@ -1,7 +1,5 @@
-"""``python -m cosim``: the ``cosim`` command line."""
+"""``python -m cosim``: the ``cosim`` command line (its console script's entry: the same exit, as fast)."""
 
-import sys
+from .cli import entry
 
-from .cli import main
-
-sys.exit(main())
+entry()

@@ -14,15 +14,16 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
-
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from . import API_NAMES
 from .errors import InputError
 from .results.run import Run
 from .scenario import Scenario
 from .scenario_files import overrides_tag
+
+if TYPE_CHECKING:  # pandas loads while the loop runs (cosim.runner), not before: a run starts 0.4 s sooner
+    import pandas as pd
 
 __all__ = list(API_NAMES)  # the names cosim re-exports: one list, in cosim/__init__.py
 
@@ -121,7 +122,7 @@ def run(
     overlay=None,
     out: str | Path | None = None,
     junit: str | Path | None = None,
-    figures: bool = True,
+    figures: bool = False,
     overwrite: bool = False,
     progress: bool = False,
     notify=None,
@@ -140,7 +141,8 @@ def run(
     junit : path, optional
         Also write a JUnit XML file, one test case per spec.
     figures : bool
-        Render the report's figures (with ``out``).
+        Draw the report's figures now (with ``out``; about 1.3 s for the main job). Otherwise
+        :func:`report` (``cosim report DIR``) draws them when first asked.
     overwrite : bool
         Replace results of another run in ``out`` (refused otherwise).
     progress : bool
@@ -176,7 +178,8 @@ def run(
         check_out_dir(Path(junit).parent, key="--junit")
 
     def go():
-        return run_scenario(_commissioned(scn, notify), progress=progress, notify=notify, wall_start=wall)
+        return run_scenario(_commissioned(scn, notify), progress=progress, notify=notify, wall_start=wall,
+                            figures=figures and out is not None)  # fmt: skip
 
     if out is None:
         result = go()
@@ -410,7 +413,7 @@ def report(paths: list[str | Path] | str | Path, format: str = "md", figures: st
     figures : path, optional
         Also write the (overlaid) figures there as PNG files.
     """
-    from .results.report import compare_runs, ensure_figures, markdown_to_html
+    from .results.report import compare_runs, markdown_to_html
 
     dirs = [Path(p) for p in ([paths] if isinstance(paths, (str, Path)) else paths)]
     if format not in ("md", "html"):
@@ -444,9 +447,8 @@ def report(paths: list[str | Path] | str | Path, format: str = "md", figures: st
     for d in dirs:
         if not (d / "summary.json").is_file():
             raise InputError("not a run's results directory (no summary.json)", file=str(d))
-    if len(dirs) == 1:
-        ensure_figures(dirs[0])  # a sweep's or a study's run: its figures were left for now
-    return compare_runs(dirs, format, Path(figures) if figures else None)
+    # one run whose figures were left for later (cosim run without --figures, a sweep's run): drawn now
+    return compare_runs(dirs, format, Path(figures) if figures else None, draw_missing=len(dirs) == 1)
 
 
 def bench(repeat: int = 3, miqp_instances: int = 30, progress=None) -> dict:

@@ -110,9 +110,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out) if args.out else api.default_out(scn)
     if args.junit and Path(args.junit).is_file():
         _note("run")(f"replacing the existing {args.junit}")
-    run = api.run(
-        scn, out=out, junit=args.junit, progress=not args.quiet, overwrite=args.overwrite, notify=_note("run")
-    )
+    run = api.run(scn, out=out, junit=args.junit, figures=args.figures, progress=not args.quiet,
+                  overwrite=args.overwrite, notify=_note("run"))  # fmt: skip
     if run.status == "interrupted":
         code = 128 + int(run.summary.get("interrupted_by") or 2)
     elif run.status != "completed":
@@ -313,7 +312,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "run",
         "run one scenario; exit 0 if every spec holds, 1 if one fails",
         "Run a scenario file: validate it whole, co-simulate the plant FMU with the controller, evaluate the "
-        "specs and write the results directory (time series, summary, report, figures). Without --out the "
+        "specs and write the results directory (time series, summary, report; the figures with --figures, or "
+        "later by cosim report DIR, which draws what is missing). Without --out the "
         "results go to results/<name>/, or to results/<name>+<hash>/ when --set or --overlay change the "
         "scenario, so a changed run never lands on the file's own results.",
         [
@@ -336,6 +336,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="a YAML file of dotted-key overrides (e.g. a tuning's best.yaml), applied before every --set",
     )
     r.add_argument("--junit", metavar="FILE", help="also write a JUnit XML file (one test case per spec)")
+    r.add_argument("--figures", action="store_true",
+                   help="draw the figures now (about 1.3 s; default: cosim report DIR draws them)")  # fmt: skip
     r.add_argument(
         "--overwrite", action="store_true", help="replace another run's results in --out (refused otherwise)"
     )

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import time
@@ -285,30 +286,42 @@ def loop_options(ctx: RunContext) -> dict:
 
 
 def _spare_core() -> bool:
-    """True when a core beyond the loop's is idle (1-minute load average); sweeps' workers are never idle."""
+    """True when a core beyond the loop's is idle: the processes running now (``/proc/loadavg``'s count, this
+    one included) leave one free. A sweep's busy workers leave none; the 1-minute load average, read where
+    that count is not, lags by a minute and on a virtual machine often stays above 1 at rest."""
     import os
 
     try:
         cores = len(os.sched_getaffinity(0))
     except AttributeError:
         cores = os.cpu_count() or 1
+    if cores < 2:
+        return False
     try:
-        load = os.getloadavg()[0]
+        with open("/proc/loadavg") as f:
+            running = int(f.read().split()[3].split("/")[0])
+        return running <= cores - 1
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.getloadavg()[0] <= cores - 1.5
     except OSError:
         return False
-    return cores >= 2 and load <= cores - 1.5
 
 
 _preloaded = False
 
 
-def _preload_results() -> None:
-    """Import what writing the results needs (pandas, pyarrow, matplotlib: about 1 s) while the
-    supervised child runs the loop on the other core, instead of after it."""
-    import matplotlib
+def _preload_results(figures: bool = False) -> None:
+    """Import what writing the results needs (pandas, pyarrow; matplotlib when the figures are drawn now:
+    about 1 s) while the supervised child runs the loop on the other core, instead of before or after it
+    (``cosim.api`` and the results' modules import pandas only when they make a table)."""
+    if figures:
+        import matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot  # noqa: F401
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
+    import pandas  # noqa: F401
     import pyarrow.parquet  # noqa: F401
 
     from .results import files, report  # noqa: F401
@@ -317,7 +330,7 @@ def _preload_results() -> None:
     _preloaded = True
 
 
-def execute(ctx: RunContext, progress: bool = False) -> Recording:
+def execute(ctx: RunContext, progress: bool = False, figures: bool = False) -> Recording:
     """Instantiate the plant and run the loop; the plant is freed afterwards whatever happens.
 
     With ``options.isolate`` (the default) both happen in a supervised child process
@@ -329,10 +342,11 @@ def execute(ctx: RunContext, progress: bool = False) -> Recording:
         # importing what writing the results needs takes about 1 s: on the other core while the loop runs
         # when one is idle, else before the loop, so that it never lands in the loop's step times
         spare = not _preloaded and _spare_core()
+        preload = functools.partial(_preload_results, figures)
         if not spare and not _preloaded:
-            _preload_results()
+            preload()
         return execute_isolated(
-            ctx, instantiate, loop_options(ctx), progress=progress, while_waiting=_preload_results if spare else None
+            ctx, instantiate, loop_options(ctx), progress=progress, while_waiting=preload if spare else None
         )
     try:
         instantiate(ctx)
@@ -341,7 +355,8 @@ def execute(ctx: RunContext, progress: bool = False) -> Recording:
         ctx.plant.terminate()
 
 
-def run_scenario(scn: Scenario, progress: bool = False, notify=None, wall_start: float | None = None):
+def run_scenario(scn: Scenario, progress: bool = False, notify=None, wall_start: float | None = None,
+                 figures: bool = False):  # fmt: skip
     """Prepare and run a validated scenario; its :class:`~cosim.results.run.Run`, in memory (nothing written).
 
     A run that fails midway is returned with ``status == "aborted"`` and everything recorded up to
@@ -353,7 +368,7 @@ def run_scenario(scn: Scenario, progress: bool = False, notify=None, wall_start:
     src = scn.source()
     base = Path(src.get("base_dir") or Path.cwd())
     ctx = prepare(scn, base, src.get("file") or "<scenario>", notify=notify)
-    rec = execute(ctx, progress=progress)
+    rec = execute(ctx, progress=progress, figures=figures)
     return Run.from_recording(ctx, rec, wall_start)
 
 

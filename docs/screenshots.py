@@ -88,7 +88,7 @@ def make_pages(work: Path) -> dict[str, Path]:
     scen = ROOT / "scenarios"
     a, b = work / "runs" / "lti_switched_12bit", work / "runs" / "mpc_ukf_switched_12bit"
     for scenario, out in ((scen / "lti_switched_12bit.yaml", a), (scen / "mpc_ukf_switched_12bit.yaml", b)):
-        subprocess.run(["cosim", "run", str(scenario), "--quiet", "--out", str(out)], check=False)
+        subprocess.run(["cosim", "run", str(scenario), "--quiet", "--figures", "--out", str(out)], check=False)
     subprocess.run(["cosim", "report", str(a), str(b), "--out", str(work / "runs" / "comparison.html")], check=True)
     subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(work / "site")],

@@ -329,8 +329,22 @@ def run_bench(
         "controller_steps": summary["timing"]["sim_s"] * 1000 + 1,
         "controller_step": summary["timing"]["controller_step"],
     }
+    progress("the whole cosim run of the main job, in fresh processes ...")
+    from .whole_run import bench_whole_run
+
+    out["whole_run"] = bench_whole_run(scen / "mpc_ukf_switched_12bit.yaml", repeat=repeat + 2)  # 5 by default
+    out["whole_run_figures"] = bench_whole_run(scen / "mpc_ukf_switched_12bit.yaml", repeat=repeat, figures=True)
+    out["whole_run_s"] = out["whole_run"]["process_s"]
     out["bench_wall_s"] = time.perf_counter() - t0
     return out
+
+
+def format_whole_run(w: dict, label: str) -> str:
+    """One line: the whole process's median and spread, and each part's median."""
+    parts = ("startup_imports_s", "precompute_s", "loop_s", "metrics_s", "files_s", "figures_s", "other_s")
+    return (f"{label}: {w['process_s']:.2f} s median of {w['repeat']} (min {w['process_min_s']:.2f}, max "
+            f"{w['process_max_s']:.2f}); {w['outside_loop_s']:.2f} s outside the loop; "
+            + ", ".join(f"{k.removesuffix('_s')} {w[k]:.2f}" for k in parts))  # fmt: skip
 
 
 def format_bench(b: dict) -> str:
@@ -398,5 +412,8 @@ def format_bench(b: dict) -> str:
             f"({(st['ratio'] - 1) * 100:+.1f} %); per 1 s run {rn['in_process_s']:.2f} -> {rn['isolated_s']:.2f} s "
             f"({rn['added']:+.3f} s)"
         )
+    for key, label in (("whole_run", "whole cosim run"), ("whole_run_figures", "whole cosim run --figures")):
+        if key in b:
+            lines.append(format_whole_run(b[key], label))
     lines.append("compile/set-up (excluded above): " + ", ".join(f"{k} {v:.2f} s" for k, v in b["compile_s"].items()))
     return "\n".join(lines)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
 from fmu_plant.model.scara import STATE_NAMES
 
@@ -21,6 +21,9 @@ from .metrics import (
     motor_moving_fraction,
     pose_errors4,
 )
+
+if TYPE_CHECKING:  # loaded when a table is made (see cosim.api)
+    import pandas as pd
 
 __all__ = ["timeseries_frame", "controller_frame", "summarise", "load_run"]
 
@@ -52,6 +55,8 @@ def timeseries_frame(ctx, rec: Recording) -> pd.DataFrame:
     else:
         cols.update(load_errors(rec.x[:, 0], rec.x[:, 1], ref.theta[:n, 0], ref.theta[:n, 1], ctx.params.L,
                                 ctx.params.E))  # fmt: skip
+    import pandas as pd
+
     return pd.DataFrame(cols)
 
 
@@ -79,6 +84,8 @@ def controller_frame(rec: Recording) -> pd.DataFrame:
                 cols[f"{k}_{c}"] = [float(v[c]) if v is not None else np.nan for v in vals]
         else:
             cols[k] = vals
+    import pandas as pd
+
     return pd.DataFrame(cols)
 
 

@@ -9,6 +9,7 @@ its figures inline and loads nothing from outside.
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -29,7 +30,6 @@ __all__ = [
     "compare_runs",
     "markdown_to_html",
     "write_figures",
-    "ensure_figures",
 ]
 
 UM = 1e6
@@ -289,16 +289,13 @@ def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame, ctrl: pd.DataF
     return figs
 
 
-def ensure_figures(run_dir: Path) -> bool:
-    """Render a run's figures if they are missing (and its reports with them). True if it rendered."""
-    run_dir = Path(run_dir)
-    if any((run_dir / "figures").glob("*.png")):
-        return False
-    r = _run_data(run_dir)
-    if not len(r.ts):
-        return False
-    write_report(run_dir, r.summary, r.ts, write_figures(run_dir, r.summary, r.ts, r.ctrl))
-    return True
+def _figures_on_disk(run_dir: Path, runs) -> dict[str, bytes] | None:
+    """One run's figures as its folder holds them (drawn by the run or an earlier report), if all are there."""
+    names = figs_mod.names_for(runs)
+    files = [Path(run_dir) / "figures" / f"{n}.png" for n in names]
+    if not names or not all(f.is_file() for f in files):
+        return None
+    return {n: f.read_bytes() for n, f in zip(names, files, strict=True)}
 
 
 def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str, bytes] | None = None) -> None:
@@ -306,7 +303,10 @@ def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str,
     if figs is None:
         figs = write_figures(out_dir, summary, ts)
     links = {k: f"figures/{k}.png" for k in figs}
-    write_text(out_dir / "report.md", markdown([summary], links))
+    md = markdown([summary], links)
+    if not figs and len(ts):
+        md += f"\nThe figures are not drawn yet: `cosim report {out_dir}` draws them.\n"
+    write_text(out_dir / "report.md", md)
     write_text(out_dir / "report.html", html_page([summary], figs))
 
 
@@ -334,16 +334,25 @@ def comparison_labels(run_dirs: list[Path], summaries: list[dict]) -> list[str]:
     return labels
 
 
-def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None = None) -> str:
+def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None = None, draw_missing: bool = False
+                 ) -> str:  # fmt: skip
     """The report of one run, or the comparison of several, as Markdown or HTML text.
 
     Runs are labelled by their directory and the keys in which they differ from the first; every
     figure overlays every run. With ``figures_dir`` the figures are also written there as PNG files.
+    ``draw_missing``: one run whose figures were not drawn yet gets them (and its reports with them).
     """
-    summaries = [load_run(d)[0] for d in run_dirs]
+    runs = [_run_data(d) for d in run_dirs]  # each folder read once
+    if draw_missing and len(runs) == 1 and len(runs[0].ts) and _figures_on_disk(run_dirs[0], runs) is None:
+        r = runs[0]
+        write_report(Path(run_dirs[0]), r.summary, r.ts, write_figures(Path(run_dirs[0]), r.summary, r.ts, r.ctrl))
+    summaries = [r.summary for r in runs]
     labels = comparison_labels(run_dirs, summaries) if len(run_dirs) > 1 else None
-    runs = [_run_data(d, lab) for d, lab in zip(run_dirs, labels or [None] * len(run_dirs), strict=True)]
-    figs = figures(runs) if fmt == "html" or figures_dir else {}
+    if labels:
+        runs = [dataclasses.replace(r, label=lab) for r, lab in zip(runs, labels, strict=True)]
+    figs = {}
+    if fmt == "html" or figures_dir:
+        figs = (_figures_on_disk(run_dirs[0], runs) if len(run_dirs) == 1 else None) or figures(runs)
     if figures_dir:
         figures_dir.mkdir(parents=True, exist_ok=True)
         for name, png in figs.items():

@@ -6,14 +6,17 @@ import html
 import json
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import pandas as pd
 import yaml
 
 from ..errors import InputError
 from .atomic import write_text, write_with
 from .files import controller_frame, load_run, summarise, timeseries_frame
 from .lock import LOCK_NAME, ResultsLock
+
+if TYPE_CHECKING:  # loaded by the run's writers when needed (see cosim.api)
+    import pandas as pd
 
 __all__ = ["Run", "write_results"]
 
@@ -54,7 +57,11 @@ class Run:
     ) -> None:
         self.summary = summary
         self.timeseries = timeseries
-        self.controller = controller if controller is not None else pd.DataFrame()
+        if controller is None:
+            import pandas as pd
+
+            controller = pd.DataFrame()
+        self.controller = controller
         self.scenario = scenario or {}
         self.path = path
 
@@ -62,11 +69,14 @@ class Run:
     @classmethod
     def from_recording(cls, ctx, rec, wall_start: float | None = None) -> Run:
         """The run of a prepared context ``ctx`` (:class:`cosim.runner.RunContext`) and its recording."""
+        t0 = time.perf_counter()
         ts = timeseries_frame(ctx, rec)
         summary = summarise(ctx, rec, ts, 0.0)
+        ctrl = controller_frame(rec)
+        summary["timing"]["metrics_s"] = time.perf_counter() - t0  # the tables, the specs and the metrics
         if wall_start is not None:
             summary["timing"]["wall_s"] = time.perf_counter() - wall_start
-        return cls(summary, ts, controller_frame(rec), ctx.scn.resolved())
+        return cls(summary, ts, ctrl, ctx.scn.resolved())
 
     @classmethod
     def load(cls, path: str | Path) -> Run:
@@ -110,6 +120,8 @@ class Run:
     @property
     def specs(self) -> pd.DataFrame:
         """One row per spec: ``name``, ``signal``, ``value``, ``limit`` [m], ``passed``, ``skipped``, ..."""
+        import pandas as pd
+
         return pd.DataFrame(self.summary["specs"])
 
     @property
@@ -119,9 +131,11 @@ class Run:
 
     # -- output --------------------------------------------------------------
     def save(
-        self, path: str | Path, *, junit: str | Path | None = None, figures: bool = True, overwrite: bool = False
+        self, path: str | Path, *, junit: str | Path | None = None, figures: bool = False, overwrite: bool = False
     ) -> Path:
         """Write the results directory (locked while writing); returns it.
+
+        ``figures``: draw ``figures/*.png`` now; otherwise :func:`cosim.report` draws them when first asked.
 
         A directory holding another scenario's results (another name or other overrides) is
         refused unless ``overwrite``; a directory another process is writing is always refused.
@@ -136,7 +150,8 @@ class Run:
         from .report import write_figures, write_junit, write_report
 
         check_may_write(path, self.summary, overwrite)
-        wall_start = time.perf_counter() - self.summary["timing"]["wall_s"]
+        t_files = time.perf_counter()
+        wall_start = t_files - self.summary["timing"]["wall_s"]
         old = path / "summary.json"
         if old.is_file():  # the folder stops being a finished run before any of its files changes
             old.unlink()
@@ -147,10 +162,14 @@ class Run:
         if stale.is_dir():
             for f in stale.glob("*.png"):
                 f.unlink()
+        t_figures = time.perf_counter()
         figs = write_figures(path, self.summary, self.timeseries, self.controller) if figures else {}
+        now = time.perf_counter()
         # wall_s: from the run's start to here, figures rendered; only the text files after it are left
         # out, so summary.json and the reports show one and the same figure
-        self.summary["timing"]["wall_s"] = time.perf_counter() - wall_start
+        self.summary["timing"]["wall_s"] = now - wall_start
+        self.summary["timing"]["files_s"] = t_figures - t_files  # the tables and the resolved scenario
+        self.summary["timing"]["figures_s"] = now - t_figures if figures else 0.0
         write_report(path, self.summary, self.timeseries, figs)
         write_text(path / "summary.json", json.dumps(self.summary, indent=2))  # last: the folder is complete
         if junit is not None:

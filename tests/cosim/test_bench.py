@@ -18,6 +18,13 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     assert b["miqp"]["SCIP"]["installed"] and b["miqp"]["SCIP"]["agrees_with_fast"] is True
     assert b["miqp"]["SCIP"]["n"] == 3
     assert b["tails"]["mpc_full_tight"]["slowest_1pct_n"] >= 1
+    w, wf = b["whole_run"], b["whole_run_figures"]  # the whole process of the main job, and its parts
+    assert b["whole_run_s"] == w["process_s"] and w["repeat"] == 3 and wf["repeat"] == 1
+    for x in (w, wf):
+        parts = ("startup_imports_s", "precompute_s", "loop_s", "metrics_s", "files_s", "figures_s", "other_s")
+        assert all(x[k] >= 0 for k in parts) and x["loop_s"] > 0
+        assert sum(x[k] for k in parts) <= x["process_s"] * 1.25  # the parts lie inside the whole (medians of each)
+    assert w["figures_s"] == 0 and wf["figures_s"] > 0  # drawn only when asked
     if b["daqp_ns3"].get("installed", True):  # the DAQP peer, where daqp is installed
         assert b["daqp_ns3_agrees"] > 0.95 and b["daqp_ns3"]["n"] == b["mpc_ns3"]["n"]
     assert "fast / CVXPY reference" in capsys.readouterr().out

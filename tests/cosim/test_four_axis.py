@@ -84,7 +84,7 @@ def test_the_mpc_wants_one_encoder_resolution():
 def open_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("open4")
     scn = cosim.load_scenario(SCENARIOS / "scara4_open_loop.yaml")
-    return cosim.run(scn, out=out / "r"), out / "r"
+    return cosim.run(scn, out=out / "r", figures=True), out / "r"
 
 
 def test_the_bundled_open_loop_scenario_passes(open_run):

@@ -41,7 +41,8 @@ def test_a_crash_or_hang_mid_run_keeps_the_data(tmp_path, capsys, variant, messa
     assert ts["t"].iloc[-1] == pytest.approx(0.5) and len(ts) == 2501 and ts["theta1"].notna().all()
     ctrl = pd.read_parquet(out / "controller.parquet")
     assert len(ctrl) == 2501  # the LTI runs at 5 kHz: one controller row per plant row
-    assert (out / "report.md").is_file() and (out / "figures" / "abs_error.png").is_file()
+    assert (out / "report.md").is_file() and not (out / "figures").exists()  # drawn when asked:
+    assert main(["report", str(out)]) == 0 and (out / "figures" / "abs_error.png").is_file()
     cases = {c.get("name"): c for c in ET.parse(tmp_path / "junit.xml").getroot().iter("testcase")}
     assert message in cases["run"].find("error").get("message")  # the failing `run` case
 

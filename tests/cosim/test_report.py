@@ -18,7 +18,7 @@ SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 def two_runs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     a, b = tmp / "mpc_ukf", tmp / "lti_longer_directory_name"
-    assert main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--quiet", "--out", str(a),
+    assert main(["run", str(SCENARIOS / "mpc_ukf_switched_12bit.yaml"), "--quiet", "--out", str(a), "--figures",
                  "--set", "duration=1.5", "--set", "plant.parameters.M_L=0.25"]) in (0, 1)  # fmt: skip
     assert main(["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--quiet", "--out", str(b),
                  "--set", "duration=1.5"]) in (0, 1)  # fmt: skip

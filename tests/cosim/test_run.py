@@ -19,10 +19,8 @@ FILES = (
     "scenario.resolved.yaml",
     "report.md",
     "report.html",
-    "figures/abs_error.png",
-    "figures/line_error.png",
-    "figures/commands.png",
 )
+FIGURES = ("figures/abs_error.png", "figures/line_error.png", "figures/commands.png")
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +37,9 @@ def test_switched_lti_writes_every_file(switched_run):
     code, out, _ = switched_run
     for f in FILES:
         assert (out / f).is_file(), f
+    # the figures are drawn when first asked (cosim report), and the report says so meanwhile
+    assert not any((out / f).exists() for f in FIGURES)
+    assert f"The figures are not drawn yet: `cosim report {out}` draws them." in (out / "report.md").read_text()
     ts = pd.read_parquet(out / "timeseries.parquet")
     assert len(ts) == 15001 and ts["t"].iloc[-1] == pytest.approx(3.0)
     assert np.allclose(np.diff(ts["t"]), 2e-4)
@@ -155,6 +156,10 @@ def test_report_command_md_and_html(switched_run, tmp_path, capsys):
     md = capsys.readouterr().out
     assert "| abs_error_retracted |" in md and "lti_switched_12bit" in md
     assert f"]({out}/figures/abs_error.png)" in md  # links to the figures, for a CI summary
+    for f in FIGURES:  # drawn by the report, and the run's own reports now show them
+        assert (out / f).is_file(), f
+    assert "](figures/abs_error.png)" in (out / "report.md").read_text()
+    assert "not drawn yet" not in (out / "report.md").read_text()
     other = tmp_path / "copy"
     shutil.copytree(out, other)
     page = tmp_path / "cmp.html"
@@ -225,3 +230,12 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
 
     monkeypatch.setitem(figures.DRAW, "abs_error", fails_in_the_child)
     assert report.figures(runs, parallel=True) == serial  # drawn in the parent instead
+
+
+def test_figures_now_with_the_option(tmp_path):
+    out = tmp_path / "o"
+    assert main(["run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--set", "duration=0.3", "--figures",
+                 "--out", str(out), "--quiet"]) in (0, 1)  # fmt: skip
+    for f in FIGURES:
+        assert (out / f).is_file(), f
+    assert "](figures/abs_error.png)" in (out / "report.md").read_text()
