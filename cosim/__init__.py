@@ -24,7 +24,7 @@ Layers. Imports run one way, from the top down; no module imports one above it, 
 9. ``scenario_files`` (overrides, overlays, loading) over ``scenario`` (the model; its ``identify:``
    section in ``scenario_identify``) over ``validation`` (the words of every bad-input error), and
    ``versions``, ``errors``, ``budget`` (the resource budget every command checks before work) and ``cache``
-   (the on-disk cache's parts).
+   (the on-disk cache's parts), ``progress`` (bars on a terminal or in a notebook).
 
 Below ``cosim`` lie ``controller`` (the real-time controller: its C library, its Python binding, and the FMI
 glue of its exported FMU) and ``fmu_plant``.

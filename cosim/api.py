@@ -146,7 +146,7 @@ def run(
     overwrite : bool
         Replace results of another run in ``out`` (refused otherwise).
     progress : bool
-        A progress bar on a terminal.
+        A progress bar on a terminal or in a Jupyter notebook.
     notify : callable, optional
         ``notify(message)`` is told of slow one-off steps before they start (compiling kernels).
 

@@ -10,7 +10,6 @@ The last row is at ``t = duration``: ``n_ticks + 1`` rows.
 from __future__ import annotations
 
 import gc
-import sys
 import time
 from dataclasses import dataclass, field
 
@@ -217,8 +216,6 @@ def simulate(
 
 
 def _progress(enabled: bool, total: int, label: str):
-    if not enabled or not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
+    from .progress import progress_bar
 
-    return tqdm(total=total, desc=label or "cosim", unit="tick", unit_scale=True, leave=False, file=sys.stderr)
+    return progress_bar(enabled, total, label or "cosim", "tick", unit_scale=True, leave=False)

@@ -57,7 +57,10 @@ def _as_runs(runs) -> list[RunData]:
 def plt_module():
     import matplotlib
 
-    matplotlib.use("Agg")
+    from ..progress import in_notebook
+
+    if not in_notebook():  # headless everywhere else; a notebook keeps its inline backend to show them
+        matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     return plt

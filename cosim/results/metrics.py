@@ -11,6 +11,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 __all__ = [
+    "flat_metrics",
     "load_errors",
     "SpecResult",
     "evaluate_specs",
@@ -161,3 +162,17 @@ def at_bound_fraction(ts, ratio: int, params) -> float | None:
     tol = 1e-9 * max(abs(params.u_m), abs(params.u_M))
     hit = (u >= params.u_M - tol) | (u <= params.u_m + tol)
     return float(hit.any(axis=1).mean())
+
+
+def flat_metrics(metrics: dict) -> dict[str, float | int | None]:
+    """A summary's metrics as one level of names: a per-spec, per-motor figure (``motor_moving_fraction``) as
+    ``motor_moving_fraction.<spec>.m<motor>``, the names the sweep table's columns have."""
+    out: dict = {}
+    for k, v in (metrics or {}).items():
+        if isinstance(v, dict):
+            for name, vals in v.items():
+                for i, x in enumerate(vals, 1):
+                    out[f"{k}.{name}.m{i}"] = x
+        else:
+            out[k] = v
+    return out

@@ -323,12 +323,12 @@ def comparison_labels(run_dirs: list[Path], summaries: list[dict]) -> list[str]:
             (k for k in set(a) & set(b) if a[k] != b[k] and k not in ("name", "description")),
             key=lambda k: (k.count("."), k),
         )
-        diff = [f"{k}={b[k]}" for k in both]
+        diff = [f"{k} {a[k]} → {b[k]}" for k in both]  # what the first run had, and this one
         # keys of a block only one run has (an estimator under kind: mpc): named once, by the block
         blocks = sorted({k.rsplit(".", 1)[0] for k in set(a) ^ set(b) if "." in k}, key=len)
         for blk in blocks:
             if not any(blk.startswith(o + ".") for o in blocks if o != blk):
-                diff.append(f"{blk}: {'only here' if any(k.startswith(blk + '.') for k in b) else 'absent'}")
+                diff.append(f"{'with' if any(k.startswith(blk + '.') for k in b) else 'without'} {blk}")
         shown = ", ".join(diff[:3]) + (", ..." if len(diff) > 3 else "")
         labels.append(f"{Path(d).name}" + (f" ({shown})" if shown and i else ""))
     return labels

@@ -110,8 +110,12 @@ class Run:
 
     @property
     def metrics(self) -> dict:
-        """The run's figures: ``abs_error_mean_m``, ``line_error_max_m``, ``switches``, ... [SI units]."""
-        return self.summary["metrics"]
+        """The run's figures as one flat mapping: ``abs_error_mean_m``, ``line_error_max_m``, ``switches``, ...
+        [SI units]; a per-spec, per-motor figure as ``motor_moving_fraction.<spec>.m<motor>`` (as the sweep
+        table's columns). ``summary["metrics"]`` keeps them nested, as ``summary.json`` does."""
+        from .metrics import flat_metrics
+
+        return flat_metrics(self.summary["metrics"])
 
     @property
     def timing(self) -> dict:
@@ -175,6 +179,23 @@ class Run:
         if junit is not None:
             write_junit(Path(junit), self.summary)
         self.path = path
+
+    def plot(self, name: str | None = None):
+        """The report's figures as matplotlib figures: all of them (name -> ``Figure``), or the one named.
+
+        In a notebook a figure shows inline; elsewhere ``fig.savefig(...)``. The names are those of
+        ``figures/*.png`` (``path``, ``joints``, ``abs_error``, ``line_error``, ``commands``, ...: the ones this
+        run has data for).
+        """
+        from .figures import RunData, draw, names_for
+
+        runs = [RunData(self.name, self.summary, self.timeseries, self.controller)]
+        names = names_for(runs)
+        if name is None:
+            return {n: draw(n, runs) for n in names}
+        if name not in names:
+            raise InputError(f"expected one of {', '.join(names)}, got {name!r}", key="name")
+        return draw(name, runs)
 
     def report(self, format: str = "md") -> str:  # noqa: A002 - the CLI's word
         """The run's report as Markdown (``md``) or a self-contained HTML page (``html``)."""

@@ -15,7 +15,6 @@ import itertools
 import json
 import math
 import os
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -26,6 +25,7 @@ import pandas as pd
 from ..budget import check_run, check_runs, check_workers
 from ..errors import InputError
 from ..results.atomic import write_text, write_with
+from ..results.metrics import flat_metrics
 from ..scenario import parse_scenario, read_yaml, scenario_hash
 from ..scenario_files import apply_overrides
 from .worker import done_summary
@@ -328,13 +328,7 @@ def _row(run: SweepRun, summary: dict, reused: bool) -> dict:
         "error": summary.get("error"),
         "reused": reused,
     }
-    for k, v in (summary.get("metrics") or {}).items():
-        if isinstance(v, dict):  # per-spec figures (motor_moving_fraction): one column per spec and motor
-            for name, vals in v.items():
-                for i, x in enumerate(vals, 1):
-                    row[f"{k}.{name}.m{i}"] = x
-        else:
-            row[k] = v
+    row.update(flat_metrics(summary.get("metrics")))  # a per-spec, per-motor figure: a column each
     for s in summary.get("specs") or []:
         row[f"spec.{s['name']}"] = s["value"]
         row[f"pass.{s['name']}"] = s["passed"]
@@ -420,7 +414,7 @@ def _run_sweep(
     note = ""
     if interrupted is not None:
         note = f"**Interrupted**: {len(rows)} of {len(runs)} runs finished; the same command resumes the rest.\n\n"
-    write_text(out / "sweep.md", note + (_markdown(table) if len(table) else "No run finished.\n"))
+    write_text(out / "sweep.md", note + (_markdown(table, Path(path).stem) if len(table) else "No run finished.\n"))
     if interrupted is not None:
         raise interrupted
     if opts.get("pivot"):
@@ -460,11 +454,9 @@ def _once_per_process(run: SweepRun) -> bool:
 
 
 def _bar(enabled: bool, total: int, initial: int):
-    if not enabled or not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
+    from ..progress import progress_bar
 
-    return tqdm(total=total, initial=initial, desc="sweep", unit="run", file=sys.stderr)
+    return progress_bar(enabled, total, "sweep", "run", initial)
 
 
 def pass_rates(table: pd.DataFrame) -> pd.DataFrame:
@@ -488,13 +480,21 @@ def pass_rates(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _markdown(table: pd.DataFrame) -> str:
+def _markdown(table: pd.DataFrame, title: str = "") -> str:
+    """The sweep's page: its pass rates, then one row per run with what a person compares (the swept values,
+    the verdict, each spec's value, the mean error); every other column is in sweep.csv."""
     rates = pass_rates(table)
     summary = "| " + " | ".join(rates.columns) + " |\n|" + "---|" * len(rates.columns) + "\n"
     for _, r in rates.iterrows():
         summary += "| " + " | ".join(f"{v:.0%}" if isinstance(v, float) else str(v) for v in r) + " |\n"
-    cols = [c for c in table.columns if not c.startswith("pass.") and c not in ("error", "reused")]
-    head = summary + "\n| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    swept = list(table.columns[1 : list(table.columns).index("status")]) if "status" in table.columns else []
+    keep = ["run", *swept, "status", "passed", *[c for c in table.columns if c.startswith("spec.")],
+            "abs_error_mean_m"]  # fmt: skip
+    cols = [c for c in dict.fromkeys(keep) if c in table.columns]
+    heading = f"# Sweep {title}\n\n" if title else ""
+    heading += (f"{len(table)} runs; the table shows {len(cols)} of its {len(table.columns)} columns (every one is "
+                "in sweep.csv and sweep.parquet).\n\n")  # fmt: skip
+    head = heading + summary + "\n| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
     body = ""
     for _, r in table.iterrows():
         cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]

@@ -425,11 +425,9 @@ def _tell_fail(study, trial, error: str) -> None:
 
 
 def _bar(enabled: bool, total: int, initial: int):
-    if not enabled or not sys.stderr.isatty():
-        return None
-    from tqdm import tqdm
+    from ..progress import progress_bar
 
-    return tqdm(total=total, initial=initial, desc="tune", unit="trial", file=sys.stderr)
+    return progress_bar(enabled, total, "tune", "trial", initial)
 
 
 def _advance(bar, study) -> None:

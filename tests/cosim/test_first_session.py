@@ -112,3 +112,40 @@ def test_python_dash_m_cosim_is_the_command(done):
     assert r.returncode == 0 and "lti_switched_12bit" in r.stdout
     r = subprocess.run([sys.executable, "-m", "cosim", "run", "missing.yaml"], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.strip() == "cosim run: missing.yaml: file not found"
+
+
+def test_a_run_plots_its_report_figures_and_flattens_its_metrics(done):
+    import matplotlib.figure
+
+    run = cosim.load_run(done[1])
+    figs = run.plot()
+    assert {"path", "abs_error", "line_error", "commands"} <= set(figs)
+    assert all(isinstance(f, matplotlib.figure.Figure) for f in figs.values())
+    assert isinstance(run.plot("abs_error"), matplotlib.figure.Figure)
+    with pytest.raises(cosim.InputError, match="expected one of path, joints"):
+        run.plot("nope")
+    m = run.metrics
+    assert all(not isinstance(v, (dict, list)) for v in m.values())  # flat: one value per name
+    from cosim.results.metrics import flat_metrics
+
+    assert flat_metrics({"switches": 3, "motor_moving_fraction": {"w": [0.25, 0.5]}}) == {
+        "switches": 3, "motor_moving_fraction.w.m1": 0.25, "motor_moving_fraction.w.m2": 0.5}
+    for spec, per_motor in run.summary["metrics"]["motor_moving_fraction"].items():
+        for i, x in enumerate(per_motor, 1):
+            assert m[f"motor_moving_fraction.{spec}.m{i}"] == x
+    assert m["abs_error_mean_m"] == run.summary["metrics"]["abs_error_mean_m"]
+
+
+def test_progress_shows_in_a_notebook_and_not_in_a_pipe(monkeypatch, capsys):
+    import types
+
+    from cosim.progress import in_notebook, progress_bar
+
+    assert not in_notebook() and progress_bar(True, 10, "sweep", "run") is None  # pytest's stderr: no terminal
+    shell = type("ZMQInteractiveShell", (), {})()
+    monkeypatch.setitem(sys.modules, "IPython", types.SimpleNamespace(get_ipython=lambda: shell))
+    assert in_notebook()
+    bar = progress_bar(True, 10, "sweep", "run")
+    assert bar is not None and bar.total == 10
+    bar.close()
+    assert progress_bar(False, 10, "sweep", "run") is None

@@ -35,6 +35,7 @@ LAYERS = [
     ("cosim.versions", 1),
     ("cosim.budget", 1),
     ("cosim.cache", 1),
+    ("cosim.progress", 1),
     ("cosim.errors", 1),
 ]
 

@@ -93,7 +93,7 @@ def test_a_comparison_labels_runs_by_directory_and_differences(two_runs, capsys)
     capsys.readouterr()
     assert main(["report", str(a), str(b)]) == 0
     md = capsys.readouterr().out
-    assert "| mpc_ukf |" in md and "lti_longer_directory_name (controller.kind=lti" in md
+    assert "| mpc_ukf |" in md and "lti_longer_directory_name (controller.kind mpc → lti" in md
     assert md.count("| what was run | |") == 2
 
 
