@@ -255,6 +255,13 @@ class SweepResult:
 
         return pass_rates(self.table)
 
+    def plot(self, value: str = "abs_error_mean_m", x: str | None = None):
+        """A matplotlib figure of a column (a metric, ``spec.<name>``) over a swept key (default: the first
+        numeric one), a line per variant or per value of the other swept keys; inline in a notebook."""
+        from .studies.sweep_report import plot_sweep
+
+        return plot_sweep(self.table, value, x)
+
 
 def sweep(
     path: str | Path,

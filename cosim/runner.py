@@ -74,14 +74,15 @@ def make_trajectory(scn: Scenario, params: ScaraParams, file: str = "<scenario>"
     return Trajectory(poses)
 
 
-def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>") -> Path:
-    """The FMU file: the built-in one (built on demand) or a path relative to the scenario."""
+def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None) -> Path:
+    """The FMU file: the built-in one (built on demand, ``notify`` told first) or a path relative to the
+    scenario."""
     if scn.plant.fmu == "builtin" or scn.plant.fmu.startswith("builtin:"):
         from fmu_plant.build import BuildError, build_fmu
 
         variant = scn.plant.fmu.partition(":")[2] or "builtin"
         try:
-            return build_fmu(fmi=scn.plant.fmi, variant=variant, model=scn.plant.model)
+            return build_fmu(fmi=scn.plant.fmi, variant=variant, model=scn.plant.model, notify=notify)
         except (BuildError, ValueError) as exc:
             raise InputError(str(exc).splitlines()[0], file=file, key="plant.fmu") from None
     path = Path(scn.plant.fmu)
@@ -145,7 +146,7 @@ def prepare(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None
     check_run(scn, file=file)  # the budget, and the memory available
     precompute_limit_mb()  # a bad cap is bad input, said now rather than at the first cache write
     _start_library_build(notify)  # compiles while the plant FMU builds and the reference is computed
-    fmu_path = resolve_fmu(scn, base_dir, file)
+    fmu_path = resolve_fmu(scn, base_dir, file, notify)
     if scn.controller.kind == "fmu":
         controller_fmu_path(scn, file)  # before the reference and the precompute
     model = plant_model(scn)

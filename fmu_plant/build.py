@@ -114,6 +114,7 @@ def build_fmu(
     force: bool = False,
     quiet: bool = True,
     model: str = "scara",
+    notify=None,
 ) -> Path:
     """Build (or fetch from the cache) a plant FMU.
 
@@ -131,6 +132,8 @@ def build_fmu(
         Hide cmake's output unless the build fails.
     model : {"scara", "scara4"}
         The plant: the two-axis arm, or the four-axis machine with the lift and the wrist.
+    notify : callable, optional
+        ``notify(message)`` is told before a build starts (not when the cache has the FMU).
 
     Returns
     -------
@@ -142,6 +145,9 @@ def build_fmu(
     key = guid.strip("{}")
     cached = cache_dir() / f"{codegen.IDENTITY[model][0]}-fmi{fmi}-{variant}-{key}.fmu"
     if force or not cached.exists():
+        if notify is not None:
+            notify(f"building the plant FMU ({model}, FMI {fmi}.0, {variant}; once per source version: a few "
+                   "seconds)")  # fmt: skip
         _build_into(cached, files, guid, fmi, variant, quiet, model)
     if out is None:
         return cached

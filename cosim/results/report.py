@@ -177,6 +177,9 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None, 
             f"{tm['controller_step']['p99_us']:.0f} / {tm['controller_step']['max_us']:.0f} us |",
             f"| deadline misses | {tm['deadline_misses']} of {tm.get('controller_steps', '?')} steps |",
             f"| wall / simulated time | {tm['wall_s']:.2f} s / {tm['sim_s']:.2f} s |",
+            "",
+            "The same scenario repeats these figures exactly on this platform; on another machine their last "
+            "digits can differ (its linear-algebra kernels round differently), the verdicts seldom.",
         ]
     else:
         labels = labels or [s["name"] for s in summaries]

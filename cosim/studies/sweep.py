@@ -421,6 +421,9 @@ def _run_sweep(
         from .sweep_report import write_pivot
 
         write_pivot(table, opts["pivot"], out, str(path))
+        name = opts["pivot"].get("name", "pivot")  # the pivot first on the page: it fits a terminal, the runs follow
+        pivot_md = (out / f"{name}.md").read_text()
+        write_text(out / "sweep.md", _markdown(table, Path(path).stem, f"## {name}\n\n{pivot_md}\n"))
     return table
 
 
@@ -480,7 +483,7 @@ def pass_rates(table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def _markdown(table: pd.DataFrame, title: str = "") -> str:
+def _markdown(table: pd.DataFrame, title: str = "", pivot: str = "") -> str:
     """The sweep's page: its pass rates, then one row per run with what a person compares (the swept values,
     the verdict, each spec's value, the mean error); every other column is in sweep.csv."""
     rates = pass_rates(table)
@@ -494,7 +497,7 @@ def _markdown(table: pd.DataFrame, title: str = "") -> str:
     heading = f"# Sweep {title}\n\n" if title else ""
     heading += (f"{len(table)} runs; the table shows {len(cols)} of its {len(table.columns)} columns (every one is "
                 "in sweep.csv and sweep.parquet).\n\n")  # fmt: skip
-    head = heading + summary + "\n| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
+    head = heading + pivot + summary + "\n| " + " | ".join(cols) + " |\n|" + "---|" * len(cols) + "\n"
     body = ""
     for _, r in table.iterrows():
         cells = [f"{r[c]:.4g}" if isinstance(r[c], float) else str(r[c]) for c in cols]

@@ -39,10 +39,9 @@ def write_pivot(table: pd.DataFrame, spec: dict, out: Path, file: str = "<sweep>
 
 
 def _heatmap(piv: pd.DataFrame, spec: dict, path: Path, unit: str) -> None:
-    import matplotlib
+    from ..results.figures import plt_module
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = plt_module()
 
     fig, ax = plt.subplots(figsize=(1.2 + 0.9 * len(piv.columns), 1.2 + 0.6 * len(piv.index)), constrained_layout=True)
     data = piv.to_numpy(dtype=float)
@@ -58,3 +57,39 @@ def _heatmap(piv: pd.DataFrame, spec: dict, path: Path, unit: str) -> None:
     fig.colorbar(im, ax=ax, label=f"{spec['value']}{unit}")
     write_with(path, lambda f: fig.savefig(f, dpi=110, format="png"))
     plt.close(fig)
+
+
+def plot_sweep(table: pd.DataFrame, value: str = "abs_error_mean_m", x: str | None = None):
+    """A matplotlib figure of ``value`` over the swept key ``x`` (default: the first numeric one), a line per
+    variant (or per value of the other swept keys); a failed run is a cross at the bottom."""
+    from ..results.figures import plt_module
+
+    cols = list(table.columns)
+    swept = cols[1 : cols.index("status")] if "status" in cols else []
+    if value not in table.columns:
+        raise InputError(f"expected a column of the sweep table ({', '.join(c for c in cols if c not in swept)}), "
+                         f"got {value!r}", key="value")  # fmt: skip
+    numeric = [k for k in swept if k not in ("variant", "draw") and pd.api.types.is_numeric_dtype(table[k])]
+    if x is None:
+        if not numeric:
+            raise InputError("no numeric swept key to plot against: name one with x=", key="x")
+        x = numeric[0]
+    if x not in swept:
+        raise InputError(f"expected a swept key ({', '.join(swept) or 'none'}), got {x!r}", key="x")
+    groups = [k for k in swept if k != x and k != "draw"]
+    plt = plt_module()
+    fig, ax = plt.subplots(figsize=(8, 4.2), constrained_layout=True)
+    for label, part in (table.groupby(groups, sort=False) if groups else [("", table)]):
+        part = part.sort_values(x)
+        name = ", ".join(f"{g}={v}" for g, v in zip(groups, label if isinstance(label, tuple) else (label,),
+                                                      strict=False)) or value  # fmt: skip
+        ax.plot(part[x], part[value], marker="o", ms=3, lw=1, label=name)
+        bad = part[part["status"] != "completed"]
+        if len(bad):
+            ax.plot(bad[x], [0] * len(bad), "x", color="r")
+    ax.set_xlabel(x)
+    ax.set_ylabel(value)
+    ax.grid(alpha=0.3)
+    if groups:
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # beside the axes: no curve covered
+    return fig

@@ -3,6 +3,7 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import yaml
@@ -149,3 +150,34 @@ def test_progress_shows_in_a_notebook_and_not_in_a_pipe(monkeypatch, capsys):
     assert bar is not None and bar.total == 10
     bar.close()
     assert progress_bar(False, 10, "sweep", "run") is None
+
+
+def test_the_first_run_announces_each_build_and_the_second_none(tmp_path):
+    env = {**__import__("os").environ, "SCARA_COSIM_CACHE": str(tmp_path / "cache")}
+    cmd = [sys.executable, "-m", "cosim", "run", str(SCENARIOS / "lti_switched_12bit.yaml"), "--set", "duration=0.02",
+           "--quiet", "--overwrite", "--out", str(tmp_path / "o")]  # fmt: skip
+    first = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    assert first.returncode in (0, 1), first.stderr
+    assert "building the controller's C library" in first.stderr and "building the plant FMU (scara" in first.stderr
+    again = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    assert again.returncode == first.returncode and "building" not in again.stderr
+
+
+def test_a_sweep_plots_a_column_over_a_swept_key():
+    import matplotlib.figure
+    import pandas as pd
+
+    table = pd.DataFrame({"run": list("abcd"), "variant": ["x", "x", "y", "y"], "plant.parameters.M_L": [0, 0.1] * 2,
+                          "status": ["completed"] * 3 + ["aborted"], "passed": [True, True, False, False],
+                          "abs_error_mean_m": [1e-6, 2e-6, 3e-6, None]})  # fmt: skip
+    sweep = cosim.SweepResult(table, Path("."))
+    fig = sweep.plot()
+    assert isinstance(fig, matplotlib.figure.Figure)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "plant.parameters.M_L" and ax.get_ylabel() == "abs_error_mean_m"
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["variant=x", "variant=y"]
+    with pytest.raises(cosim.InputError, match="expected a column of the sweep table"):
+        sweep.plot("nope")
+    with pytest.raises(cosim.InputError, match="expected a swept key"):
+        sweep.plot(x="passed")

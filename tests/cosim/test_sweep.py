@@ -78,6 +78,10 @@ def test_sweep_runs_once_and_resumes(tmp_path, capsys):
     assert result.passed and len(table) == 2 and not table["reused"].any()
     for name in ("sweep.parquet", "sweep.csv", "sweep.md", "table.csv", "table.md", "table.png"):
         assert (out / name).is_file()
+    page = (out / "sweep.md").read_text()  # a title, the pivot before the runs, and the runs in a screen's width
+    assert page.startswith(f"# Sweep {f.stem}\n") and page.index("## table") < page.index("| run |")
+    header = next(line for line in page.splitlines() if line.startswith("| run |"))
+    assert header.count("|") - 1 <= 10 and "controller.lti.gain_scale" in header and "spec." in header
     stamps = {p: p.stat().st_mtime_ns for p in out.glob("*/summary.json")}
     assert len(stamps) == 2
     again = cosim.sweep(f, out=out, workers=2)
