@@ -11,6 +11,7 @@ import pytest
 
 import cosim
 from cosim.cli import main
+from cosim.results.metrics import flat_metrics
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios"
@@ -26,7 +27,8 @@ def test_api_run_equals_the_command_lines_files(tmp_path, name):
     pd.testing.assert_frame_equal(run.timeseries, pd.read_parquet(out / "timeseries.parquet"), check_exact=True)
     cli = json.loads((out / "summary.json").read_text())
     assert run.summary["specs"] == cli["specs"]
-    assert run.metrics == cli["metrics"]
+    assert run.summary["metrics"] == cli["metrics"]
+    assert run.metrics == flat_metrics(cli["metrics"])  # one level of names, as the sweep table's columns
     assert run.passed == cli["passed"] and run.status == cli["status"] == "completed"
     assert run.overrides == cli["source"]["overrides"] == {"duration": 0.4}
     ctrl = pd.read_parquet(out / "controller.parquet")
