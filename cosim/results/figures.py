@@ -220,7 +220,7 @@ def abs_error_fig(runs: list[RunData]):
     ax.set_ylabel("absolute error [um]")
     ax.set_title("Absolute error of the load")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(loc="upper right", fontsize=8)
+    ax.legend(loc="best", fontsize=8)  # where it covers the least of the curves
     for k, (name, (a, b), lim) in enumerate(windows):
         axz = fig.add_subplot(grid[1, k])
         top = lim * UM

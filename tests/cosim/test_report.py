@@ -4,6 +4,7 @@ import json
 import re
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -60,6 +61,54 @@ def test_every_text_of_every_figure_lies_inside_the_figure(two_runs):
                 assert _outside(fig) == [], name
             finally:
                 figures.plt_module().close(fig)
+
+
+def _covered(fig) -> list[str]:
+    """Each legend that covers more than 1 % of its axes' visible curve points (display coordinates)."""
+    import numpy as np
+
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    bad = []
+    for ax in fig.axes:
+        leg = ax.get_legend()
+        if leg is None:
+            continue
+        lb, ab = leg.get_window_extent(renderer), ax.get_window_extent(renderer)
+        total = inside = 0
+        for line in ax.get_lines():
+            d = ax.transData.transform(np.asarray(line.get_xydata(), float).reshape(-1, 2))
+            d = d[np.isfinite(d).all(axis=1)]
+            d = d[(d[:, 0] >= ab.x0) & (d[:, 0] <= ab.x1) & (d[:, 1] >= ab.y0) & (d[:, 1] <= ab.y1)]
+            total += len(d)
+            inside += int(((d[:, 0] >= lb.x0) & (d[:, 0] <= lb.x1) & (d[:, 1] >= lb.y0) & (d[:, 1] <= lb.y1)).sum())
+        if total and inside > 0.01 * total:
+            bad.append(f"{ax.get_title()!r}: {inside} of {total} points under the legend")
+    return bad
+
+
+def test_no_legend_covers_the_curves(two_runs):
+    a, b = two_runs
+    for runs in ([_run_data(a)], [_run_data(a, "mpc_ukf"), _run_data(b, "lti_longer_directory_name")]):
+        for name in figures.names_for(runs):
+            fig = figures.draw(name, runs)
+            try:
+                assert _covered(fig) == [], name
+            finally:
+                figures.plt_module().close(fig)
+
+
+def test_the_legend_check_sees_a_covered_curve():
+    plt = figures.plt_module()
+    fig, ax = plt.subplots(figsize=(4, 3))
+    ax.plot([0, 1], [1, 1], marker=".", markevery=1, label="a curve along the top")
+    ax.plot(np.linspace(0, 1, 200), np.ones(200), label="the same, finely sampled")
+    ax.set_ylim(0, 1.05)
+    ax.legend(loc="upper right")
+    try:
+        assert _covered(fig)
+    finally:
+        plt.close(fig)
 
 
 def test_the_clipping_check_sees_a_clipped_label():
