@@ -226,10 +226,7 @@ def compare(new: str | Path | Run, baseline: str | Path | Run, *, rtol: float = 
             raise InputError("expected a results folder", key=key)
         return p
 
-    for key, tol in (("rtol", rtol), ("atol", atol)):
-        if isinstance(tol, bool) or not isinstance(tol, (int, float)):
-            raise InputError(f"expected a finite number >= 0, got {tol!r}", key=key)
-    return _compare(folder(new, "new"), folder(baseline, "baseline"), float(rtol), float(atol))
+    return _compare(folder(new, "new"), folder(baseline, "baseline"), rtol, atol)  # the tolerances checked there
 
 
 @dataclass

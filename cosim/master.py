@@ -20,6 +20,7 @@ from controller.topology import Topology
 
 from .errors import CosimError, RunAborted, interrupted_message, signal_of
 from .fmu.plant import CALL_CONTROLLER, FmuPlant
+from .progress import progress_bar
 from .sensors import Encoder
 
 __all__ = ["Recording", "simulate", "new_recording"]
@@ -129,7 +130,7 @@ def simulate(
     rec.t = np.arange(rows) * dt
     C = counters if counters is not None else np.zeros(2, dtype=np.int64)
     trace = plant.trace
-    bar = _progress(progress, rows, label)
+    bar = progress_bar(progress, rows, label or "cosim", "tick", unit_scale=True, leave=False)
     pending = None  # command waiting one sample (command_delay)
     sample_delay = command_delay is True or command_delay == "sample"
     step_delay = command_delay == "step"
@@ -213,9 +214,3 @@ def simulate(
         if bar is not None:
             bar.close()
     return rec.trimmed()
-
-
-def _progress(enabled: bool, total: int, label: str):
-    from .progress import progress_bar
-
-    return progress_bar(enabled, total, label or "cosim", "tick", unit_scale=True, leave=False)

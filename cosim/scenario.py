@@ -403,6 +403,17 @@ class OpenLoopCfg(Strict):
         return self
 
 
+# The controller's blocks each kind reads (ControllerCfg refuses the others; an override of controller.kind
+# drops the base's others, cosim.scenario_files).
+BLOCKS_OF_KIND = {
+    "lti": {"lti"},
+    "mpc": {"mpc", "estimator"},
+    "open_loop": {"open_loop"},
+    "fmu": {"fmu", "parameters"},
+}
+KIND_BLOCKS = set().union(*BLOCKS_OF_KIND.values())
+
+
 class ControllerCfg(Strict):
     """The controller: kind, rate, who the amplifiers serve, and its block."""
 

@@ -11,7 +11,7 @@ import yaml
 from pydantic import BaseModel
 
 from .errors import InputError
-from .scenario import Scenario, parse_scenario
+from .scenario import BLOCKS_OF_KIND, KIND_BLOCKS, Scenario, parse_scenario
 from .validation import check_kind, file_kind, read_yaml
 from .validation import yaml_loader as _Loader
 
@@ -149,25 +149,15 @@ def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
     return scn
 
 
-# The controller's blocks each kind reads; an override of controller.kind leaves the others of the base behind.
-_BLOCKS_OF_KIND = {
-    "lti": {"lti"},
-    "mpc": {"mpc", "estimator"},
-    "open_loop": {"open_loop"},
-    "fmu": {"fmu", "parameters"},
-}
-_KIND_BLOCKS = set().union(*_BLOCKS_OF_KIND.values())
-
-
 def _drop_other_kinds_blocks(data: Any, keys: list[str]) -> Any:
     """After a layer that sets ``controller.kind``: the base's blocks of the other kinds are dropped (the layer's
     own keys stay, and are judged), so that ``--set controller.kind=lti`` on an MPC scenario just works."""
     ctrl = data.get("controller") if isinstance(data, dict) else None
-    if "controller.kind" not in keys or not isinstance(ctrl, dict) or ctrl.get("kind") not in _BLOCKS_OF_KIND:
+    if "controller.kind" not in keys or not isinstance(ctrl, dict) or ctrl.get("kind") not in BLOCKS_OF_KIND:
         return data
-    keep = _BLOCKS_OF_KIND[ctrl["kind"]]
+    keep = BLOCKS_OF_KIND[ctrl["kind"]]
     given = {k.split(".")[1] for k in keys if k.startswith("controller.") and k.count(".") >= 1}
-    ctrl = {k: v for k, v in ctrl.items() if k not in _KIND_BLOCKS or k in keep or k in given}
+    ctrl = {k: v for k, v in ctrl.items() if k not in KIND_BLOCKS or k in keep or k in given}
     return {**data, "controller": ctrl}
 
 

@@ -81,7 +81,7 @@ def compare(new: Path, baseline: Path, rtol: float = 0.05, atol: float = 1e-9) -
 def compare_dirs(new: Path, base: Path, rtol: float = 0.05, atol: float = 1e-9) -> tuple[bool, list[dict]]:
     """``(regressed, rows)``: one row per compared figure."""
     for key, tol in (("--rtol", rtol), ("--atol", atol)):
-        if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
+        if isinstance(tol, bool) or not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol >= 0):
             raise InputError(f"expected a finite number >= 0, got {tol!r}", key=key)
     n, b = _load(new), _load(base)
     rows = []

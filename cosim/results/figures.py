@@ -155,51 +155,49 @@ def path_fig(runs: list[RunData]):
     return fig
 
 
-def joints_fig(runs: list[RunData]):
+def _tracking_fig(runs: list[RunData], axes_rows) -> object:
+    """Two axes side by side, each a signal against its reference (top) and its error (bottom).
+
+    ``axes_rows``: per column ``(name, scale, ylabel, title, error(ts), error_ylabel, error_title)``; the
+    reference is the first run's ``<name>_ref``.
+    """
     plt = plt_module()
     fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
     fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.09, hspace=0.3, wspace=0.3)
     ref = runs[0].ts
-    for j, name in enumerate(("theta1", "theta2")):
+    for j, (name, scale, ylabel, title, error, eylabel, etitle) in enumerate(axes_rows):
         ax = axes[0, j]
-        ax.plot(*_env(ref["t"], np.degrees(ref[f"{name}_ref"])), "k--", lw=1.0, label="reference")
+        ax.plot(*_env(ref["t"], scale(ref[f"{name}_ref"])), "k--", lw=1.0, label="reference")
         for c, r in zip(_colours(len(runs)), runs, strict=True):
-            ax.plot(*_env(r.ts["t"], np.degrees(r.ts[name])), color=c, lw=0.8, label=r.label)
-            axes[1, j].plot(*_env(r.ts["t"], (r.ts[name] - r.ts[f"{name}_ref"]) * UM), color=c, lw=0.7, label=r.label)
-        ax.set_ylabel(f"{name} [deg]")
-        ax.set_title(f"joint {j + 1}: angle")
+            ax.plot(*_env(r.ts["t"], scale(r.ts[name])), color=c, lw=0.8, label=r.label)
+            axes[1, j].plot(*_env(r.ts["t"], error(r.ts)), color=c, lw=0.7, label=r.label)
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize=7)
-        axes[1, j].set_ylabel(f"{name} - {name}* [urad]")
-        axes[1, j].set_title(f"joint {j + 1}: tracking error")
+        axes[1, j].set_ylabel(eylabel)
+        axes[1, j].set_title(etitle)
         axes[1, j].set_xlabel("t [s]")
         axes[1, j].grid(True, alpha=0.3)
     return fig
+
+
+def joints_fig(runs: list[RunData]):
+    return _tracking_fig(runs, [
+        (name, np.degrees, f"{name} [deg]", f"joint {j + 1}: angle",
+         lambda ts, n=name: (ts[n] - ts[f"{n}_ref"]) * UM, f"{name} - {name}* [urad]", f"joint {j + 1}: tracking error")
+        for j, name in enumerate(("theta1", "theta2"))
+    ])  # fmt: skip
 
 
 def lift_hand_fig(runs: list[RunData]):
     """The four-axis arm's other two axes: the load's height and the hand's angle against their references."""
-    plt = plt_module()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
-    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.09, hspace=0.3, wspace=0.3)
-    ref = runs[0].ts
-    rows = (("z_load", "load's height", "mm", 1e3, "e_z", "um", UM), ("hand_angle", "hand's angle", "deg", 180 / np.pi,
-            "e_hand", "mrad", 1e3))  # fmt: skip
-    for j, (name, what, unit, scale, err, eunit, escale) in enumerate(rows):
-        ax = axes[0, j]
-        ax.plot(*_env(ref["t"], ref[f"{name}_ref"] * scale), "k--", lw=1.0, label="reference")
-        for c, r in zip(_colours(len(runs)), runs, strict=True):
-            ax.plot(*_env(r.ts["t"], r.ts[name] * scale), color=c, lw=0.8, label=r.label)
-            axes[1, j].plot(*_env(r.ts["t"], r.ts[err] * escale), color=c, lw=0.7, label=r.label)
-        ax.set_ylabel(f"{name} [{unit}]")
-        ax.set_title(f"the {what}")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
-        axes[1, j].set_ylabel(f"{err} [{eunit}]")
-        axes[1, j].set_title(f"the {what}: error")
-        axes[1, j].set_xlabel("t [s]")
-        axes[1, j].grid(True, alpha=0.3)
-    return fig
+    return _tracking_fig(runs, [
+        ("z_load", lambda v: v * 1e3, "z_load [mm]", "the load's height",
+         lambda ts: ts["e_z"] * UM, "e_z [um]", "the load's height: error"),
+        ("hand_angle", lambda v: v * (180 / np.pi), "hand_angle [deg]", "the hand's angle",
+         lambda ts: ts["e_hand"] * 1e3, "e_hand [mrad]", "the hand's angle: error"),
+    ])  # fmt: skip
 
 
 def abs_error_fig(runs: list[RunData]):

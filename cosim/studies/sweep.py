@@ -24,6 +24,7 @@ import pandas as pd
 
 from ..budget import check_run, check_runs, check_workers
 from ..errors import InputError
+from ..progress import progress_bar
 from ..results.atomic import write_text, write_with
 from ..results.metrics import flat_metrics
 from ..scenario import parse_scenario, read_yaml, scenario_hash
@@ -394,7 +395,7 @@ def _run_sweep(
         else:
             todo.append(run)
     workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
-    bar = _bar(progress, len(runs), len(runs) - len(todo))
+    bar = progress_bar(progress, len(runs), "sweep", "run", len(runs) - len(todo))
     failed, interrupted = 0, None
     try:
         for run, summary in _execute(todo, out, workers, scheduler, figures):
@@ -454,12 +455,6 @@ def _once_per_process(run: SweepRun) -> bool:
         return bool(cs is not None and getattr(cs, "canBeInstantiatedOnlyOncePerProcess", False))
     except Exception:
         return False  # the run itself reports the broken FMU
-
-
-def _bar(enabled: bool, total: int, initial: int):
-    from ..progress import progress_bar
-
-    return progress_bar(enabled, total, "sweep", "run", initial)
 
 
 def pass_rates(table: pd.DataFrame) -> pd.DataFrame:

@@ -19,6 +19,7 @@ from typing import Any
 
 from ..budget import check_runs, check_workers
 from ..errors import InputError
+from ..progress import progress_bar
 from ..scenario import parse_scenario, read_yaml
 from ..scenario_files import apply_overrides
 
@@ -310,7 +311,7 @@ def _run_tune(spec: TuneSpec, trials: int, workers, scheduler, out: Path, storag
     workers = workers or max(1, os.cpu_count() or 1)
     batch = workers if not scheduler else max(workers, 2)
     done = _finished(study)
-    bar = _bar(progress, trials, done)
+    bar = progress_bar(progress, trials, "tune", "trial", done)
     if recovered and progress:
         print(f"cosim tune: {recovered} trial(s) left running by an earlier command marked FAIL", file=sys.stderr)
     in_flight: dict[int, object] = {}
@@ -422,12 +423,6 @@ def _tell_fail(study, trial, error: str) -> None:
     trial.set_user_attr("error", error)
     trial.set_user_attr("passed", False)
     study.tell(trial, state=TrialState.FAIL)
-
-
-def _bar(enabled: bool, total: int, initial: int):
-    from ..progress import progress_bar
-
-    return progress_bar(enabled, total, "tune", "trial", initial)
 
 
 def _advance(bar, study) -> None:

@@ -12,6 +12,7 @@ from cosim.errors import InputError
 from cosim.scenario import parse_scenario
 from fmu_plant.build import builtin_fmu
 from fmu_plant.model.scara4 import Scara4Params, lifted_mass
+from tests.cosim.test_scenario import err
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -23,14 +24,6 @@ OPEN4 = {
     "trajectory": {"kind": "extend_retract"},
     "controller": {"kind": "open_loop", "amplifiers": [[1], [2], [3], [4]]},
 }
-
-
-def err(data, match):
-    with pytest.raises(InputError, match=match) as info:
-        parse_scenario(data, file="x.yaml")
-    msg = str(info.value)
-    assert msg.startswith("x.yaml: ") and "\n" not in msg
-    return msg
 
 
 def with_(base, **changes):

@@ -50,7 +50,8 @@ def _outside(fig) -> list[str]:
     return bad
 
 
-def test_every_text_of_every_figure_lies_inside_the_figure(two_runs):
+def _every_figure(two_runs):
+    """``(name, fig)`` of every figure of the first run alone and of the two overlaid (each closed after use)."""
     a, b = two_runs
     one = [_run_data(a)]
     both = [_run_data(a, "mpc_ukf (plant.parameters.M_L=0.25, ...)"), _run_data(b, "lti_longer_directory_name")]
@@ -58,9 +59,14 @@ def test_every_text_of_every_figure_lies_inside_the_figure(two_runs):
         for name in figures.names_for(runs):
             fig = figures.draw(name, runs)
             try:
-                assert _outside(fig) == [], name
+                yield name, fig
             finally:
                 figures.plt_module().close(fig)
+
+
+def test_every_text_of_every_figure_lies_inside_the_figure(two_runs):
+    for name, fig in _every_figure(two_runs):
+        assert _outside(fig) == [], name
 
 
 def _covered(fig) -> list[str]:
@@ -88,14 +94,8 @@ def _covered(fig) -> list[str]:
 
 
 def test_no_legend_covers_the_curves(two_runs):
-    a, b = two_runs
-    for runs in ([_run_data(a)], [_run_data(a, "mpc_ukf"), _run_data(b, "lti_longer_directory_name")]):
-        for name in figures.names_for(runs):
-            fig = figures.draw(name, runs)
-            try:
-                assert _covered(fig) == [], name
-            finally:
-                figures.plt_module().close(fig)
+    for name, fig in _every_figure(two_runs):
+        assert _covered(fig) == [], name
 
 
 def test_the_legend_check_sees_a_covered_curve():

@@ -44,6 +44,15 @@ def u_hold(p):
     return p.screw * lifted_mass(p) * p.g / p.n3 / p.K3
 
 
+
+def independent(model, x0, u_of_t, n: int) -> np.ndarray:
+    """The independent model's states after each of ``n`` plant steps from ``x0`` (RK4 at the FMU's sub-step)."""
+    x, xs = np.array(x0, float), np.empty((n, len(x0)))
+    for i in range(n):
+        x = model.rk4(x, u_of_t(i * DT), SUB, round(DT / SUB))
+        xs[i] = x
+    return xs
+
 def test_validates_and_offers_the_four_axis_contract(fmu4):
     assert validate_fmu(str(fmu4)) == []
     md = read_model_description(str(fmu4))
@@ -93,10 +102,7 @@ def test_the_plant_equals_the_independent_lagrangian_model(case, payload):
 
     n = 200
     xs_c = run(plant, u_of_t, n)
-    x, xs_py = x0.copy(), np.empty_like(xs_c)
-    for i in range(n):
-        x = model.rk4(x, u_of_t(i * DT), SUB, round(DT / SUB))
-        xs_py[i] = x
+    xs_py = independent(model, x0, u_of_t, n)
     scale = np.maximum(np.abs(xs_py).max(axis=0), 1e-3)
     assert np.max(np.abs(xs_c - xs_py) / scale) < 1e-9
     assert np.ptp(xs_c[:, 2]) > 1e-7 and np.ptp(xs_c[:, 3]) > 1e-5  # the lift and the hand really moved
@@ -120,10 +126,7 @@ def test_one_second_of_four_axis_motion_equals_the_independent_model():
 
     n = 5000
     xs_c = run(plant, u_of_t, n)
-    x, xs_py = x0.copy(), np.empty_like(xs_c)
-    for i in range(n):
-        x = model.rk4(x, u_of_t(i * DT), SUB, round(DT / SUB))
-        xs_py[i] = x
+    xs_py = independent(model, x0, u_of_t, n)
     err = np.abs(xs_c - xs_py).max(axis=0)
     assert np.all(err[:4] < 1e-12)
     assert np.all(err < 1e-11 * np.ptp(xs_py, axis=0))
