@@ -186,5 +186,8 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.scara_mass_batch.argtypes, lib.scara_mass_batch.restype = [p, lg, p, p], None
     lib.scara_load_batch.argtypes, lib.scara_load_batch.restype = [d, d, lg, p, p, p, p], None
     lib.scara4_load_batch.argtypes, lib.scara4_load_batch.restype = [d, d, lg, p, p], None
+    lib.scara4_inertia.argtypes, lib.scara4_inertia.restype = [d] * 17 + [p], None
+    lib.scara4_rhs_batch.argtypes, lib.scara4_rhs_batch.restype = [p, lg, p, p, p], None
+    lib.scara4_inverse_batch.argtypes, lib.scara4_inverse_batch.restype = [p, lg, p, p, p, p], None
     lib.ident_simulate.argtypes = [p, p, p, lg, d, i, p, p, d, d, i, p, d, d, p, p]
     lib.ident_simulate.restype = lg

@@ -14,7 +14,16 @@ from scipy.linalg import expm
 
 from .model import ScaraModel
 
-__all__ = ["jacobian", "zoh", "ltv_along"]
+__all__ = ["jacobian", "zoh", "ltv_along", "prediction_model"]
+
+
+def prediction_model(params):
+    """The nominal friction-free model of a parameter set: the two-axis arm's or the four-axis machine's."""
+    if len(params.n) == 4:
+        from .model4 import Scara4Model
+
+        return Scara4Model(params)
+    return ScaraModel(params, "none")
 
 
 def jacobian(model: ScaraModel, x: np.ndarray) -> np.ndarray:
@@ -23,10 +32,11 @@ def jacobian(model: ScaraModel, x: np.ndarray) -> np.ndarray:
 
 
 def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """Zero-order-hold ``(A^d, B^d)`` for a stack of ``A`` ``(K, n, n)`` and a constant ``B`` ``(n, m)``."""
+    """Zero-order-hold ``(A^d, B^d)`` for a stack of ``A`` ``(K, n, n)`` and ``B`` constant ``(n, m)`` or one per
+    ``A`` ``(K, n, m)``."""
     A = np.asarray(A, dtype=float)
     K, n = A.shape[0], A.shape[-1]
-    m = B.shape[1]
+    m = B.shape[-1]
     aug = np.zeros((K, n + m, n + m))
     aug[:, :n, :n] = A * Ts
     aug[:, :n, n:] = B * Ts
@@ -34,6 +44,9 @@ def zoh(A: np.ndarray, B: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray
     return E[:, :n, :n].copy(), E[:, :n, n:].copy()
 
 
-def ltv_along(model: ScaraModel, x_star: np.ndarray, Ts: float) -> tuple[np.ndarray, np.ndarray]:
-    """ZOH LTV matrices ``(A^d_k, B^d_k)`` at every reference sample ``x_star[k]``."""
+def ltv_along(model, x_star: np.ndarray, Ts: float, u_star: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH LTV matrices ``(A^d_k, B^d_k)`` at every reference sample ``(x_star[k], u_star[k])`` (the four-axis
+    machine's ``B`` depends on the state, and so its ``A`` on the input)."""
+    if hasattr(model, "input_matrix"):
+        return zoh(model.jacobian(x_star, u_star), model.input_matrix(x_star), Ts)
     return zoh(jacobian(model, x_star), model.B, Ts)

@@ -1,7 +1,7 @@
 """MPC options and everything that depends only on the reference (precomputed once).
 
 For a switching sequence the problem is a dense QP in the stacked input
-deviations ``z = [u~_k; ...; u~_{k+N-1}]`` (``2N``)::
+deviations ``z = [u~_k; ...; u~_{k+N-1}]`` (``K N`` for ``K`` motors)::
 
     Y = Sz z + c,  c = G_k v   (velocity: v = [x^v_k, x~_{k-1}, u~_{k-1}, y~_k]; standard: v = x~_k)
     U^v = D z - E u~_{k-1}
@@ -21,20 +21,25 @@ from .model import ScaraParams
 from .reference import ReferenceTable
 from .topology import Topology
 
-__all__ = ["MpcOptions", "MpcData", "C_MOTOR"]
+__all__ = ["MpcOptions", "MpcData", "C_MOTOR", "output_matrix"]
 
 C_MOTOR = np.zeros((2, 8))
 C_MOTOR[0, 2] = C_MOTOR[1, 3] = 1.0  # the cost is on the MOTOR position error (docs/controllers.md)
 
 
-def output_matrix(params: ScaraParams, arm: bool) -> np.ndarray:
-    """The cost's outputs: the motor angles, and with ``arm`` also ``n_i theta_i`` (the arm angles in motor
-    units, so that their weights compare with ``Q``)."""
-    if not arm:
-        return C_MOTOR
-    C = np.zeros((4, 8))
-    C[:2] = C_MOTOR
-    C[2, 0], C[3, 1] = params.n1, params.n2
+def output_matrix(params, arm: bool) -> np.ndarray:
+    """The cost's outputs: the motor angles, and with ``arm`` also each joint in motor units (``n_i theta_i``;
+    the lift's ``n3 z / p``), so that their weights compare with ``Q``. The states are the ``K`` joints, the
+    ``K`` motors and their rates (two-axis arm: ``K = 2``; four-axis machine: ``K = 4``)."""
+    K = len(params.n)
+    side = np.ones(K)
+    if K == 4:
+        side[2] = 1.0 / params.screw  # the lift's joint is the screw's angle z / p
+    C = np.zeros((2 * K if arm else K, 4 * K))
+    for i in range(K):
+        C[i, K + i] = 1.0
+        if arm:
+            C[K + i, i] = params.n[i] * side[i]
     return C
 
 
@@ -102,22 +107,22 @@ class MpcData:
         # imported here: a run whose data come from the precompute cache never needs them (scipy.linalg: 0.3 s)
         from scipy.linalg import block_diag
 
-        from .ltv import ltv_along
-        from .model import ScaraModel
+        from .ltv import ltv_along, prediction_model
         from .prediction import standard_form, velocity_form
 
         N = opts.N
         if len(ref.t) < n_samples + N:
             raise ValueError(f"reference too short: {len(ref.t)} samples for {n_samples} + N = {N}")
         self.opts, self.params, self.Ts, self.N = opts, params, ref.dt, N
-        model = ScaraModel(params, "none")
-        Ad, Bd = ltv_along(model, ref.x_star, ref.dt)
+        model = prediction_model(params)
+        Ad, Bd = ltv_along(model, ref.x_star, ref.dt, ref.u_star)
         self.Ad, self.Bd = Ad, Bd
         ks = np.arange(n_samples)
-        n2 = 2 * N
-        self.D = np.eye(n2) - np.eye(n2, k=-2)
-        self.E = np.zeros((n2, 2))
-        self.E[:2] = np.eye(2)
+        K = opts.topology.K
+        n2 = K * N
+        self.D = np.eye(n2) - np.eye(n2, k=-K)
+        self.E = np.zeros((n2, K))
+        self.E[:K] = np.eye(K)
         arm = any(w > 0 for w in opts.Q_arm)
         C = self.C = output_matrix(params, arm)
         Qs, Ps = (list(opts.Q) + list(opts.Q_arm), list(opts.P) + list(opts.Q_arm)) if arm else (opts.Q, opts.P)

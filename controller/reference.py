@@ -22,7 +22,7 @@ import numpy as np
 from .clib import library
 from .model import ScaraModel, ScaraParams
 
-__all__ = ["Pose", "Segment", "Trajectory", "ReferenceTable", "build_reference", "s9", "polar_to_joint"]
+__all__ = ["Pose", "Segment", "Trajectory", "ReferenceTable", "build_reference", "deflection", "s9", "polar_to_joint"]
 
 # S9(tau) = 126 t^5 - 420 t^6 + 540 t^7 - 315 t^8 + 70 t^9: zero 1st-4th derivatives at both ends.
 _S9 = np.polynomial.Polynomial([0, 0, 0, 0, 0, 126, -420, 540, -315, 70])
@@ -159,6 +159,18 @@ def _first_order(b0, b1, phi, x, z0):
     return y
 
 
+def deflection(tau: np.ndarray, k: float, d: float, h: float) -> np.ndarray:
+    """The transmission's deflection ``delta`` that carries the torque ``tau`` (sampled every ``h``): the exact
+    solution of ``d delta' + k delta = tau`` for ``tau`` linear between samples, from ``delta(0) = tau(0) / k``."""
+    a, b = -k / d, 1.0 / d
+    phi = math.exp(a * h)
+    g0 = (phi - 1.0) / a
+    g1 = (phi - 1.0 - a * h) / (a * a * h)
+    c1, c0 = b * g1, b * (g0 - g1)
+    tau = np.ascontiguousarray(tau, dtype=np.float64)
+    return _first_order(c1, c0, phi, tau, tau[0] / k - c1 * tau[0])
+
+
 def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples: int, fine: int = 20) -> ReferenceTable:
     """Sample the exact ``x*``, ``u*`` of ``traj`` at ``t = i dt``, ``i < n_samples``.
 
@@ -183,16 +195,7 @@ def build_reference(traj: Trajectory, params: ScaraParams, dt: float, n_samples:
     tau, dtau = model.inverse_dynamics(th, w, a, jerk)  # the plant's dynamics, in C
     k = np.array([params.k1, params.k2])
     d = np.array([params.d1, params.d2])
-    delta = np.empty_like(tau)
-    for i in range(2):
-        # exact solution of d delta' + k delta = tau for tau linear between grid points
-        ai, bi = -k[i] / d[i], 1.0 / d[i]
-        phi = math.exp(ai * h)
-        g0 = (phi - 1.0) / ai
-        g1 = (phi - 1.0 - ai * h) / (ai * ai * h)
-        c1, c0 = bi * g1, bi * (g0 - g1)
-        delta0 = tau[0, i] / k[i]
-        delta[:, i] = _first_order(c1, c0, phi, np.ascontiguousarray(tau[:, i]), delta0 - c1 * tau[0, i])
+    delta = np.column_stack([deflection(tau[:, i], k[i], d[i], h) for i in range(2)])
     ddelta = (tau - k * delta) / d
     dddelta = (dtau - k * ddelta) / d
     sl = slice(None, None, fine)

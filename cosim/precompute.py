@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["cached_arrays", "code_version", "cache_enabled", "reference", "mpc_data"]
+__all__ = ["cached_arrays", "code_version", "cache_enabled", "reference", "reference4", "mpc_data"]
 
 
 @functools.cache
@@ -122,6 +122,20 @@ def reference(traj, params, dt: float, n_samples: int):
         return {k: v for k, v in ref.__dict__.items() if isinstance(v, np.ndarray)}
 
     return ReferenceTable(dt=dt, **cached_arrays("reference", parts, build))
+
+
+def reference4(traj, params, dt: float, n_samples: int):
+    """:func:`controller.reference4.build_reference4`, cached."""
+    from controller.reference import ReferenceTable
+    from controller.reference4 import build_reference4
+
+    parts = {"traj": traj.key(), "params": dataclasses.asdict(params), "dt": dt, "n": n_samples}
+
+    def build():
+        ref = build_reference4(traj, params, dt, n_samples)
+        return {k: v for k, v in ref.__dict__.items() if isinstance(v, np.ndarray)}
+
+    return ReferenceTable(dt=dt, **cached_arrays("reference4", parts, build))
 
 
 def mpc_data(ref, params, opts, n_samples: int):

@@ -61,17 +61,43 @@ def make_trajectory(scn: Scenario, params: ScaraParams, file: str = "<scenario>"
             tr.move_s,
             tr.dwell_s,
         )
-    poses = []
-    for i, pt in enumerate(tr.points):
-        if hasattr(pt, "R"):
-            try:
-                th1, th2 = polar_to_joint(pt.R, math.radians(pt.phi_deg), params)
-            except ValueError as exc:
-                raise InputError(str(exc), file=file, key=f"trajectory.points[{i}].R") from None
-        else:
-            th1, th2 = math.radians(pt.theta1_deg), math.radians(pt.theta2_deg)
-        poses.append(Pose(pt.t, th1, th2))
-    return Trajectory(poses)
+    if tr.kind == "segments":
+        poses = [Pose(0.0, *_arm_pose(tr.start, params, file, "trajectory.start"))]
+        t = 0.0
+        for i, seg in enumerate(tr.segments):
+            t += seg.duration
+            pose = _arm_pose(seg, params, file, f"trajectory.segments[{i}]") if seg.arm_given else None
+            poses.append(Pose(t, *(pose or (poses[-1].theta1, poses[-1].theta2))))
+        return Trajectory(poses)
+    return Trajectory([Pose(pt.t, *_arm_pose(pt, params, file, f"trajectory.points[{i}]"))
+                       for i, pt in enumerate(tr.points)])  # fmt: skip
+
+
+def _arm_pose(pt, params, file: str, key: str) -> tuple[float, float]:
+    """The joint angles of a waypoint, a start or a segment's target, given as joints or as the load's polar
+    position."""
+    if getattr(pt, "R", None) is not None:
+        try:
+            return polar_to_joint(pt.R, math.radians(pt.phi_deg), params)
+        except ValueError as exc:
+            raise InputError(str(exc), file=file, key=f"{key}.R") from None
+    return math.radians(pt.theta1_deg), math.radians(pt.theta2_deg)
+
+
+def axis_profiles(scn: Scenario):
+    """The lift's and the hand's profiles (:class:`controller.reference4.AxisProfile`): held at 0 but for a
+    segments trajectory's moves."""
+    from controller.reference4 import AxisProfile
+
+    tr = scn.trajectory
+    if tr.kind != "segments":
+        return AxisProfile.held(0.0), AxisProfile.held(0.0)
+    z, psi, t = [(0.0, tr.start.z)], [(0.0, math.radians(tr.start.psi_deg))], 0.0
+    for seg in tr.segments:
+        t += seg.duration
+        z.append((t, z[-1][1] if seg.z is None else seg.z))
+        psi.append((t, psi[-1][1] if seg.psi_deg is None else math.radians(seg.psi_deg)))
+    return AxisProfile(tuple(z)), AxisProfile(tuple(psi))
 
 
 def resolve_fmu(scn: Scenario, base_dir: Path, file: str = "<scenario>", notify=None) -> Path:
@@ -98,7 +124,7 @@ _PAD_CTRL = 64  # controller samples past the end: prediction horizons read ahea
 
 def references(scn: Scenario, params, file: str = "<scenario>") -> tuple[ReferenceTable, ReferenceTable]:
     """The reference at the plant rate and at the controller rate, padded past the end of the run (for the
-    four-axis machine: the arm's move with the lift and the hand held, ``controller.reference4``)."""
+    four-axis machine: every axis's profile on its equations, ``controller.reference4``)."""
     arm = params
     if scn.plant.model == "scara4":
         from controller.reference4 import arm_params
@@ -108,11 +134,13 @@ def references(scn: Scenario, params, file: str = "<scenario>") -> tuple[Referen
         traj = make_trajectory(scn, arm, file)
     except ValueError as exc:  # e.g. waypoint times that collapse in floating point
         raise InputError(str(exc), file=file, key="trajectory") from None
-    ref_plant = precompute.reference(traj, arm, scn.plant.step, scn.n_ticks + 1 + _PAD_CTRL * scn.ratio)
+    n = scn.n_ticks + 1 + _PAD_CTRL * scn.ratio
     if scn.plant.model == "scara4":
-        from controller.reference4 import four_axis_reference
+        from controller.reference4 import Trajectory4
 
-        ref_plant = four_axis_reference(ref_plant, params)
+        ref_plant = precompute.reference4(Trajectory4(traj, *axis_profiles(scn)), params, scn.plant.step, n)
+    else:
+        ref_plant = precompute.reference(traj, arm, scn.plant.step, n)
     return ref_plant, ref_plant.every(scn.ratio)
 
 

@@ -15,6 +15,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, PrivateAttr, model_validator
 
 from .scenario_identify import IdentifyCfg
+from .scenario_trajectory import ExtendRetractCfg, SegmentsCfg, WaypointsCfg
 from .validation import (
     KeyedError,
     Strict,
@@ -148,57 +149,6 @@ def _per_motor(value, K: int) -> list:
     return list(value) if isinstance(value, list) else [value] * K
 
 
-class ExtendRetractCfg(Strict):
-    """The paper's motion along a straight line: extend over move_s, dwell, retract, dwell."""
-
-    kind: Literal["extend_retract"] = Field(description="the paper's motion: extend, dwell, retract, dwell")
-    alpha_retracted_deg: Annotated[float, Field(ge=0, lt=180)] = Field(
-        70.0, description="half the angle between the links when retracted (70 deg: R = 0.455 m)"
-    )
-    alpha_extended_deg: Annotated[float, Field(ge=0, lt=180)] = Field(
-        0.0, description="the same, extended (0 deg: R = 0.85 m)"
-    )
-    phi_deg: Finite = Field(180.0, description="direction of the straight line the load travels")
-    move_s: Annotated[float, Field(gt=0, le=1.0e4, allow_inf_nan=False)] = Field(
-        0.9, description="duration of each move"
-    )
-    dwell_s: Annotated[float, Field(ge=0, le=1.0e4, allow_inf_nan=False)] = Field(
-        0.5, description="standstill after each move"
-    )
-
-
-class JointPoint(Strict):
-    """A waypoint in joint angles."""
-
-    t: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(description="time of the waypoint")
-    theta1_deg: Finite = Field(description="upper arm angle (absolute)")
-    theta2_deg: Finite = Field(description="forearm angle (absolute)")
-
-
-class PolarPoint(Strict):
-    """A waypoint as the load's polar position."""
-
-    t: Annotated[float, Field(ge=0, allow_inf_nan=False)] = Field(description="time of the waypoint")
-    R: PosFloat = Field(description="load radius from the shoulder [m]")
-    phi_deg: Finite = Field(description="direction of the load from the shoulder")
-
-
-class WaypointsCfg(Strict):
-    """Poses at given times, joined by smooth S9 moves; held before the first and after the last."""
-
-    kind: Literal["waypoints"] = Field(description="poses at given times joined by smooth moves")
-    points: Annotated[list[JointPoint | PolarPoint], Field(min_length=1)] = Field(
-        description="the waypoints, joint {t, theta1_deg, theta2_deg} or polar {t, R, phi_deg}, in increasing t"
-    )
-
-    @model_validator(mode="after")
-    def _increasing(self):
-        for i in range(1, len(self.points)):
-            if not self.points[i].t > self.points[i - 1].t:
-                raise KeyedError(f"points[{i}].t", f"{self.points[i].t} must be greater than the previous time")
-        return self
-
-
 class LtiCfg(Strict):
     """The industrial baseline per joint: PI, lead, notch and low-pass on the motor angle error, plus u*."""
 
@@ -213,6 +163,14 @@ class LtiCfg(Strict):
     lowpass_hz: PosFloat = Field(150.0, description="second-order low-pass corner")
     lowpass_zeta: Annotated[float, Field(ge=1e-3, le=10)] = Field(0.7, description="low-pass damping (at least 0.001)")
     gain_scale: PosFloat = Field(1.0, description="factor on both loops' gain (a detuning knob for studies)")
+
+
+# The MPC's default weights per plant model (docs/controllers.md, docs/scara4.md): the two-axis arm's are the
+# paper's Table 2 point
+MPC_WEIGHTS = {
+    "scara": {"Q": [100.0, 80.0], "R": [7.0e-5, 8.0e-5], "Q_arm": [0.0, 0.0]},
+    "scara4": {"Q": [100.0, 80.0, 5.0, 100.0], "R": [7.0e-5, 8.0e-5, 1.0e-4, 1.0e-4], "Q_arm": [0.0] * 4},
+}
 
 
 class MpcCfg(Strict):
@@ -240,11 +198,18 @@ class MpcCfg(Strict):
     solver: str | None = Field(
         None, description="the solver of a cvxpy backend (cvxpy_enum: CLARABEL, DAQP, OSQP; cvxpy: SCIP, GUROBI, CPLEX)"
     )
-    Q: tuple[PosFloat, PosFloat] = Field((100.0, 80.0), description="stage weight on the motor angle errors")
-    P: tuple[PosFloat, PosFloat] = Field((100.0, 80.0), description="terminal weight on the motor angle errors")
-    R: tuple[PosFloat, PosFloat] = Field((7.0e-5, 8.0e-5), description="weight on the input increments")
-    Q_arm: tuple[NonNegFloat, NonNegFloat] = Field(
-        (0.0, 0.0), description="weight on the arm angle errors n_i (theta_i - theta_i*): lets the MPC damp the arms"
+    Q: list[PosFloat] | None = Field(
+        None, description="stage weight on the motor angle errors, one per motor (default: [100, 80] on the "
+        "two-axis arm, [100, 80, 5, 100] on the four-axis machine)"
+    )
+    P: list[PosFloat] | None = Field(None, description="terminal weight on the motor angle errors (default: Q)")
+    R: list[PosFloat] | None = Field(
+        None, description="weight on the input increments, one per motor (default: [7e-5, 8e-5] on the two-axis "
+        "arm, [7e-5, 8e-5, 1e-4, 1e-4] on the four-axis machine)"
+    )
+    Q_arm: list[NonNegFloat] | None = Field(
+        None, description="weight on the joint errors in motor units n_i (theta_i - theta_i*), one per motor: lets "
+        "the MPC damp the arms (default: 0)"
     )
     quiet_after_s: PosFloat | None = Field(
         None, description="at standstill: apply u = u* once the reference has been still this long (none: never)"
@@ -501,6 +466,12 @@ class ControllerCfg(Strict):
         return self
 
 
+class SegmentWindow(Strict):
+    """A spec window that is a named segment of the trajectory (kind: segments)."""
+
+    segment: str = Field(description="the segment's name")
+
+
 class SpecCfg(Strict):
     """One pass/fail criterion on an error signal."""
 
@@ -511,19 +482,30 @@ class SpecCfg(Strict):
     )
     abs_max: PosFloat | None = Field(None, description="limit on |signal| [m]")
     max: PosFloat | None = Field(None, description="limit on the signal [m]")
-    window: tuple[Finite, Finite] | None = Field(None, description="[start, end] in s; none: the whole run")
+    window: tuple[Finite, Finite] | SegmentWindow | None = Field(
+        None, description="[start, end] in s, or {segment: NAME}: that segment of a segments trajectory; none: the "
+        "whole run"
+    )
+    _span: tuple[float, float] | None = PrivateAttr(None)
 
     @model_validator(mode="after")
     def _one_limit(self):
         if (self.abs_max is None) == (self.max is None):
             raise ValueError("give exactly one of abs_max or max")
-        if self.window is not None and not self.window[1] > self.window[0]:
-            raise KeyedError("window", f"{list(self.window)} must be [start, end] with end > start")
+        if isinstance(self.window, tuple):
+            if not self.window[1] > self.window[0]:
+                raise KeyedError("window", f"{list(self.window)} must be [start, end] with end > start")
+            self._span = self.window
         return self
 
     @property
     def limit(self) -> float:
         return self.abs_max if self.abs_max is not None else self.max
+
+    @property
+    def span(self) -> tuple[float, float] | None:
+        """The window in seconds (a segment's resolved against the trajectory); ``None``: the whole run."""
+        return self._span
 
 
 class OptionsCfg(Strict):
@@ -559,7 +541,7 @@ class Scenario(Strict):
     duration: PosFloat = Field(description="simulated time, a whole number of plant steps")
     plant: PlantCfg = Field(PlantCfg(), description="the plant FMU")
     sensors: SensorsCfg = Field(SensorsCfg(), description="the motor encoders")
-    trajectory: Annotated[ExtendRetractCfg | WaypointsCfg, Field(discriminator="kind")] = Field(
+    trajectory: Annotated[ExtendRetractCfg | WaypointsCfg | SegmentsCfg, Field(discriminator="kind")] = Field(
         description="the reference motion"
     )
     controller: ControllerCfg = Field(description="the controller")
@@ -595,9 +577,12 @@ class Scenario(Strict):
         """What controls this plant model: the two-axis arm's controllers only it; scripted inputs only its own."""
         c = self.controller
         if self.plant.model != "scara":
-            if c.kind not in ("open_loop", "fmu"):
-                raise KeyedError("controller.kind", f"{c.kind} controls the two-axis arm; on the "
-                                 f"{self.plant.model} plant run kind: open_loop (scripted voltages)")  # fmt: skip
+            if c.kind == "lti":
+                raise KeyedError("controller.kind", f"lti is tuned for the two-axis arm; on the {self.plant.model} "
+                                 "plant run kind: mpc or open_loop")  # fmt: skip
+            if c.kind == "mpc" and c.estimator.kind != "full_state":
+                raise KeyedError("controller.estimator.kind", f"{c.estimator.kind} models the two-axis arm; on the "
+                                 f"{self.plant.model} plant the MPC runs with kind: full_state")  # fmt: skip
             if c.model.identify or c.model.from_plant:
                 key = "identify" if c.model.identify else "from_plant"
                 raise KeyedError(f"controller.model.{key}", "identification fits the two-axis arm's model")
@@ -632,6 +617,44 @@ class Scenario(Strict):
         return self
 
     @model_validator(mode="after")
+    def _mpc_weights(self):
+        """The MPC's weights: one per motor of the plant, the model's defaults where none are given."""
+        m = self.controller.mpc
+        if m is None:
+            return self
+        K = plant_motors(self)
+        for name in ("Q", "R", "Q_arm", "P"):
+            v = getattr(m, name)
+            if v is None:
+                v = list(m.Q) if name == "P" else MPC_WEIGHTS[self.plant.model][name]
+                setattr(m, name, list(v))
+            elif len(v) != K:
+                raise KeyedError(f"controller.mpc.{name}", f"{len(v)} weights for {K} motors: give one per motor")
+        return self
+
+    @model_validator(mode="after")
+    def _segments(self):
+        """Segment windows resolved to seconds; the lift and the hand move only on a plant that has them."""
+        tr = self.trajectory
+        spans = tr.spans() if tr.kind == "segments" else {}
+        for i, spec in enumerate(self.specs):
+            if isinstance(spec.window, SegmentWindow):
+                name = spec.window.segment
+                if name not in spans:
+                    why = (f"no segment {name!r}{did_you_mean(name, list(spans))}" if spans else
+                           "a segment window needs trajectory kind: segments")  # fmt: skip
+                    raise KeyedError(f"specs[{i}].window.segment", why)
+                spec._span = spans[name]
+        if tr.kind == "segments" and self.plant.model == "scara":
+            for i, seg in enumerate([tr.start, *tr.segments]):
+                where = "start" if i == 0 else f"segments[{i - 1}]"
+                for key in ("z", "psi_deg"):
+                    if getattr(seg, key) not in (None, 0.0):
+                        raise KeyedError(f"trajectory.{where}.{key}", "the two-axis arm has no lift or hand: "
+                                         "give plant.model: scara4")  # fmt: skip
+        return self
+
+    @model_validator(mode="after")
     def _spec_signals(self):
         for i, spec in enumerate(self.specs):
             if spec.signal in ("e_z", "e_hand") and self.plant.model == "scara":
@@ -647,7 +670,8 @@ class Scenario(Strict):
             v = getattr(sen, key)
             if isinstance(v, list) and len(v) != K:
                 raise KeyedError(f"sensors.{key}", f"{len(v)} values for {K} motors: give one, or one per motor")
-        if not sen.uniform and self.controller.kind in ("mpc", "fmu"):
+        c = self.controller
+        if not sen.uniform and (c.kind == "fmu" or (c.kind == "mpc" and c.estimator.kind != "full_state")):
             raise KeyedError("sensors", "the MPC's estimator (and an exported controller) reads every encoder with one "
                              "resolution and zero offset: give one value for all")  # fmt: skip
         return self
@@ -760,9 +784,6 @@ def _check_params(params: dict, key: str, table=None) -> None:
         if bad is None:
             raise KeyedError(key, msg) from None
         raise KeyedError(f"{key}.{bad}", msg.split(": ", 1)[1] + f" [{cls.unit(bad)}]") from None
-
-
-register_union_tags("JointPoint", "PolarPoint")  # the two waypoint forms: alternatives, not keys of the file
 
 
 def parse_scenario(data: Any, file: str = "<scenario>") -> Scenario:

@@ -91,11 +91,11 @@ def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: 
     out = []
     for spec in specs:
         sig = signals[spec.signal]
-        if spec.window is None:
+        if spec.span is None:
             mask = np.ones(t.shape, dtype=bool)
             window = None
         else:
-            a, b = spec.window
+            a, b = spec.span
             window = [float(a), float(b)]
             mask = _in_window(t, a, b)
             if b > t_end + 1e-12:
@@ -143,9 +143,9 @@ def motor_moving_fraction(ts, specs, resolution: float) -> dict[str, list[float]
     t = ts["t"].to_numpy()
     th = ts[numbered(ts, "theta_m")].to_numpy()
     for s in specs:
-        if s.window is None:
+        if s.span is None:
             continue
-        idx = np.flatnonzero(_in_window(t, *s.window))
+        idx = np.flatnonzero(_in_window(t, *s.span))
         idx = idx[idx > 0]
         if not idx.size:
             continue

@@ -41,21 +41,14 @@ const char *scara4_check_params(const Scara4Params *p) {
 }
 
 void scara4_dynamics(const Scara4Params *p, Scara4Dyn *dy) {
-    /* every mass beyond the elbow rides at the tip: the wrist housing, the hand and the payload */
-    const double m3p = p->m3 + p->M_L + p->m_w, L2 = p->L * p->L;
-    dy->a1 = p->J1 + p->m1 * p->c1 * p->c1 + (p->m_e + p->m2 + m3p) * L2;
-    dy->a2 = p->J2 + p->m2 * p->c2 * p->c2 + m3p * L2;
-    dy->b = p->m2 * p->c2 * p->L + m3p * L2;
-    dy->sh = (p->m3 * p->c3 + p->M_L * p->E) * p->L;
-    dy->JhT = p->J3 + p->m3 * p->c3 * p->c3 + p->J_L + p->M_L * p->E * p->E;
-    dy->Jw = p->J_w;
+    scara4_inertia(p->L, p->E, p->m1, p->c1, p->J1, p->m_e, p->m2, p->c2, p->J2, p->m_w, p->J_w, p->m3, p->c3, p->J3,
+                   p->M_L, p->J_L, p->m_c, dy);
     dy->n[0] = p->n1; dy->n[1] = p->n2; dy->n[2] = p->n3; dy->n[3] = p->n4;
     dy->k[0] = p->k1; dy->k[1] = p->k2; dy->k[2] = p->k3; dy->k[3] = p->k4;
     dy->d[0] = p->d1; dy->d[1] = p->d2; dy->d[2] = p->d3; dy->d[3] = p->d4;
     dy->Jm[0] = p->Jm1; dy->Jm[1] = p->Jm2; dy->Jm[2] = p->Jm3; dy->Jm[3] = p->Jm4;
     dy->bm[0] = p->bm1; dy->bm[1] = p->bm2; dy->bm[2] = p->bm3; dy->bm[3] = p->bm4;
     dy->K[0] = p->K1; dy->K[1] = p->K2; dy->K[2] = p->K3; dy->K[3] = p->K4;
-    dy->m_z = p->m_c + p->m1 + p->m_e + p->m2 + p->m_w + p->m3 + p->M_L;
     dy->J_s = p->J_s;
     dy->p = p->lead / (2.0 * 3.14159265358979323846);
     dy->g = p->g;

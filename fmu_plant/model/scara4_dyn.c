@@ -3,6 +3,20 @@
 
 #include <math.h>
 
+void scara4_inertia(double L, double E, double m1, double c1, double J1, double m_e, double m2, double c2, double J2,
+                    double m_w, double J_w, double m3, double c3, double J3, double M_L, double J_L, double m_c,
+                    Scara4Dyn *dy) {
+    /* every mass beyond the elbow rides at the tip: the wrist housing, the hand and the payload */
+    const double m3p = m3 + M_L + m_w, L2 = L * L;
+    dy->a1 = J1 + m1 * c1 * c1 + (m_e + m2 + m3p) * L2;
+    dy->a2 = J2 + m2 * c2 * c2 + m3p * L2;
+    dy->b = m2 * c2 * L + m3p * L2;
+    dy->sh = (m3 * c3 + M_L * E) * L;
+    dy->JhT = J3 + m3 * c3 * c3 + J_L + M_L * E * E;
+    dy->Jw = J_w;
+    dy->m_z = m_c + m1 + m_e + m2 + m_w + m3 + M_L;
+}
+
 void scara4_mass(const Scara4Dyn *dy, double alpha, double psi, double M[16]) {
     const double c1 = cos(alpha - psi), c2 = cos(alpha + psi), cD = cos(2.0 * alpha);
     const double j4 = (dy->JhT + dy->Jw + dy->Jm[3]) / 4.0;
@@ -43,8 +57,7 @@ void scara4_transmission(const Scara4Dyn *dy, const double x[SCARA4_NX], double 
     }
 }
 
-/* The coupled block's velocity terms h (4) at its coordinates' rates v = [w1, w2, w_psi, w_m4]. */
-static void block_velocity_terms(const Scara4Dyn *dy, double alpha, double psi, const double v[4], double h[4]) {
+void scara4_velocity_terms(const Scara4Dyn *dy, double alpha, double psi, const double v[4], double h[4]) {
     double dA[16], dP[16], Mdot_v[4], wa = 0.0, wp = 0.0;
     const double alpha_dot = 0.5 * (v[0] - v[1]);
     int i, j;
@@ -102,7 +115,7 @@ static int block_accelerations(const Scara4Dyn *dy, const double x[SCARA4_NX], c
     double M[16], h[4], A[16], r[4];
     int n = frozen4 ? 3 : 4, i, j;
     scara4_mass(dy, alpha, psi, M);
-    block_velocity_terms(dy, alpha, psi, v, h);
+    scara4_velocity_terms(dy, alpha, psi, v, h);
     for (i = 0; i < n; i++) {
         r[i] = Q[i] - h[i];
         for (j = 0; j < n; j++) A[i * n + j] = M[4 * i + j];
@@ -163,7 +176,7 @@ double scara4_holding(const Scara4Dyn *dy, const double x[SCARA4_NX], const doub
         Q[3] = 0.0;
         if (block_accelerations(dy, xr, Q, 1, acc) != 0) return 0.0;
         scara4_mass(dy, 0.5 * (xr[0] - xr[1]), xr[3], M);
-        block_velocity_terms(dy, 0.5 * (xr[0] - xr[1]), xr[3], v, h);
+        scara4_velocity_terms(dy, 0.5 * (xr[0] - xr[1]), xr[3], v, h);
         return dy->K[3] * u[3] - tau[3] / dy->n[3] - h[3] - (M[12] * acc[0] + M[13] * acc[1] + M[14] * acc[2]);
     }
 }

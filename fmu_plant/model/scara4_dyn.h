@@ -34,9 +34,17 @@ typedef struct {
     double g;              /* gravity [m/s^2] */
 } Scara4Dyn;
 
+/* The lumped inertias and the lifted mass (a1, a2, b, sh, JhT, Jw, m_z) from the bodies' parameters. */
+void scara4_inertia(double L, double E, double m1, double c1, double J1, double m_e, double m2, double c2, double J2,
+                    double m_w, double J_w, double m3, double c3, double J3, double M_L, double J_L, double m_c,
+                    Scara4Dyn *dy);
+
 /* The coupled block's mass matrix Ma (4 x 4, row-major, symmetric) at alpha, psi, and its derivatives. */
 void scara4_mass(const Scara4Dyn *dy, double alpha, double psi, double M[16]);
 void scara4_mass_partials(const Scara4Dyn *dy, double alpha, double psi, double dM_alpha[16], double dM_psi[16]);
+
+/* The coupled block's velocity terms h (4) at its coordinates' rates v = [w1, w2, w_psi, w_m4]. */
+void scara4_velocity_terms(const Scara4Dyn *dy, double alpha, double psi, const double v[4], double h[4]);
 
 /* The transmission torques tau[4] (arm side, screw side, hand side). */
 void scara4_transmission(const Scara4Dyn *dy, const double x[SCARA4_NX], double tau[4]);
