@@ -52,7 +52,7 @@ def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str
                 break
             child = node[part] if isinstance(node, list) else node.get(part)
             if child is None and parts[depth + 1].isdigit():
-                child = _schema_default(parts[: depth + 1])
+                child = _schema_default(parts[: depth + 1], data)
                 if child is None:
                     raise InputError("cannot index: the schema has no default list here", file=file, key=key)
                 child = list(child)
@@ -63,9 +63,17 @@ def apply_overrides(data: dict, overrides: list[str] | dict[str, Any], file: str
     return data
 
 
-def _schema_default(parts: list[str]) -> Any:
-    """The schema's default value at a dotted path (through optional sub-blocks), or None."""
+def _schema_default(parts: list[str], data: Any = None) -> Any:
+    """The schema's default value at a dotted path (through optional sub-blocks), or None; the MPC's weights
+    default per plant model (``data``'s)."""
     import typing
+
+    from .scenario import MPC_WEIGHTS
+
+    if parts[:2] == ["controller", "mpc"] and len(parts) == 3 and parts[2] in ("Q", "P", "R", "Q_arm"):
+        model = (data.get("plant") or {}).get("model", "scara") if isinstance(data, dict) else "scara"
+        weights = MPC_WEIGHTS.get(model, MPC_WEIGHTS["scara"])
+        return list(weights["Q" if parts[2] == "P" else parts[2]])
 
     model: Any = Scenario
     for i, part in enumerate(parts):

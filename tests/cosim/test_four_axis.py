@@ -41,7 +41,8 @@ def with_(base, **changes):
 @pytest.mark.parametrize(
     ("changes", "key", "what"),
     [
-        ({"controller__kind": "mpc"}, "controller.kind", "open_loop"),
+        ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf"}}, "controller.estimator.kind",
+         "full_state"),
         ({"controller__kind": "lti"}, "controller.kind", "two-axis arm"),
         ({"sensors__encoder_bits": [12, 12, 16]}, "sensors.encoder_bits", "3 values for 4 motors"),
         ({"controller__amplifiers": [[1, 2]]}, "controller.amplifiers", "motor 3 is on no amplifier"),
@@ -65,10 +66,13 @@ def test_lift_and_hand_specs_need_the_four_axis_plant():
     assert ok.plant.model == "scara4" and ok.topology.K == 4
 
 
-def test_the_mpc_wants_one_encoder_resolution():
+def test_the_ukf_wants_one_encoder_resolution():
     mpc = {"name": "t", "duration": 0.1, "trajectory": {"kind": "extend_retract"},
-           "sensors": {"encoder_bits": [12, 16]}, "controller": {"kind": "mpc", "amplifiers": [[1, 2]]}}  # fmt: skip
+           "sensors": {"encoder_bits": [12, 16]},
+           "controller": {"kind": "mpc", "amplifiers": [[1, 2]], "estimator": {"kind": "ukf"}}}  # fmt: skip
     err(mpc, "sensors")
+    full = {**mpc, "controller": {"kind": "mpc", "amplifiers": [[1, 2]]}}  # full state reads no encoder
+    assert parse_scenario(full).controller.estimator.kind == "full_state"
     lti = {**mpc, "controller": {"kind": "lti", "amplifiers": [[1, 2]]}}
     assert parse_scenario(lti).sensors.resolutions(2) == pytest.approx([2 * math.pi / 2**12, 2 * math.pi / 2**16])
 

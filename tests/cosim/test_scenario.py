@@ -103,7 +103,10 @@ def test_bad_yaml_and_missing_file(tmp_path):
 def test_set_indexes_lists_and_takes_the_schema_default_first():
     mpc = apply_overrides(BASE, {"controller.kind": "mpc"})
     s = parse_scenario(apply_overrides(mpc, ["controller.mpc.R.0=1e-4"]))
-    assert s.controller.mpc.R == (1e-4, 8.0e-5)  # the other element is the schema's default
+    assert s.controller.mpc.R == [1e-4, 8.0e-5]  # the other element is the schema's default
+    four = apply_overrides(mpc, {"plant.model": "scara4", "controller.amplifiers": [[1, 2], [3, 4]]})
+    s = parse_scenario(apply_overrides(four, ["controller.mpc.Q.3=7"]))
+    assert s.controller.mpc.Q == [100.0, 80.0, 5.0, 7.0]  # the four-axis machine's defaults
     s = parse_scenario(apply_overrides(BASE, ["controller.lti.kp.1=0.5"]))
     assert s.controller.lti.kp == (1.26, 0.5)
     with pytest.raises(InputError, match=r"controller.mpc.R.2: expected a list index 0..1"):
