@@ -42,7 +42,8 @@ def test_the_reference_satisfies_the_independent_model(case):
 
 def test_the_reference_moves_every_axis_and_holds_the_weight(case):
     p, ref = case
-    assert np.ptp(ref.theta[:, 2]) == pytest.approx(0.02) and np.ptp(ref.theta[:, 3]) == pytest.approx(math.pi / 2 + 0.3)
+    assert np.ptp(ref.theta[:, 2]) == pytest.approx(0.02)
+    assert np.ptp(ref.theta[:, 3]) == pytest.approx(math.pi / 2 + 0.3)
     # at rest at the end, the lift's motor carries the weight alone and the others are idle
     u3 = p.screw * (p.m_c + p.m1 + p.m_e + p.m2 + p.m_w + p.m3 + p.M_L) * p.g / p.n3 / p.K3
     assert ref.u_star[-1, 2] == pytest.approx(u3, rel=1e-12)
