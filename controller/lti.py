@@ -32,11 +32,11 @@ __all__ = ["LtiTuning", "LtiController", "tustin", "controller_sections"]
 class LtiTuning:
     """The baseline's tuning (docs/controllers.md) (frequencies in Hz, gains in V per motor rad)."""
 
-    kp: tuple[float, float] = (1.26, 0.81)
+    kp: tuple[float, ...] = (1.26, 0.81)  # one per motor
     integrator_hz: float = 2.5
     lead_zero_hz: float = 3.0
     lead_pole_hz: float = 75.0
-    notch_hz: float = 48.5
+    notch_hz: float | tuple[float, ...] = 48.5  # one for every motor, or one per motor (its transmission's mode)
     notch_zeta_zero: float = 0.05
     notch_zeta_pole: float = 0.3
     lowpass_hz: float = 150.0
@@ -71,11 +71,14 @@ def tustin(b: np.ndarray, a: np.ndarray, T: float, prewarp_rad_s: float | None =
     return bz / az[0], az / az[0]
 
 
-def controller_sections(tuning: LtiTuning, kp: float, T: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The discrete sections (``bz``, ``az``) of one joint's controller at step ``T``."""
+def controller_sections(
+    tuning: LtiTuning, kp: float, T: float, notch_hz: float | None = None
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The discrete sections (``bz``, ``az``) of one joint's controller at step ``T`` (``notch_hz``: this joint's
+    notch, default the tuning's single one)."""
     w = 2 * math.pi
     wi, wz, wp = w * tuning.integrator_hz, w * tuning.lead_zero_hz, w * tuning.lead_pole_hz
-    wn, wl = w * tuning.notch_hz, w * tuning.lowpass_hz
+    wn, wl = w * (tuning.notch_hz if notch_hz is None else notch_hz), w * tuning.lowpass_hz
     k = kp * tuning.gain_scale
     return [
         tustin([k, k * wi], [1.0, 0.0], T),
@@ -150,7 +153,12 @@ class LtiController:
         self.u_limits = u_limits
         self._gain = [float(g) for g in self.topology.share_sizes]
         self.impl = impl
-        self.loops = [_Cascade(controller_sections(self.tuning, kp, ref.dt)) for kp in self.tuning.kp]
+        notch = self.tuning.notch_hz
+        notches = list(notch) if isinstance(notch, (tuple, list)) else [notch] * len(self.tuning.kp)
+        if len(notches) != len(self.tuning.kp):
+            raise ValueError(f"notch_hz: {len(notches)} values for {len(self.tuning.kp)} motors")
+        self.loops = [_Cascade(controller_sections(self.tuning, kp, ref.dt, f))
+                      for kp, f in zip(self.tuning.kp, notches, strict=True)]  # fmt: skip
         self._theta_m = ref.theta_m.tolist()
         self._u_star = ref.u_star.tolist()
         self._last = len(self._theta_m) - 1

@@ -135,13 +135,15 @@ class MpcData:
             A_ext = np.concatenate([Ad[:1], Ad])
             B_ext = np.concatenate([Bd[:1], Bd])
             Tb, Sb, Mb, Lb, Nb = velocity_form(A_ext, B_ext, C, ks + 1, N)
-            self.Sz = Sb @ self.D
+            Sz = Sb @ self.D
             self.G = np.concatenate([Tb, Mb, Lb - Sb @ self.E, Nb], axis=2)
         else:
-            Phi, Gam = standard_form(Ad, Bd, C, ks, N)
-            self.Sz, self.G = Gam, Phi
-        self.SzQ = np.ascontiguousarray(np.swapaxes(self.Sz, 1, 2) @ self.Qbar)
-        self.H = self.SzQ @ self.Sz + self.D.T @ self.Rbar @ self.D
+            Phi, Sz = standard_form(Ad, Bd, C, ks, N)
+            self.G = Phi
+        # Sz itself is not kept: the loop needs only SzQ and H (a quarter of the data, 41 MB on the four-axis
+        # pick and place)
+        self.SzQ = np.ascontiguousarray(np.swapaxes(Sz, 1, 2) @ self.Qbar)
+        self.H = self.SzQ @ Sz + self.D.T @ self.Rbar @ self.D
         self.H = 0.5 * (self.H + np.swapaxes(self.H, 1, 2))
         self.DRE = self.D.T @ self.Rbar @ self.E
         u_star = ref.u_star

@@ -44,7 +44,9 @@ def make_controller(
         return FmuController(controller_fmu_path(scn, file), scn, file)
     if c.kind == "lti":
         cfg = c.lti.model_dump()
-        tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"])})
+        notch = cfg["notch_hz"]
+        tuning = LtiTuning(**{**cfg, "kp": tuple(cfg["kp"]), "notch_hz": tuple(notch) if isinstance(notch, list)
+                              else notch})  # fmt: skip
         return LtiController(ref, tuning, topology=scn.topology, u_limits=(params.u_m, params.u_M))
     from controller.mpc import FullStateEstimator, MpcController
     from controller.mpc_data import MpcOptions

@@ -152,11 +152,17 @@ def _per_motor(value, K: int) -> list:
 class LtiCfg(Strict):
     """The industrial baseline per joint: PI, lead, notch and low-pass on the motor angle error, plus u*."""
 
-    kp: tuple[PosFloat, PosFloat] = Field((1.26, 0.81), description="proportional gain per joint [V per motor rad]")
+    kp: list[PosFloat] | None = Field(
+        None, description="proportional gain per motor [V per motor rad] (default: [1.26, 0.81] on the two-axis "
+        "arm; the four-axis machine's by the same rule, docs/scara4.md)"
+    )
     integrator_hz: PosFloat = Field(2.5, description="integrator corner frequency")
     lead_zero_hz: PosFloat = Field(3.0, description="lead zero")
     lead_pole_hz: PosFloat = Field(75.0, description="lead pole")
-    notch_hz: PosFloat = Field(48.5, description="notch centre (the transmission mode)")
+    notch_hz: PosFloat | list[PosFloat] | None = Field(
+        None, description="notch centre (the transmission's mode): one for every motor or one per motor "
+        "(default: 48.5 on the two-axis arm; each axis's own mode on the four-axis machine)"
+    )
     notch_zeta_zero: Annotated[float, Field(ge=0, le=10)] = Field(0.05, description="notch depth: damping of its zeros")
     notch_zeta_pole: Annotated[float, Field(ge=1e-3, le=10)] = Field(0.3, description="notch width: damping of its "
                                                                       "poles (at least 0.001: the filter must decay)")
@@ -170,6 +176,13 @@ class LtiCfg(Strict):
 MPC_WEIGHTS = {
     "scara": {"Q": [100.0, 80.0], "R": [7.0e-5, 8.0e-5], "Q_arm": [0.0, 0.0]},
     "scara4": {"Q": [100.0, 80.0, 5.0, 100.0], "R": [7.0e-5, 8.0e-5, 1.0e-4, 1.0e-4], "Q_arm": [0.0] * 4},
+}
+
+
+# The switched LTI's per-motor defaults (docs/controllers.md; the four-axis machine's rule in docs/scara4.md)
+LTI_TUNING = {
+    "scara": {"kp": [1.26, 0.81], "notch_hz": 48.5},
+    "scara4": {"kp": [1.26, 0.81, 0.283, 0.738], "notch_hz": [48.5, 48.5, 436.0, 63.7]},
 }
 
 
@@ -454,7 +467,8 @@ class ControllerCfg(Strict):
             nyquist = self.rate_hz / 2
             for key in ("integrator_hz", "lead_zero_hz", "lead_pole_hz", "notch_hz", "lowpass_hz"):
                 f = getattr(self.lti, key)
-                if not f < nyquist:
+                f = max(f) if isinstance(f, list) else f
+                if f is not None and not f < nyquist:
                     raise KeyedError(f"lti.{key}", f"{f:g} Hz: expected below the controller's Nyquist frequency "
                                      f"{nyquist:g} Hz (half of rate_hz)")  # fmt: skip
         else:
@@ -577,9 +591,6 @@ class Scenario(Strict):
         """What controls this plant model: the two-axis arm's controllers only it; scripted inputs only its own."""
         c = self.controller
         if self.plant.model != "scara":
-            if c.kind == "lti":
-                raise KeyedError("controller.kind", f"lti is tuned for the two-axis arm; on the {self.plant.model} "
-                                 "plant run kind: mpc or open_loop")  # fmt: skip
             if c.kind == "mpc" and c.estimator.kind != "full_state":
                 raise KeyedError("controller.estimator.kind", f"{c.estimator.kind} models the two-axis arm; on the "
                                  f"{self.plant.model} plant the MPC runs with kind: full_state")  # fmt: skip
@@ -614,6 +625,25 @@ class Scenario(Strict):
             raise KeyedError("controller.sharing", f"sharing: {str(c.sharing).lower()} means amplifiers {said}, but "
                              f"controller.amplifiers is {c.amplifiers}: give one of the two")  # fmt: skip
         c.sharing = None
+        return self
+
+    @model_validator(mode="after")
+    def _lti_tuning(self):
+        """The LTI's per-motor gains and notches: one per motor, the model's defaults where none are given."""
+        t = self.controller.lti
+        if t is None:
+            return self
+        K = plant_motors(self)
+        defaults = LTI_TUNING[self.plant.model]
+        if t.kp is None:
+            t.kp = list(defaults["kp"])
+        elif len(t.kp) != K:
+            raise KeyedError("controller.lti.kp", f"{len(t.kp)} gains for {K} motors: give one per motor")
+        if t.notch_hz is None:
+            t.notch_hz = defaults["notch_hz"]
+        elif isinstance(t.notch_hz, list) and len(t.notch_hz) != K:
+            raise KeyedError("controller.lti.notch_hz", f"{len(t.notch_hz)} values for {K} motors: give one, or "
+                             "one per motor")  # fmt: skip
         return self
 
     @model_validator(mode="after")

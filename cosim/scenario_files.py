@@ -68,12 +68,15 @@ def _schema_default(parts: list[str], data: Any = None) -> Any:
     default per plant model (``data``'s)."""
     import typing
 
-    from .scenario import MPC_WEIGHTS
+    from .scenario import LTI_TUNING, MPC_WEIGHTS
 
+    model = (data.get("plant") or {}).get("model", "scara") if isinstance(data, dict) else "scara"
     if parts[:2] == ["controller", "mpc"] and len(parts) == 3 and parts[2] in ("Q", "P", "R", "Q_arm"):
-        model = (data.get("plant") or {}).get("model", "scara") if isinstance(data, dict) else "scara"
         weights = MPC_WEIGHTS.get(model, MPC_WEIGHTS["scara"])
         return list(weights["Q" if parts[2] == "P" else parts[2]])
+    if parts[:2] == ["controller", "lti"] and len(parts) == 3 and parts[2] in ("kp", "notch_hz"):
+        d = LTI_TUNING.get(model, LTI_TUNING["scara"])[parts[2]]
+        return list(d) if isinstance(d, list) else [d] * (4 if model == "scara4" else 2)
 
     model: Any = Scenario
     for i, part in enumerate(parts):

@@ -243,6 +243,12 @@ def run_bench(
         "mpc_full": tail_breakdown(t_full, res_full),
         "mpc_full_tight": tail_breakdown(t_tight, res_tight),
     }
+    progress("four-axis machine: scara4_pick_place, two amplifiers of two motors, Ns = 3 ...")
+    ctx4, calls4, _ = _record_instances(scen / "scara4_pick_place.yaml", min(seconds * 2, 3.2))
+    fast4 = FastBackend(ctx4.controller.data)
+    t4: list = []
+    out["mpc4_ns3"], res4 = time_calls(fast4.solve, calls4, repeat, t4)
+    out["tails"]["mpc4_ns3"] = tail_breakdown(t4, [(r, 0) for r in res4])
     if daqp_installed():
         progress("DAQP's mixed-integer branch and bound on the same instances ...")
         out["daqp_ns3"], out["daqp_ns3_agrees"] = bench_daqp(data3, calls, res3, 3, repeat)
@@ -352,6 +358,7 @@ def format_bench(b: dict) -> str:
         ("MPC N=10, Ns=3 (fast)", b["mpc_ns3"]),
         ("MPC full 2^10 (fast, B&B)", b["mpc_full"]),
         ("MPC full 2^10, bounds active (tight)", b["mpc_full_tight"]),
+        ("MPC four-axis, 2 amplifiers, Ns=3", b["mpc4_ns3"]),
         ("CVXPY reference (enum, CLARABEL)", b["cvxpy_reference"]),
         ("UKF step (compiled)", b["ukf"]),
         ("estimator per 1 ms sample (bundled)", b["estimator"]),

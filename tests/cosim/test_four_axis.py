@@ -43,7 +43,9 @@ def with_(base, **changes):
     [
         ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf"}}, "controller.estimator.kind",
          "full_state"),
-        ({"controller__kind": "lti"}, "controller.kind", "two-axis arm"),
+        ({"controller__kind": "lti", "controller__lti": {"kp": [1.0, 1.0]}}, "controller.lti.kp", "2 gains for 4"),
+        ({"controller__kind": "lti", "controller__lti": {"notch_hz": [40.0] * 3}}, "controller.lti.notch_hz",
+         "3 values for 4 motors"),
         ({"sensors__encoder_bits": [12, 12, 16]}, "sensors.encoder_bits", "3 values for 4 motors"),
         ({"controller__amplifiers": [[1, 2]]}, "controller.amplifiers", "motor 3 is on no amplifier"),
         ({"controller__open_loop": {"u": {"u5": 1.0}}}, "u5", "u1 .. u4"),

@@ -1,6 +1,6 @@
 """The MPC on the four-axis machine: the pick-and-place scenario's specs at three payloads, the amplifiers'
-contract on several wirings, every wiring of the four motors, and the exact MIQP (CVXPY with SCIP against the C
-enumeration) on instances from its loop."""
+contract on several wirings (with the MPC and the switched LTI), every wiring of the four motors, and the
+exact MIQP (CVXPY with SCIP against the C enumeration) on instances from its loop."""
 
 from itertools import combinations
 from pathlib import Path
@@ -61,9 +61,12 @@ def check_contract(ts: pd.DataFrame, topo: Topology) -> None:
 WIRINGS = [[[1, 2], [3, 4]], [[1, 3], [2, 4]], [[1, 2, 3, 4]], [[1], [2], [3, 4]]]
 
 
+@pytest.mark.parametrize("kind", ["mpc", "lti"])
 @pytest.mark.parametrize("wiring", WIRINGS, ids=lambda w: str(w).replace(" ", ""))
-def test_the_amplifiers_contract_holds_every_sample(wiring, tmp_path):
-    scn = cosim.load_scenario(PICK_PLACE, set={"duration": 1.2, "controller.amplifiers": wiring})
+def test_the_amplifiers_contract_holds_every_sample(wiring, kind, tmp_path):
+    rate = {"mpc": 1000, "lti": 5000}[kind]
+    scn = cosim.load_scenario(PICK_PLACE, set={"duration": 1.2, "controller.amplifiers": wiring,
+                                               "controller.kind": kind, "controller.rate_hz": rate})  # fmt: skip
     run = cosim.run(scn, out=tmp_path / "r")
     assert run.status == "completed" and run.summary["metrics"]["sharing_violations"] == 0
     topo = Topology.of(wiring, 4)

@@ -26,7 +26,7 @@ def err(data, match):
 
 def test_defaults_resolved():
     s = parse_scenario(BASE)
-    assert s.controller.rate_hz == 5000 and s.controller.lti.kp == (1.26, 0.81)
+    assert s.controller.rate_hz == 5000 and s.controller.lti.kp == [1.26, 0.81] and s.controller.lti.notch_hz == 48.5
     assert s.sensors.encoder_bits == 12 and s.plant.step == 2e-4
     mpc = parse_scenario(apply_overrides(BASE, {"controller": {"kind": "mpc"}}))
     assert (
@@ -108,7 +108,7 @@ def test_set_indexes_lists_and_takes_the_schema_default_first():
     s = parse_scenario(apply_overrides(four, ["controller.mpc.Q.3=7"]))
     assert s.controller.mpc.Q == [100.0, 80.0, 5.0, 7.0]  # the four-axis machine's defaults
     s = parse_scenario(apply_overrides(BASE, ["controller.lti.kp.1=0.5"]))
-    assert s.controller.lti.kp == (1.26, 0.5)
+    assert s.controller.lti.kp == [1.26, 0.5]
     with pytest.raises(InputError, match=r"controller.mpc.R.2: expected a list index 0..1"):
         apply_overrides(mpc, ["controller.mpc.R.2=1"])
     with pytest.raises(InputError, match="duration.x: cannot set inside a float"):
