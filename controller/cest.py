@@ -42,6 +42,10 @@ class EstSetup(ctypes.Structure):
         ("encoder_rate", ctypes.c_int),
         ("interval", ctypes.c_int),
         ("q", ctypes.c_double),
+        ("nx", ctypes.c_int),
+        ("nm", ctypes.c_int),
+        ("q_motor", _dp),
+        ("model4", _dp),
     ]
 
 
@@ -53,8 +57,11 @@ class CompiledEstimator:
     """One C workspace of the estimator; ``x`` and ``P`` are the filter's, read and written in place."""
 
     def __init__(self, *, Wm, Wc, scale, Q, Q_fine, R, P0, p, ref, ref_fine, n_sub, encoder_rate, interval, q):
+        from .ukf_model4 import Ukf4Model
+
         self.lib = library()
-        self.model = p  # the process model (controller.ukf_model.UkfModel), kept alive with the workspace
+        self.model = p  # the process model (UkfModel, or the four-axis Ukf4Model), kept alive with the workspace
+        four = isinstance(p, Ukf4Model)
         self.arrays = {"Wm": _f64(Wm), "Wc": _f64(Wc), "Q": _f64(Q), "R": _f64(R), "P0": _f64(P0)}
         self.arrays["x_star"], self.arrays["theta_m"] = _f64(ref.x_star), _f64(ref.theta_m)
         s = EstSetup()
@@ -62,6 +69,10 @@ class CompiledEstimator:
         s.scale = float(scale)
         s.n_ref = len(ref.x_star)
         s.n_sub, s.Ts = int(n_sub), float(ref.dt)
+        K = 4 if four else 2
+        if four:  # the four-axis machine: 16 states, four encoders each with its resolution
+            self.arrays["q_motor"] = _f64(q)
+            s.nx, s.nm, q = 16, 4, float(np.min(q))
         s.encoder_rate, s.interval, s.q = int(bool(encoder_rate)), int(bool(interval)), float(q)
         if encoder_rate:
             self.arrays["Q_fine"] = _f64(Q_fine)
@@ -69,7 +80,10 @@ class CompiledEstimator:
             s.n_fine, s.dt_fine = len(ref_fine.x_star), float(ref_fine.dt)
         for name, a in self.arrays.items():
             setattr(s, name, a.ctypes.data)
-        s.model = ctypes.addressof(self.model)
+        if four:
+            s.model4 = ctypes.addressof(self.model)
+        else:
+            s.model = ctypes.addressof(self.model)
         self.setup = s
         size = self.lib.est_size(ctypes.byref(s))
         if size == 0:
@@ -82,8 +96,8 @@ class CompiledEstimator:
         self._x = np.ctypeslib.as_array((ctypes.c_double * n).from_address(self.lib.est_x(self.work)))
         self._P = np.ctypeslib.as_array((ctypes.c_double * (n * n)).from_address(self.lib.est_P(self.work)))
         self._P = self._P.reshape(n, n)
-        self.xhat = np.zeros(8)
-        self.y, self.u = np.zeros(2), np.zeros(2)
+        self.xhat = np.zeros(4 * K)
+        self.y, self.u = np.zeros(K), np.zeros(K)
         self.ys = np.zeros((MAX_LATCH, 2))  # the latched samples, copied in: no address lookup per sample
         self._ptr = {k: getattr(self, k).ctypes.data for k in ("xhat", "y", "u", "ys")}
 

@@ -162,6 +162,8 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.ukf_propagate.argtypes, lib.ukf_propagate.restype = [p, p, i, p, p, p, d, i, p], None
     lib.ukf_propagate_batch.argtypes = [p, p, i, i, p, p, p, d, i, p]
     lib.ukf_propagate_batch.restype = None
+    lib.ukf4_propagate_batch.argtypes = [p, p, i, i, p, p, p, d, i, p]
+    lib.ukf4_propagate_batch.restype = None
     lib.mpc_size.argtypes, lib.mpc_size.restype = [p], sz
     lib.mpc_init.argtypes, lib.mpc_init.restype = [p, p], i
     lib.mpc_reset.argtypes, lib.mpc_reset.restype = [p], None

@@ -58,9 +58,10 @@ def solver_options(name: str) -> dict:
     """
     gap = TIE_REL
     if name == "SCIP":
-        # the relative gap at the tie band; feasibility at SCIP's default (1e-6): on the scaled
-        # problem the big-M is at most 2, and a tighter feastol (1e-9) makes SCIP stall for minutes
-        return {"scip_params": {"limits/gap": gap, "limits/time": 30.0}}
+        # the relative gap at the tie band; feasibility at 1e-7: at SCIP's default (1e-6) a bound-active
+        # four-axis instance came out on a sequence 2.7e-8 worse than the optimum; 1e-8 took 30 s on another
+        # and 1e-9 stalls for minutes (on the scaled problem the big-M is at most 2)
+        return {"scip_params": {"limits/gap": gap, "limits/time": 30.0, "numerics/feastol": 1e-7}}
     if name == "GUROBI":
         return {
             "MIPGap": gap,

@@ -28,8 +28,9 @@ from .base import Measurement
 from .model import ScaraParams
 from .reference import ReferenceTable
 from .ukf_model import FRICTION_MODES, NZ, process_model, propagate, propagate_batch
+from .ukf_model4 import NZ4, Ukf4Model, process_model4, propagate4_batch
 
-__all__ = ["UkfOptions", "UkfEstimator", "noise_matrices"]
+__all__ = ["UkfOptions", "UkfEstimator", "noise_matrices", "noise_matrices4"]
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ class UkfOptions:
     process_std: float = 0.3  # rad/s^2 per sqrt(Hz): white acceleration noise on the motors (arms: / n)
     r_scale: float = 1.0  # measurement variance in units of q^2 / 12
     arm_process_std: float | None = None  # rad/s^2 per sqrt(Hz) on the arms; None: process_std / n
-    resolution_rad: float = 2 * math.pi / 4096
+    resolution_rad: float | tuple[float, ...] = 2 * math.pi / 4096  # one for every encoder, or one per motor
     n_sub: int = 5  # RK4 sub-steps per controller sample
     update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
     measurement: str = "point"  # or "interval": a code says the angle is inside it (truncated Gaussian)
@@ -70,7 +71,8 @@ class UkfOptions:
             raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {self.friction!r}")
         if self.update_rate not in ("controller", "encoder"):
             raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
-        if not (self.disturbance_std > 0 and self.process_std > 0 and self.resolution_rad > 0):
+        q = self.resolution_rad
+        if not (self.disturbance_std > 0 and self.process_std > 0 and min(q if isinstance(q, tuple) else (q,)) > 0):
             raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
         if not (self.friction_walk_std > 0 and self.friction_init_std > 0):
             raise ValueError("friction_walk_std and friction_init_std must be > 0")
@@ -93,8 +95,13 @@ class UkfOptions:
         return NZ + 2 * self.estimate_friction + self.estimate_payload
 
 
+def four_axis(params) -> bool:
+    """Whether ``params`` are the four-axis machine's (its 16 states, four encoders)."""
+    return len(params.n) == 4
+
+
 def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
-    """``(Q, R, P0)`` of the filter.
+    """``(Q, R, P0)`` of the filter (the two-axis arm's; :func:`noise_matrices4` for the four-axis machine).
 
     Process noise: white acceleration noise of density ``process_std`` on each
     motor and ``process_std / n`` on each arm, with the exact discrete
@@ -143,6 +150,34 @@ def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
     return Q, R, P0
 
 
+def resolutions(opts: UkfOptions, K: int) -> np.ndarray:
+    """Each encoder's resolution [rad]: ``resolution_rad`` is one for all or one per motor."""
+    q = opts.resolution_rad
+    return np.array(list(q) if isinstance(q, (tuple, list)) else [q] * K, dtype=float)
+
+
+def noise_matrices4(opts: UkfOptions, params, Ts: float):
+    """``(Q, R, P0)`` of the four-axis filter: the two-axis arm's construction on every axis (the lift's joint
+    in metres: its densities and prior times ``p / n3`` of the motor's), four disturbance torques."""
+    K, nz = 4, NZ4
+    q = resolutions(opts, K)
+    n = params.n
+    side = np.array([1.0, 1.0, params.screw, 1.0])  # the joint per joint-side radian: the lift's is z = p theta
+    Q = np.zeros((nz, nz))
+    T = Ts
+    block = np.array([[T**3 / 3, T**2 / 2], [T**2 / 2, T]])
+    for i in range(K):
+        arm = (opts.arm_process_std if opts.arm_process_std is not None else opts.process_std / n[i]) * side[i]
+        for pos, vel, dens in ((i, 2 * K + i, arm), (K + i, 3 * K + i, opts.process_std)):
+            Q[np.ix_([pos, vel], [pos, vel])] = dens**2 * block
+        Q[4 * K + i, 4 * K + i] = opts.disturbance_std**2 * T
+    R = np.diag(opts.r_scale * q**2 / 12.0)
+    F_c = np.array([params.F_c1, params.F_c2, params.F_c3, params.F_c4])
+    P0 = np.diag(np.concatenate([(q / n * side) ** 2, q**2 / 12, (0.01 / n * side) ** 2, np.full(K, 1e-4),
+                                 (0.5 * F_c) ** 2]))  # fmt: skip
+    return Q, R, P0
+
+
 def _filterpy_ukf(batched: bool):
     """filterpy's UKF class (imported here: only ``impl: filterpy`` pays for importing filterpy)."""
     from filterpy.kalman import UnscentedKalmanFilter
@@ -157,17 +192,21 @@ def _filterpy_ukf(batched: bool):
             sigmas = self.points_fn.sigma_points(self.x, self.P)
             out = np.empty_like(sigmas)
             a = fx_args
-            propagate_batch(a["p"], sigmas, a["xs0"], a["xs1"], a["u"], a["h"], a["n_sub"], out)
+            prop = propagate4_batch if isinstance(a["p"], Ukf4Model) else propagate_batch
+            prop(a["p"], sigmas, a["xs0"], a["xs1"], a["u"], a["h"], a["n_sub"], out)
             self.sigmas_f = out
 
     return BatchedUKF
 
 
-def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q: float) -> None:
-    """:func:`controller.ukf_fast.interval_update` for both motors, in numpy (the reference)."""
+def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q, K: int = 2) -> None:
+    """:func:`controller.ukf_fast.interval_update` for every motor's code (``K`` motors, their angles from
+    state entry ``K`` on; ``q`` one resolution or one per motor), in numpy (the reference)."""
     erf = math.erf
-    for m in range(2):
-        i, lo, hi = 2 + m, z[m] - 0.5 * q, z[m] + 0.5 * q
+    qs = list(q) if np.ndim(q) else [q] * K
+    for m in range(K):
+        q = qs[m]
+        i, lo, hi = K + m, z[m] - 0.5 * q, z[m] + 0.5 * q
         s2 = P[i, i]
         s, mu = math.sqrt(s2), x[i]
         a, b = (lo - mu) / s, (hi - mu) / s
@@ -184,8 +223,8 @@ def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q: float)
         x += col * (mu + s * ratio - mu) / s2
         x[i] = min(max(x[i], lo), hi)
         P -= np.outer(col, col) * ((s2 - v) / (s2 * s2))
-    for m in range(2):
-        x[2 + m] = min(max(x[2 + m], z[m] - 0.5 * q), z[m] + 0.5 * q)
+    for m in range(K):
+        x[K + m] = min(max(x[K + m], z[m] - 0.5 * qs[m]), z[m] + 0.5 * qs[m])
 
 
 def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
@@ -197,6 +236,10 @@ def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
 
 def _hx(z):
     return z[2:4]
+
+
+def _hx4(z):
+    return z[4:8]
 
 
 class UkfEstimator:
@@ -216,8 +259,21 @@ class UkfEstimator:
     ) -> None:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
-        self.p = process_model(params, opts.friction, opts.friction_index, opts.payload_index)
-        self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
+        self.K = len(params.n)
+        self.nx, self.nz = 4 * self.K, opts.nz
+        if four_axis(params):
+            unsupported = {"friction": opts.friction != "sigmoid", "estimate_friction": opts.estimate_friction,
+                           "estimate_payload": opts.estimate_payload, "update_rate": opts.update_rate != "controller"}
+            bad = [k for k, v in unsupported.items() if v]  # fmt: skip
+            if bad:
+                raise ValueError(f"{bad[0]}: the four-axis filter runs friction: sigmoid, update_rate: controller, "
+                                 "and estimates neither friction nor payload")  # fmt: skip
+            self.nz = NZ4
+            self.p = process_model4(params)
+            self.Q, self.R, self.P0 = noise_matrices4(opts, params, self.Ts)
+        else:
+            self.p = process_model(params, opts.friction, opts.friction_index, opts.payload_index)
+            self.Q, self.R, self.P0 = noise_matrices(opts, params, self.Ts)
         self.batched = batched
         self.fine = ref_fine
         if opts.update_rate == "encoder":
@@ -226,8 +282,8 @@ class UkfEstimator:
             self.Q_fine = noise_matrices(opts, params, ref_fine.dt)[0]
         self.reset()
         if opts.impl == "compiled":  # load the compiled kernels now, not in the first timed step
-            self.update(0, self._ref_measurement(0), np.zeros(2))
-            self.update(1, self._ref_measurement(1), np.zeros(2))
+            self.update(0, self._ref_measurement(0), np.zeros(self.K))
+            self.update(1, self._ref_measurement(1), np.zeros(self.K))
             self.reset()
 
     def _ref_measurement(self, j: int) -> Measurement:
@@ -243,14 +299,15 @@ class UkfEstimator:
         from .cest import CompiledEstimator
         from .ukf_fast import MerwePoints
 
-        o = self.opts
-        pts = MerwePoints(o.nz, o.alpha, o.beta, o.kappa)
-        lam = o.alpha**2 * (o.nz + o.kappa) - o.nz  # filterpy's lambda; the sigma points spread by lambda + n
+        o, nz = self.opts, self.nz
+        pts = MerwePoints(nz, o.alpha, o.beta, o.kappa)
+        lam = o.alpha**2 * (nz + o.kappa) - nz  # filterpy's lambda; the sigma points spread by lambda + n
+        four = four_axis(self.params)
         return CompiledEstimator(
-            Wm=pts.Wm, Wc=pts.Wc, scale=lam + o.nz, Q=self.Q,
+            Wm=pts.Wm, Wc=pts.Wc, scale=lam + nz, Q=self.Q,
             Q_fine=self.Q_fine if o.update_rate == "encoder" else None, R=self.R, P0=self.P0, p=self.p, ref=self.ref,
             ref_fine=self.fine, n_sub=o.n_sub, encoder_rate=o.update_rate == "encoder",
-            interval=o.measurement == "interval", q=o.resolution_rad,
+            interval=o.measurement == "interval", q=resolutions(o, 4) if four else o.resolution_rad,
         )  # fmt: skip
 
     def reset(self) -> None:
@@ -264,11 +321,14 @@ class UkfEstimator:
             return
         from filterpy.kalman import MerweScaledSigmaPoints
 
-        pts = MerweScaledSigmaPoints(o.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
+        if four_axis(self.params) and not self.batched:
+            raise ValueError("the four-axis filter propagates its sigma points in one call (batched)")
+        pts = MerweScaledSigmaPoints(self.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
         cls = _filterpy_ukf(self.batched)
-        self.kf = cls(dim_x=o.nz, dim_z=2, dt=self.Ts, hx=_hx, fx=_fx_single, points=pts)
+        hx = _hx4 if four_axis(self.params) else _hx
+        self.kf = cls(dim_x=self.nz, dim_z=self.K, dt=self.Ts, hx=hx, fx=_fx_single, points=pts)
         self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
-        self.kf.x = np.zeros(o.nz)
+        self.kf.x = np.zeros(self.nz)
         self.kf.P = self.P0.copy()
 
     def update(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
@@ -300,7 +360,7 @@ class UkfEstimator:
         P = self.kf.P
         self.kf.P = 0.5 * (P + P.T)  # symmetric by construction, kept so against round-off
         self.j = j
-        self._xhat = ref.x_star[k] + self.kf.x[:8]
+        self._xhat = ref.x_star[k] + self.kf.x[: self.nx]
         return self._xhat
 
     def _update_encoder_rate(self, j: int, meas: Measurement, u_prev: np.ndarray) -> np.ndarray:
@@ -325,16 +385,17 @@ class UkfEstimator:
         """The measurement update: filterpy's point update, or both codes as intervals."""
         kf = self.kf
         if self.opts.measurement == "interval":  # the C's equations in numpy, on filterpy's x and P
-            interval_update_numpy(kf.x, kf.P, z, self.opts.resolution_rad)
+            q = resolutions(self.opts, self.K)
+            interval_update_numpy(kf.x, kf.P, z, q if four_axis(self.params) else self.opts.resolution_rad, self.K)
         else:
             kf.update(z)
 
     @property
     def disturbance(self) -> np.ndarray:
-        return self.kf.x[8:10].copy()
+        return self.kf.x[self.nx : self.nx + self.K].copy()
 
     def info(self) -> dict:
-        info = {"xhat": self._xhat.copy(), "dist": self.kf.x[8:10].copy()}
+        info = {"xhat": self._xhat.copy(), "dist": self.kf.x[self.nx : self.nx + self.K].copy()}
         o = self.opts
         if o.estimate_friction:  # the estimated Coulomb levels themselves [N m]
             i = o.friction_index

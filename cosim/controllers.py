@@ -9,7 +9,11 @@ from controller.reference import ReferenceTable
 from .errors import InputError
 from .scenario import Scenario
 
-__all__ = ["make_controller", "controller_fmu_path"]
+__all__ = ["make_controller", "controller_fmu_path", "UKF4_SUBSTEPS"]
+
+# The four-axis filter's RK4 sub-steps per 1 ms sample (docs/scara4.md, Its cost): 0.33 ms steps, a third of
+# the lift's belt mode's period over 2 pi; 5 as on the two-axis arm costs 40 % more of the sample
+UKF4_SUBSTEPS = 3
 
 
 def controller_fmu_path(scn, file: str):
@@ -73,7 +77,10 @@ def _ukf(scn: Scenario, ref: ReferenceTable, params: ScaraParams, file: str, ref
 
     u = scn.controller.estimator.ukf
     try:
-        opts = UkfOptions(**u.model_dump(), resolution_rad=scn.sensors.resolution)
+        sen, K = scn.sensors, scn.topology.K
+        q = sen.resolution if K == 2 else tuple(sen.resolutions(K))  # the four-axis filter: one per encoder
+        more = {} if K == 2 else {"n_sub": UKF4_SUBSTEPS}
+        opts = UkfOptions(**u.model_dump(), resolution_rad=q, **more)
     except ValueError as exc:
         raise InputError(str(exc), file=file, key="controller.estimator.ukf") from None
     return UkfEstimator(ref, params, opts, ref_fine=ref_fine)

@@ -591,9 +591,13 @@ class Scenario(Strict):
         """What controls this plant model: the two-axis arm's controllers only it; scripted inputs only its own."""
         c = self.controller
         if self.plant.model != "scara":
-            if c.kind == "mpc" and c.estimator.kind != "full_state":
-                raise KeyedError("controller.estimator.kind", f"{c.estimator.kind} models the two-axis arm; on the "
-                                 f"{self.plant.model} plant the MPC runs with kind: full_state")  # fmt: skip
+            u = c.estimator.ukf if c.kind == "mpc" and c.estimator.kind == "ukf" else None
+            four_axis_ukf = {"friction": "sigmoid", "update_rate": "controller", "estimate_friction": False,
+                             "estimate_payload": False}  # fmt: skip
+            for key, allowed in four_axis_ukf.items() if u is not None else ():
+                if getattr(u, key) != allowed:
+                    raise KeyedError(f"controller.estimator.ukf.{key}", f"the {self.plant.model} plant's UKF runs "
+                                     f"with {key}: {str(allowed).lower()} (the others are the two-axis arm's)")
             if c.model.identify or c.model.from_plant:
                 key = "identify" if c.model.identify else "from_plant"
                 raise KeyedError(f"controller.model.{key}", "identification fits the two-axis arm's model")
@@ -701,9 +705,10 @@ class Scenario(Strict):
             if isinstance(v, list) and len(v) != K:
                 raise KeyedError(f"sensors.{key}", f"{len(v)} values for {K} motors: give one, or one per motor")
         c = self.controller
-        if not sen.uniform and (c.kind == "fmu" or (c.kind == "mpc" and c.estimator.kind != "full_state")):
-            raise KeyedError("sensors", "the MPC's estimator (and an exported controller) reads every encoder with one "
-                             "resolution and zero offset: give one value for all")  # fmt: skip
+        ukf = c.kind == "mpc" and c.estimator.kind != "full_state"
+        if not sen.uniform and (c.kind == "fmu" or ukf) and not (ukf and self.plant.model == "scara4"):
+            raise KeyedError("sensors", "the two-axis MPC's estimator (and an exported controller) reads every encoder "
+                             "with one resolution and zero offset: give one value for all")  # fmt: skip
         return self
 
     @model_validator(mode="after")

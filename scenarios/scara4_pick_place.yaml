@@ -26,8 +26,13 @@ controller:
   kind: mpc
   rate_hz: 1000
   amplifiers: [[1, 2], [3, 4]]    # the arm motors share one amplifier, the lift and the wrist the other
-  mpc: {N: 10, Ns: 3}
-  estimator: {kind: full_state}
+  mpc:
+    N: 10
+    Ns: 2                                 # 16 sequences per sample: the four-motor solve in its budget
+    Q: [100, 80, 5, 100]
+    R: [7.0e-5, 8.0e-5, 1.0e-4, 1.0e-3]   # the wrist's increments dearer: its kicks ring the hand at 28 Hz
+    Q_arm: [50, 50, 20, 200]              # the joints in the cost: the arms, the carriage behind the belt, the hand
+  estimator: {kind: ukf}                 # output feedback from the four encoders
 specs:
   - {name: extend_line, signal: e_line, window: {segment: extend}, abs_max: 1.0e-3}
   - {name: retract_line, signal: e_line, window: {segment: retract}, abs_max: 1.0e-3}

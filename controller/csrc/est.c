@@ -6,6 +6,7 @@
 
 #include "ukf.h"
 #include "ukf_model.h"
+#include "ukf_model4.h"
 
 #define EST_MAX_LATCH 64 /* encoder samples per controller sample */
 
@@ -17,9 +18,13 @@ typedef struct {
     long j; /* the last sample, -1 before any */
 } EstWork;
 
+static int n_states(const EstSetup *s) { return s->nx ? s->nx : UKF_NX; }
+static int n_meas(const EstSetup *s) { return s->nm ? s->nm : 2; }
+
 size_t est_size(const EstSetup *s) {
     size_t u = ukf_size(s->nz);
     if (u == 0 || s->n_ref < 1 || (s->encoder_rate && (s->n_fine < 1 || s->Q_fine == NULL))) return 0;
+    if (s->model4 ? (s->nx != UKF4_NX || s->nm != 4 || s->encoder_rate) : (s->nx || s->nm)) return 0;
     return num_round8(sizeof(EstWork)) + num_round8(u) + sizeof(double) * (size_t)(s->nz + s->nz * s->nz);
 }
 
@@ -29,7 +34,7 @@ int est_init(void *work, const EstSetup *s) {
     memset(w, 0, sizeof(EstWork));
     w->s = *s;
     w->ukf = (char *)work + num_round8(sizeof(EstWork));
-    if (ukf_init(w->ukf, s->nz, s->Wm, s->Wc, s->scale, s->R) != 0) return -1;
+    if (ukf_init_meas(w->ukf, s->nz, n_meas(s), n_meas(s), s->Wm, s->Wc, s->scale, s->R) != 0) return -1;
     w->x = (double *)(void *)((char *)w->ukf + num_round8(ukf_size(s->nz)));
     w->P = w->x + s->nz;
     est_reset(work);
@@ -45,6 +50,10 @@ void est_reset(void *work) {
 }
 
 static int correct(EstWork *w, const double *z) {
+    if (w->s.interval && w->s.q_motor) {
+        ukf_interval_codes(w->x, w->P, w->s.nz, z, w->s.q_motor, n_meas(&w->s), n_meas(&w->s));
+        return 0;
+    }
     if (w->s.interval) {
         ukf_interval_pair(w->x, w->P, w->s.nz, z, w->s.q);
         return 0;
@@ -59,8 +68,8 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
     EstWork *w = (EstWork *)work;
     const EstSetup *s = &w->s;
     long last = s->n_ref - 1, k = at_most(j, last), t, prev;
-    double z[2];
-    int i, m, st;
+    double z[UKF_MAX_NM];
+    int i, m, st, nx, nm;
     if (s->encoder_rate && w->j >= 0 && ys != NULL && n_samples > 0) {
         long lastf = s->n_fine - 1;
         if (n_samples > EST_MAX_LATCH) return -1;
@@ -82,19 +91,24 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
         for (i = 0; i < UKF_NX; i++) xhat[i] = s->x_star_fine[t * UKF_NX + i] + w->x[i];
         return 0;
     }
-    if (w->j >= 0) {
+    nx = n_states(s);
+    nm = n_meas(s);
+    if (w->j >= 0 && s->model4) {
+        st = ukf_predict_with(w->ukf, w->x, w->P, s->Q, ukf4_propagate_batch, s->model4,
+                              s->x_star + at_most(w->j, last) * nx, s->x_star + k * nx, u_prev, s->Ts / s->n_sub,
+                              s->n_sub);
+    } else if (w->j >= 0) {
         st = ukf_predict(w->ukf, w->x, w->P, s->Q, s->model, s->x_star + at_most(w->j, last) * UKF_NX,
                          s->x_star + k * UKF_NX, u_prev, s->Ts / s->n_sub, s->n_sub);
     } else { /* the first sample: correct the initial guess, from sigma points of (x0, P0) */
         st = ukf_prime(w->ukf, w->x, w->P);
     }
     if (st) return st;
-    z[0] = y[0] - s->theta_m[2 * k];
-    z[1] = y[1] - s->theta_m[2 * k + 1];
+    for (m = 0; m < nm; m++) z[m] = y[m] - s->theta_m[nm * k + m];
     if ((st = correct(w, z)) != 0) return st;
     ukf_symmetrise(w->P, s->nz);
     w->j = j;
-    for (i = 0; i < UKF_NX; i++) xhat[i] = s->x_star[k * UKF_NX + i] + w->x[i];
+    for (i = 0; i < nx; i++) xhat[i] = s->x_star[k * nx + i] + w->x[i];
     return 0;
 }
 

@@ -31,19 +31,24 @@ typedef struct {
     int encoder_rate;     /* 1: predict and update at every latched encoder sample */
     int interval;         /* 1: the codes as intervals, else point measurements */
     double q;             /* the encoder resolution [rad] */
+    /* the four-axis machine (zero, NULL: the two-axis arm's 8 states, 2 encoders, one resolution q) */
+    int nx;               /* plant states: 16 */
+    int nm;               /* encoders, one per motor: 4 */
+    const double *q_motor; /* nm: each encoder's resolution [rad], or NULL for q */
+    const void *model4;   /* a Ukf4Model (ukf_model4.h) instead of model; controller-rate updates only */
 } EstSetup;
 
 size_t est_size(const EstSetup *s);
 int est_init(void *work, const EstSetup *s);
 void est_reset(void *work);
 
-/* Sample j: y (2), the command applied since the last sample u_prev (2), and at the encoder rate the
+/* Sample j: y (nm), the command applied since the last sample u_prev (nm), and at the encoder rate the
  * latched samples ys (n_samples x 2) of the plant ticks tick0, tick0 + 1, ... Writes the estimate of the
- * plant state (8) into xhat. Returns 0, or UKF_NOT_PD (ukf.h). */
+ * plant state (nx) into xhat. Returns 0, or UKF_NOT_PD (ukf.h). */
 int est_update(void *work, long j, const double *y, const double *u_prev, const double *ys, int n_samples,
                long tick0, double *xhat);
 
-/* New measurement noise R (2 x 2); the process noise is read from the setup's Q, Q_fine at every sample. */
+/* New measurement noise R (nm x nm); the process noise is read from the setup's Q, Q_fine at every sample. */
 void est_set_R(void *work, const double *R);
 
 /* The filter's state (nz) and covariance (nz x nz), for reading and for tests. */

@@ -9,8 +9,9 @@
 
 typedef struct {
     int nz, m;
+    int nm, moff; /* the measured state entries: nm from moff on */
     double scale;
-    double R[4];
+    double R[UKF_MAX_NM * UKF_MAX_NM];
     double *Wm, *Wc; /* m */
     double *sig, *sig_f; /* m x nz */
     double *L;       /* nz x nz */
@@ -24,14 +25,21 @@ size_t ukf_size(int nz) {
 }
 
 int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R) {
+    return ukf_init_meas(work, nz, 2, 2, Wm, Wc, scale, R);
+}
+
+int ukf_init_meas(void *work, int nz, int nm, int moff, const double *Wm, const double *Wc, double scale,
+                  const double *R) {
     UkfWork *w = (UkfWork *)work;
     double *base;
     int m = 2 * nz + 1;
-    if (ukf_size(nz) == 0) return -1;
+    if (ukf_size(nz) == 0 || nm < 1 || nm > UKF_MAX_NM || moff < 0 || moff + nm > nz) return -1;
     w->nz = nz;
     w->m = m;
+    w->nm = nm;
+    w->moff = moff;
     w->scale = scale;
-    memcpy(w->R, R, sizeof(w->R));
+    memcpy(w->R, R, sizeof(double) * (size_t)(nm * nm));
     base = (double *)(void *)((char *)work + num_round8(sizeof(UkfWork)));
     w->Wm = base;
     w->Wc = w->Wm + m;
@@ -43,7 +51,10 @@ int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scal
     return 0;
 }
 
-void ukf_set_R(void *work, const double *R) { memcpy(((UkfWork *)work)->R, R, sizeof(((UkfWork *)work)->R)); }
+void ukf_set_R(void *work, const double *R) {
+    UkfWork *w = (UkfWork *)work;
+    memcpy(w->R, R, sizeof(double) * (size_t)(w->nm * w->nm));
+}
 
 /* Lower Cholesky factor of scale * P into L (n x n); 0 if not positive definite. */
 static int cholesky(const double *P, double scale, int n, double *L) {
@@ -100,13 +111,23 @@ static void transform(const UkfWork *w, const double *sig, int ld, int col0, int
     }
 }
 
-int ukf_predict(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs0,
-                const double *xs1, const double *u, double h, int n_sub) {
+static void propagate2(const void *model, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
+                       const double *u, double h, int n_sub, double *out) {
+    ukf_propagate_batch((const UkfModel *)model, Z, rows, nz, xs0, xs1, u, h, n_sub, out);
+}
+
+int ukf_predict_with(void *work, double *x, double *P, const double *Q, UkfPropagate fn, const void *model,
+                     const double *xs0, const double *xs1, const double *u, double h, int n_sub) {
     UkfWork *w = (UkfWork *)work;
     if (sigma_points(w, x, P, w->sig)) return UKF_NOT_PD;
-    ukf_propagate_batch(p, w->sig, w->m, w->nz, xs0, xs1, u, h, n_sub, w->sig_f);
+    fn(model, w->sig, w->m, w->nz, xs0, xs1, u, h, n_sub, w->sig_f);
     transform(w, w->sig_f, w->nz, 0, w->nz, Q, x, P);
     return sigma_points(w, x, P, w->sig_f); /* filterpy redraws the sigma points from the prior */
+}
+
+int ukf_predict(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs0,
+                const double *xs1, const double *u, double h, int n_sub) {
+    return ukf_predict_with(work, x, P, Q, propagate2, p, xs0, xs1, u, h, n_sub);
 }
 
 int ukf_prime(void *work, const double *x, const double *P) {
@@ -114,9 +135,51 @@ int ukf_prime(void *work, const double *x, const double *P) {
     return sigma_points(w, x, P, w->sig_f);
 }
 
+/* The point update for nm measured entries: K = Pxz S^-1 by S's Cholesky factor, P -= K S K'. */
+static int update_general(UkfWork *w, double *x, double *P, const double *z) {
+    int n = w->nz, nm = w->nm, o = w->moff, r, i, j, c, k;
+    double zp[UKF_MAX_NM], S[UKF_MAX_NM * UKF_MAX_NM], L[UKF_MAX_NM * UKF_MAX_NM], y[UKF_MAX_NM], dx, t;
+    double Pxz[UKF_MAX_NZ * UKF_MAX_NM], K[UKF_MAX_NZ * UKF_MAX_NM], SK[UKF_MAX_NM * UKF_MAX_NZ];
+    transform(w, w->sig_f, n, o, nm, w->R, zp, S);
+    if (!cholesky(S, 1.0, nm, L)) return UKF_NOT_PD;
+    for (i = 0; i < nm * n; i++) Pxz[i] = 0.0;
+    for (r = 0; r < w->m; r++) {
+        for (i = 0; i < n; i++) {
+            dx = w->sig_f[r * n + i] - x[i];
+            for (c = 0; c < nm; c++) Pxz[i * nm + c] += w->Wc[r] * dx * (w->sig_f[r * n + o + c] - zp[c]);
+        }
+    }
+    for (i = 0; i < n; i++) { /* row i of K solves S k = Pxz[i, :] (S symmetric): L L' k = Pxz[i, :] */
+        for (c = 0; c < nm; c++) {
+            t = Pxz[i * nm + c];
+            for (k = 0; k < c; k++) t -= L[c * nm + k] * K[i * nm + k];
+            K[i * nm + c] = t / L[c * nm + c];
+        }
+        for (c = nm - 1; c >= 0; c--) {
+            t = K[i * nm + c];
+            for (k = c + 1; k < nm; k++) t -= L[k * nm + c] * K[i * nm + k];
+            K[i * nm + c] = t / L[c * nm + c];
+        }
+    }
+    for (c = 0; c < nm; c++) y[c] = z[c] - zp[c];
+    for (i = 0; i < n; i++)
+        for (c = 0; c < nm; c++) x[i] += K[i * nm + c] * y[c];
+    for (c = 0; c < nm; c++) /* S K' */
+        for (j = 0; j < n; j++) {
+            t = 0.0;
+            for (k = 0; k < nm; k++) t += S[c * nm + k] * K[j * nm + k];
+            SK[c * n + j] = t;
+        }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++)
+            for (c = 0; c < nm; c++) P[i * n + j] -= K[i * nm + c] * SK[c * n + j];
+    return 0;
+}
+
 int ukf_update(void *work, double *x, double *P, const double *z) {
     UkfWork *w = (UkfWork *)work;
     int n = w->nz, r, i, j, c;
+    if (w->nm != 2 || w->moff != 2) return update_general(w, x, P, z);
     double zp[2], S[4], SI[4], det, dx, y0, y1;
     double Pxz[UKF_MAX_NZ * 2], K[UKF_MAX_NZ * 2], SK[2 * UKF_MAX_NZ];
     transform(w, w->sig_f, n, 2, 2, w->R, zp, S);
@@ -188,6 +251,13 @@ void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q) 
     interval_update(x, P, nz, 3, z[1] - 0.5 * q, z[1] + 0.5 * q);
     /* the second update moves the first angle through their correlation; the encoder is right */
     for (m = 0; m < 2; m++) x[2 + m] = num_clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
+}
+
+void ukf_interval_codes(double *x, double *P, int nz, const double *z, const double *q, int moff, int nm) {
+    int m;
+    for (m = 0; m < nm; m++) interval_update(x, P, nz, moff + m, z[m] - 0.5 * q[m], z[m] + 0.5 * q[m]);
+    /* a later update moves the earlier angles through their correlation; the encoder is right */
+    for (m = 0; m < nm; m++) x[moff + m] = num_clip(x[moff + m], z[m] - 0.5 * q[m], z[m] + 0.5 * q[m]);
 }
 
 void ukf_symmetrise(double *P, int n) {

@@ -16,14 +16,25 @@
 #include "ukf_model.h"
 
 #define UKF_MAX_NZ 32
+#define UKF_MAX_NM 4 /* measured motor angles */
 #define UKF_NOT_PD 1
+
+/* Propagate every row of Z (rows x nz) from the reference xs0 to xs1 with the input u, n_sub sub-steps of h,
+ * into out: a process model's hook (ukf_model.h, ukf_model4.h). */
+typedef void (*UkfPropagate)(const void *model, const double *Z, int rows, int nz, const double *xs0,
+                             const double *xs1, const double *u, double h, int n_sub, double *out);
 
 size_t ukf_size(int nz);
 
-/* Wm, Wc: the 2 nz + 1 weights; scale: lambda + nz; R: 2 x 2 measurement covariance. */
+/* Wm, Wc: the 2 nz + 1 weights; scale: lambda + nz; R: 2 x 2 measurement covariance. The measurement is state
+ * entries 2 and 3 (the two-axis arm's motor angles). */
 int ukf_init(void *work, int nz, const double *Wm, const double *Wc, double scale, const double *R);
 
-/* Replace R (2 x 2). */
+/* The same for nm measured entries from state entry moff on (a machine's motor angles), R nm x nm. */
+int ukf_init_meas(void *work, int nz, int nm, int moff, const double *Wm, const double *Wc, double scale,
+                  const double *R);
+
+/* Replace R (nm x nm). */
 void ukf_set_R(void *work, const double *R);
 
 /* Predict over one sample: sigma points of (x, P), each propagated (ukf_propagate with the parameters p,
@@ -32,15 +43,23 @@ void ukf_set_R(void *work, const double *R);
 int ukf_predict(void *work, double *x, double *P, const double *Q, const UkfModel *p, const double *xs0,
                 const double *xs1, const double *u, double h, int n_sub);
 
+/* ukf_predict with another process model: fn(model, ...) propagates the sigma points. */
+int ukf_predict_with(void *work, double *x, double *P, const double *Q, UkfPropagate fn, const void *model,
+                     const double *xs0, const double *xs1, const double *u, double h, int n_sub);
+
 /* The sigma points of (x, P), for an update without a predict before it. */
 int ukf_prime(void *work, const double *x, const double *P);
 
-/* The point update with the measured motor-angle deviations z (2). */
+/* The point update with the measured motor-angle deviations z (nm: 2 unless set by ukf_init_meas). */
 int ukf_update(void *work, double *x, double *P, const double *z);
 
 /* Both motors' codes as intervals [z_m - q/2, z_m + q/2], one after the other; then each measured angle
  * is kept inside its code. */
 void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q);
+
+/* Each code as an interval [z_m - q_m/2, z_m + q_m/2] for the nm angles from state entry moff on, one after
+ * the other, then each measured angle kept inside its code (ukf_interval_pair: nm = 2, moff = 2, one q). */
+void ukf_interval_codes(double *x, double *P, int nz, const double *z, const double *q, int moff, int nm);
 
 /* 0.5 (P + P'): symmetric by construction, kept so against round-off. */
 void ukf_symmetrise(double *P, int n);

@@ -243,12 +243,23 @@ def run_bench(
         "mpc_full": tail_breakdown(t_full, res_full),
         "mpc_full_tight": tail_breakdown(t_tight, res_tight),
     }
-    progress("four-axis machine: scara4_pick_place, two amplifiers of two motors, Ns = 3 ...")
-    ctx4, calls4, _ = _record_instances(scen / "scara4_pick_place.yaml", min(seconds * 2, 3.2))
+    progress("four-axis machine: scara4_pick_place, two amplifiers of two motors ...")
+    ctx4, calls4, rec4 = _record_instances(scen / "scara4_pick_place.yaml", min(seconds * 2, 3.2))
     fast4 = FastBackend(ctx4.controller.data)
     t4: list = []
-    out["mpc4_ns3"], res4 = time_calls(fast4.solve, calls4, repeat, t4)
-    out["tails"]["mpc4_ns3"] = tail_breakdown(t4, [(r, 0) for r in res4])
+    out["mpc4"], res4 = time_calls(fast4.solve, calls4, repeat, t4)
+    out["mpc4"]["Ns"] = ctx4.controller.opts.Ns
+    out["tails"]["mpc4"] = tail_breakdown(t4, [(r, 0) for r in res4])
+    est4, r4 = ctx4.controller.estimator, ctx4.scn.ratio
+    ys4, us4 = rec4.y[::r4], rec4.u[::r4]
+    calls_e4 = [(j, Measurement(j * 1e-3, ys4[j]), us4[j - 1] if j else np.zeros(4)) for j in range(len(ys4))]
+
+    def ukf4_pass(j, meas, u):
+        if j == 0:
+            est4.reset()
+        return est4.update(j, meas, u)
+
+    out["ukf4"], _ = time_calls(ukf4_pass, calls_e4, repeat)
     if daqp_installed():
         progress("DAQP's mixed-integer branch and bound on the same instances ...")
         out["daqp_ns3"], out["daqp_ns3_agrees"] = bench_daqp(data3, calls, res3, 3, repeat)
@@ -321,20 +332,25 @@ def run_bench(
     from ..runner import run_scenario
     from ..scenario_files import load_scenario
 
-    with tempfile.TemporaryDirectory() as tmp:
-        wall = time.perf_counter()
-        run = run_scenario(load_scenario(scen / "mpc_ukf_switched_12bit.yaml")[0], wall_start=wall)
-        run.save(Path(tmp) / "run")
-        summary = run.summary
-    out["closed_loop"] = {
-        "scenario": "mpc_ukf_switched_12bit",
-        "wall_s": summary["timing"]["wall_s"],
-        "loop_s": summary["timing"]["loop_s"],
-        "sim_s": summary["timing"]["sim_s"],
-        "deadline_misses": summary["timing"]["deadline_misses"],
-        "controller_steps": summary["timing"]["sim_s"] * 1000 + 1,
-        "controller_step": summary["timing"]["controller_step"],
-    }
+    def closed_loop(name: str) -> dict:
+        with tempfile.TemporaryDirectory() as tmp:
+            wall = time.perf_counter()
+            run = run_scenario(load_scenario(scen / f"{name}.yaml")[0], wall_start=wall)
+            run.save(Path(tmp) / "run")
+            summary = run.summary
+        return {
+            "scenario": name,
+            "wall_s": summary["timing"]["wall_s"],
+            "loop_s": summary["timing"]["loop_s"],
+            "sim_s": summary["timing"]["sim_s"],
+            "deadline_misses": summary["timing"]["deadline_misses"],
+            "controller_steps": summary["timing"]["sim_s"] * 1000 + 1,
+            "controller_step": summary["timing"]["controller_step"],
+        }
+
+    out["closed_loop"] = closed_loop("mpc_ukf_switched_12bit")
+    progress("closed loop: scara4_pick_place, 3.2 s ...")
+    out["closed_loop4"] = closed_loop("scara4_pick_place")  # the whole sample: estimator, assembly, MPC
     progress("the whole cosim run of the main job, in fresh processes ...")
     from .whole_run import bench_whole_run
 
@@ -358,7 +374,8 @@ def format_bench(b: dict) -> str:
         ("MPC N=10, Ns=3 (fast)", b["mpc_ns3"]),
         ("MPC full 2^10 (fast, B&B)", b["mpc_full"]),
         ("MPC full 2^10, bounds active (tight)", b["mpc_full_tight"]),
-        ("MPC four-axis, 2 amplifiers, Ns=3", b["mpc4_ns3"]),
+        ("MPC four-axis, 2 amplifiers", b["mpc4"]),
+        ("UKF four-axis (compiled)", b["ukf4"]),
         ("CVXPY reference (enum, CLARABEL)", b["cvxpy_reference"]),
         ("UKF step (compiled)", b["ukf"]),
         ("estimator per 1 ms sample (bundled)", b["estimator"]),
@@ -371,7 +388,6 @@ def format_bench(b: dict) -> str:
     ]
     for name, s in rows:
         lines.append(f"{name:36} {s['p50_us']:10.1f} {s['p99_us']:10.1f} {s['max_us']:10.1f} {s['n']:6d}")
-    cl = b["closed_loop"]
     for key in ("daqp_ns3", "daqp_full"):
         d = b.get(key, {})
         if d.get("installed") is False:
@@ -397,12 +413,16 @@ def format_bench(b: dict) -> str:
         f"fast / CVXPY reference (p50): {b['ratio_fast_over_reference']:.2e}; reference agrees: "
         f"{b['cvxpy_reference']['agrees_with_fast']}"
     )
-    lines.append(
-        f"closed loop {cl['scenario']}: {cl['wall_s']:.2f} s wall (loop alone {cl['loop_s']:.2f} s) for "
-        f"{cl['sim_s']:.2f} s simulated ({cl['wall_s'] / cl['sim_s']:.2f}x), deadline misses "
-        f"{cl['deadline_misses']} of "
-        f"{int(cl['controller_steps'])}"
-    )
+    for cl in (b["closed_loop"], b.get("closed_loop4")):
+        if cl is None:
+            continue
+        st = cl["controller_step"]
+        lines.append(
+            f"closed loop {cl['scenario']}: {cl['wall_s']:.2f} s wall (loop alone {cl['loop_s']:.2f} s) for "
+            f"{cl['sim_s']:.2f} s simulated ({cl['wall_s'] / cl['sim_s']:.2f}x), deadline misses "
+            f"{cl['deadline_misses']} of {int(cl['controller_steps'])}; controller sample p50 {st['p50_us']:.0f}, "
+            f"p99 {st['p99_us']:.0f}, max {st['max_us']:.0f} us"
+        )
     for solver, m in b.get("miqp", {}).items():
         if not m.get("installed"):
             lines.append(f"MIQP (cvxpy, {solver}): not installed (pip install 'scara-cosim[miqp]')")

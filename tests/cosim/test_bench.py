@@ -7,10 +7,14 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--json", str(out), "--repeat", "1", "--miqp-instances", "3", "--quiet"]) == 0
     b = json.loads(out.read_text())
-    for key in ("mpc_ns3", "mpc_full", "mpc_full_tight", "cvxpy_reference", "ukf", "estimator", "plant_step"):
+    for key in ("mpc_ns3", "mpc_full", "mpc_full_tight", "cvxpy_reference", "ukf", "estimator", "plant_step",
+                "mpc4", "ukf4"):
         assert set(b[key]) >= {"p50_us", "p99_us", "max_us", "n"} and b[key]["n"] > 0
         assert 0 < b[key]["p50_us"] <= b[key]["p99_us"] <= b[key]["max_us"]
     assert {"scenario", "wall_s", "sim_s"} <= set(b["closed_loop"])
+    four = b["closed_loop4"]  # the four-axis machine's whole sample: estimator, assembly and MPC
+    assert four["scenario"] == "scara4_pick_place" and 0 < four["controller_step"]["p50_us"] <= four[
+        "controller_step"]["p99_us"]  # fmt: skip
     assert b["cvxpy_reference"]["agrees_with_fast"] is True
     iso = b["isolation"]  # the isolated and the in-process path, measured in the same run
     assert iso["per_step"]["in_process_us"] > 0 and iso["per_step"]["isolated_us"] > 0

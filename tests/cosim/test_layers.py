@@ -31,6 +31,7 @@ LAYERS = [
     ("cosim.scenario_files", 1),
     ("cosim.scenario", 1),
     ("cosim.scenario_identify", 1),
+    ("cosim.scenario_trajectory", 1),
     ("cosim.validation", 1),
     ("cosim.versions", 1),
     ("cosim.budget", 1),

@@ -59,9 +59,9 @@ def test_motor_moving_fraction_counts_steps_above_one_percent_of_a_code():
     th2 = np.cumsum(np.full_like(t, 0.005 * q))  # creeps by 0.5 % of a code a sample: "still"
     ts = pd.DataFrame({"t": t, "theta_m1": th1, "theta_m2": th2})
     specs = [
-        SimpleNamespace(name="w", window=[1.0, 1.5]),
-        SimpleNamespace(name="line", window=None),
-        SimpleNamespace(name="late", window=[3.0, 3.5]),
+        SimpleNamespace(name="w", span=(1.0, 1.5)),
+        SimpleNamespace(name="line", span=None),
+        SimpleNamespace(name="late", span=(3.0, 3.5)),
     ]
     out = motor_moving_fraction(ts, specs, q)
     assert set(out) == {"w"}  # only windowed specs the run reached

@@ -1,0 +1,29 @@
+/* The UKF's process model on the four-axis SCARA: its 16 states plus the four motors' disturbance torques.
+ *
+ * As ukf_model.h for the two-axis arm: states are deviations from the reference, z = [x - x*, d]; propagation
+ * from sample k to k + 1 is RK4 on x*_k + z with the input held, then x*_{k+1} subtracted. The dynamics are the
+ * plant's own (scara4_dyn.h) with smooth friction: F_c tanh(v / v_s) on each motor, and on the carriage its
+ * guides' and the screw's loss, (F_cz + (1 - eta_s) |tau3 / p|) tanh(dz n3 / (p v_s)) (the motor's v_s carried
+ * to the carriage). Plain C99, no allocation, no global state. */
+#ifndef SCARA_UKF_MODEL4_H
+#define SCARA_UKF_MODEL4_H
+
+#include "scara4_dyn.h"
+
+#define UKF4_NX SCARA4_NX /* plant states */
+#define UKF4_NZ 20        /* plant states and the four disturbance torques */
+
+typedef struct {
+    Scara4Dyn dyn;  /* the nominal model's equations */
+    double F_c[4];  /* the motors' Coulomb friction levels [N m] */
+    double F_cz;    /* the carriage's guides and seals [N] */
+    double eta_s;   /* the ball screw's efficiency */
+    double v_s;     /* the sigmoid's velocity scale at the motors [rad/s] */
+} Ukf4Model;
+
+/* Every row of Z (rows x nz, the sigma points) into the rows of out, with n_sub sub-steps of h [s]. model: a
+ * Ukf4Model (void, for the UKF's propagation hook). */
+void ukf4_propagate_batch(const void *model, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
+                          const double *u, double h, int n_sub, double *out);
+
+#endif

@@ -1,0 +1,54 @@
+"""The UKF's process model on the four-axis machine, in the controller's C library (``csrc/ukf_model4.c``): its
+16 states plus the four motors' disturbance torques, smooth friction on the motors and the carriage.
+
+As :mod:`controller.ukf_model` for the two-axis arm: states are deviations from the reference, propagated by RK4
+on ``x*_k + z`` with the input held, and ``x*_{k+1}`` subtracted; one call propagates every sigma point.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+
+from fmu_plant.model.scara4 import Scara4Params
+
+from .clib import library
+from .model4 import Scara4Dyn, scara4_dyn
+
+__all__ = ["Ukf4Model", "process_model4", "propagate4_batch", "NZ4"]
+
+NZ4 = 20  # 16 plant states and 4 disturbance torques
+
+
+class Ukf4Model(ctypes.Structure):
+    """``Ukf4Model`` of ``csrc/ukf_model4.h``."""
+
+    _fields_ = [
+        ("dyn", Scara4Dyn),
+        ("F_c", ctypes.c_double * 4),
+        ("F_cz", ctypes.c_double),
+        ("eta_s", ctypes.c_double),
+        ("v_s", ctypes.c_double),
+    ]
+
+
+def process_model4(p: Scara4Params) -> Ukf4Model:
+    """The process model of a parameter set (the nominal model's friction levels, its sigmoid scale)."""
+    m = Ukf4Model()
+    m.dyn = scara4_dyn(p)
+    m.F_c[:] = (p.F_c1, p.F_c2, p.F_c3, p.F_c4)
+    m.F_cz, m.eta_s, m.v_s = p.F_cz, p.eta_s, p.v_s
+    return m
+
+
+def propagate4_batch(model: Ukf4Model, Z, xs0, xs1, u, h, n_sub, out) -> None:
+    """Every row of ``Z`` (the sigma points) at once, into the rows of ``out`` (C-contiguous)."""
+    c = np.ascontiguousarray
+    Z, xs0, xs1, u = (c(a, dtype=np.float64) for a in (Z, xs0, xs1, u))
+    if not out.flags.c_contiguous or out.shape != Z.shape:
+        raise ValueError("propagate4_batch: out must be C-contiguous and shaped like Z")
+    library().ukf4_propagate_batch(
+        ctypes.byref(model), Z.ctypes.data, Z.shape[0], Z.shape[1], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data,
+        float(h), int(n_sub), out.ctypes.data,
+    )  # fmt: skip

@@ -1,0 +1,81 @@
+"""The four-axis UKF: its process model against the nominal model, the compiled filter against filterpy's
+equations on the same process model, and the options it refuses."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from controller.base import Measurement
+from controller.model4 import Scara4Model
+from controller.reference import Trajectory
+from controller.reference4 import AxisProfile, Trajectory4, build_reference4
+from controller.ukf import UkfEstimator, UkfOptions
+from controller.ukf_model4 import NZ4, process_model4, propagate4_batch
+from fmu_plant.model.scara4 import Scara4Params
+
+Q = tuple(2 * math.pi / 2**b for b in (12, 12, 16, 16))
+
+
+@pytest.fixture(scope="module")
+def ref():
+    traj = Trajectory4(
+        Trajectory.extend_retract(math.radians(70), 0.0, move_s=0.3, dwell_s=0.1),
+        AxisProfile(((0.0, 0.02), (0.15, 0.0))),
+        AxisProfile(((0.05, 0.0), (0.3, 1.0))),
+    )
+    return build_reference4(traj, Scara4Params(), 1e-3, 900)
+
+
+def test_the_process_model_is_the_nominal_model_without_friction(ref):
+    """Friction off and no disturbance: the sigma points' propagation is the nominal model's RK4 from the
+    reference plus the deviation, less the next reference; the disturbance states pass through."""
+    p = dataclasses.replace(Scara4Params(), F_c1=0.0, F_c2=0.0, F_c3=0.0, F_c4=0.0, F_cz=0.0, eta_s=1.0)
+    model, pm = Scara4Model(p), process_model4(p)
+    rng = np.random.default_rng(4)
+    Z = np.zeros((5, NZ4))
+    Z[:, :16] = rng.normal(0.0, 1e-4, (5, 16))
+    Z[:, 16:] = rng.normal(0.0, 1e-3, (5, 4))
+    k = 200  # mid-move: every axis moving
+    out = np.empty_like(Z)
+    propagate4_batch(pm, Z, ref.x_star[k], ref.x_star[k + 1], ref.u_star[k], 2e-4, 5, out)
+    for r in range(5):
+        x = ref.x_star[k] + Z[r, :16]
+        for _ in range(5):  # the disturbance is an additive motor torque: as a voltage, d / K
+            x = model.rk4(x, ref.u_star[k] + Z[r, 16:] / p.K, 2e-4)
+        np.testing.assert_allclose(out[r, :16], x - ref.x_star[k + 1], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(out[:, 16:], Z[:, 16:])
+
+
+@pytest.mark.parametrize("measurement", ["point", "interval"])
+def test_compiled_equals_filterpy(ref, measurement):
+    """300 samples of quantised, offset measurements through the move, the lift's stroke and the hand's turn, each
+    from the same state: the compiled filter and filterpy's equations (both on the compiled process model)
+    agree to round-off."""
+    rng = np.random.default_rng(11)
+    q = np.array(Q)
+    est = {impl: UkfEstimator(ref, Scara4Params(M_L=0.2), UkfOptions(resolution_rad=Q, impl=impl,
+                                                                     measurement=measurement))
+           for impl in ("compiled", "filterpy")}  # fmt: skip
+    offset = rng.uniform(0, 1, 4) * q
+    diff, dev = np.zeros(16), np.zeros(16)
+    c, f = est["compiled"], est["filterpy"]
+    for j in range(300):
+        y = q * np.round((ref.theta_m[j] + offset + rng.normal(0, 1e-4, 4) * q / q.max()) / q)
+        u = ref.u_star[max(j - 1, 0)]
+        if j > 0:  # the same state before each step: a whole replay amplifies round-off through the codes
+            c.kf.x, c.kf.P = f.kf.x.copy(), f.kf.P.copy()
+        a, b = c.update(j, Measurement(j * 1e-3, y), u), f.update(j, Measurement(j * 1e-3, y), u)
+        diff, dev = np.maximum(diff, np.abs(a - b)), np.maximum(dev, np.abs(b - ref.x_star[j]))
+        np.testing.assert_allclose(c.disturbance, f.disturbance, rtol=1e-9, atol=1e-15)
+    assert np.all(dev > 0) and np.all(diff <= 1e-9 * dev)  # each state, to 1e-9 of its estimate's excursion
+
+
+@pytest.mark.parametrize(
+    "change", [{"friction": "karnopp"}, {"estimate_friction": True}, {"estimate_payload": True},
+               {"update_rate": "encoder"}],  # fmt: skip
+)
+def test_options_of_the_two_axis_filter_are_refused(ref, change):
+    with pytest.raises(ValueError, match="four-axis filter"):
+        UkfEstimator(ref, Scara4Params(), UkfOptions(resolution_rad=Q, **change), ref_fine=ref)
