@@ -25,8 +25,8 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
         "n_motors": np.array([topo.K], np.int32),
         "ratio": np.array([ratio], np.int32),
         "plant_step": np.array([step]),
-        "encoder.q": np.array([q]),
-        "encoder.zero_offset": np.array([zero_offset]),
+        "encoder.q": np.atleast_1d(np.asarray(q, float)),  # one for every encoder, or one per motor
+        "encoder.zero_offset": np.atleast_1d(np.asarray(zero_offset, float)),
         # the service topology as controller.topology fills its C mirror (csrc/topology.h)
         "topo.dims": np.array([t.K, t.n_amp, t.n_pat], np.int32),
         "topo.amp_of": np.array(t.amp_of[: t.K], np.int32),
@@ -51,12 +51,15 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
         rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
         for name, a in est.arrays.items():
             rec[f"est.{name}"] = a
-        for name, a in est.model.records().items():  # the process model, field by field (ctrl.c reads them)
-            rec[f"est.model.{name}"] = a
         o, prm = controller.estimator.opts, controller.estimator.params
+        four = topo.K == 4
+        for name, a in est.model.records().items():  # the process model, field by field (ctrl.c reads them)
+            rec[f"est.model4.{name}" if four else f"est.model.{name}"] = a
         arm = -1.0 if o.arm_process_std is None else o.arm_process_std  # < 0: process_std / n
         rec["est.noise"] = np.array([o.process_std, arm, o.disturbance_std, o.r_scale])
-        rec["est.gear"] = np.array([prm.n1, prm.n2])  # the process model's reductions, motor by motor
+        rec["est.gear"] = np.array(prm.n, float)  # the process model's reductions, motor by motor
+        if four:  # each joint per joint-side radian: the lift's is z = p theta (controller.ukf.noise_matrices4)
+            rec["est.side"] = np.array([1.0, 1.0, prm.screw, 1.0])
     elif isinstance(controller, LtiController):
         rec["kind"] = np.array([KINDS["lti"]], np.int32)
         n, k = len(controller.loops), len(controller.loops[0].bl)

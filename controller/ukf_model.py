@@ -27,7 +27,7 @@ from fmu_plant.model.scara import ScaraParams
 
 from .clib import library
 
-__all__ = ["UkfModel", "ScaraDyn", "process_model", "scara_dyn", "propagate", "propagate_batch", "NZ"]
+__all__ = ["UkfModel", "ScaraDyn", "process_model", "scara_dyn", "propagate", "propagate_batch", "NZ", "struct_records"]
 
 NZ = 10  # 8 plant states and 2 disturbance torques; then, when estimated, the 2 friction levels and the payload
 
@@ -64,20 +64,25 @@ class UkfModel(ctypes.Structure):
     def records(self) -> dict[str, np.ndarray]:
         """Every field as a named array (``dyn.n``: two values), as the exported controller's data file holds
         them (``csrc/ctrl.c`` reads them back by name)."""
-        out: dict[str, np.ndarray] = {}
+        return struct_records(self)
 
-        def walk(obj, prefix):
-            for name, ctype in obj._fields_:
-                v = getattr(obj, name)
-                if isinstance(v, ctypes.Structure):
-                    walk(v, f"{prefix}{name}.")
-                elif ctype is ctypes.c_int:
-                    out[prefix + name] = np.array([v], np.int32)
-                else:
-                    out[prefix + name] = np.array(list(v) if isinstance(v, ctypes.Array) else [v], float)
 
-        walk(self, "")
-        return out
+def struct_records(obj: ctypes.Structure) -> dict[str, np.ndarray]:
+    """Every field of a ctypes structure (nested ones by dotted name) as a named array."""
+    out: dict[str, np.ndarray] = {}
+
+    def walk(o, prefix):
+        for name, ctype in o._fields_:
+            v = getattr(o, name)
+            if isinstance(v, ctypes.Structure):
+                walk(v, f"{prefix}{name}.")
+            elif ctype is ctypes.c_int:
+                out[prefix + name] = np.array([v], np.int32)
+            else:
+                out[prefix + name] = np.array(list(v) if isinstance(v, ctypes.Array) else [v], float)
+
+    walk(obj, "")
+    return out
 
 
 def scara_dyn(p: ScaraParams) -> ScaraDyn:

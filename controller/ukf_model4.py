@@ -32,6 +32,12 @@ class Ukf4Model(ctypes.Structure):
         ("v_s", ctypes.c_double),
     ]
 
+    def records(self) -> dict[str, np.ndarray]:
+        """Every field as a named array, as the exported controller's data file holds them (``csrc/ctrl.c``)."""
+        from .ukf_model import struct_records
+
+        return struct_records(self)
+
 
 def process_model4(p: Scara4Params) -> Ukf4Model:
     """The process model of a parameter set (the nominal model's friction levels, its sigmoid scale)."""

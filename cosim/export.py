@@ -75,8 +75,7 @@ def _info(scn: Scenario) -> list[tuple[str, float, str]]:
         ("rate_hz", c.rate_hz, "controller rate [Hz]"),
         ("plant_step", scn.plant.step, "the communication step the FMU expects: the plant's [s]"),
         ("duration", scn.duration, "the precomputed reference's length [s]; past it the final pose is held"),
-        ("encoder_resolution", scn.sensors.resolution, "encoder code width [rad]"),
-        ("encoder_zero_offset", scn.sensors.zero_offset, "encoder code offset [rad]"),
+        *_encoder_rows(scn),
         ("n_patterns", float(scn.topology.n_pat), f"service patterns of the wiring {scn.topology}"),
     ]
     if c.kind == "mpc":
@@ -90,6 +89,24 @@ def _info(scn: Scenario) -> list[tuple[str, float, str]]:
         rows += [(f"kp{i + 1}", v, f"LTI gain of motor {i + 1} [V/rad]") for i, v in enumerate(t.kp)]
         rows.append(("gain_scale", t.gain_scale, "LTI gain scale"))
     return rows
+
+
+def _encoder_rows(scn: Scenario) -> list[tuple[str, float, str]]:
+    """The encoders' resolution and zero offset: one pair for all, or one per motor where they differ."""
+    sen, K = scn.sensors, scn.topology.K
+    if sen.uniform:
+        return [("encoder_resolution", sen.resolution, "encoder code width [rad]"),
+                ("encoder_zero_offset", sen.zero_offset, "encoder code offset [rad]")]  # fmt: skip
+    rows = [(f"encoder_resolution{m + 1}", q, f"encoder {m + 1} code width [rad]")
+            for m, q in enumerate(sen.resolutions(K))]  # fmt: skip
+    return rows + [(f"encoder_zero_offset{m + 1}", z, f"encoder {m + 1} code offset [rad]")
+                   for m, z in enumerate(sen.zero_offsets(K))]  # fmt: skip
+
+
+def encoder_arrays(scn: Scenario):
+    """``(q, zero_offset)`` as the controller's data file takes them: scalars, or one per motor."""
+    sen, K = scn.sensors, scn.topology.K
+    return (sen.resolution, sen.zero_offset) if sen.uniform else (sen.resolutions(K), sen.zero_offsets(K))
 
 
 def check_exportable(scn: Scenario, file: str) -> None:
@@ -274,8 +291,8 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
         (root / "sources").mkdir(parents=True)
         (root / "resources").mkdir()
         data = write_data(
-            root / "resources" / "controller.bin", ctrl, scn.ratio, scn.plant.step, scn.sensors.resolution,
-            scn.sensors.zero_offset, [v for _, v, _ in info],
+            root / "resources" / "controller.bin", ctrl, scn.ratio, scn.plant.step, *encoder_arrays(scn),
+            [v for _, v, _ in info],
         )  # fmt: skip
         h.update(data.read_bytes())
         from .fmu.controller import match_fields

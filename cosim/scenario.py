@@ -706,7 +706,7 @@ class Scenario(Strict):
                 raise KeyedError(f"sensors.{key}", f"{len(v)} values for {K} motors: give one, or one per motor")
         c = self.controller
         ukf = c.kind == "mpc" and c.estimator.kind != "full_state"
-        if not sen.uniform and (c.kind == "fmu" or ukf) and not (ukf and self.plant.model == "scara4"):
+        if not sen.uniform and (c.kind == "fmu" or ukf) and self.plant.model == "scara":
             raise KeyedError("sensors", "the two-axis MPC's estimator (and an exported controller) reads every encoder "
                              "with one resolution and zero offset: give one value for all")  # fmt: skip
         return self

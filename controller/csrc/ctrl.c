@@ -12,6 +12,7 @@
 #include "lti.h"
 #include "mpc.h"
 #include "ukf_model.h"
+#include "ukf_model4.h"
 
 #define CTRL_MAX_MOTORS 16
 #define CTRL_MAX_LATCH 64
@@ -27,7 +28,7 @@ struct Ctrl {
     char *blob;
     size_t size;
     int kind, n_motors, ratio;
-    double q, zero_offset, plant_step;
+    double q[CTRL_MAX_MOTORS], zero_offset[CTRL_MAX_MOTORS], plant_step; /* each encoder's code and offset */
     MpcSetup ms;
     EstSetup es;
     void *mpc, *est, *lti;
@@ -37,13 +38,14 @@ struct Ctrl {
     double ys[CTRL_MAX_LATCH * CTRL_MAX_MOTORS], y[CTRL_MAX_MOTORS];
     int n_latched;
     long tick0;
-    double u[CTRL_MAX_MOTORS], u_prev[CTRL_MAX_MOTORS], xhat[UKF_NX];
+    double u[CTRL_MAX_MOTORS], u_prev[CTRL_MAX_MOTORS], xhat[UKF4_NX];
     int pattern, status, past_end;
     Topology topo;
     double noise[4];   /* process_std, arm_process_std (< 0: process_std / n), disturbance_std, r_scale */
     double *Q, *Q_fine, R[CTRL_MAX_MOTORS * CTRL_MAX_MOTORS]; /* the filter's noise, in the (writable) data */
-    double gear[CTRL_MAX_MOTORS];
-    UkfModel model; /* the estimator's process model, read by field name */
+    double gear[CTRL_MAX_MOTORS], side[CTRL_MAX_MOTORS]; /* reductions; each joint per joint-side radian */
+    UkfModel model;   /* the estimator's process model, read by field name */
+    Ukf4Model model4; /* the four-axis machine's, instead */
 };
 
 static const size_t type_size[4] = {8, 4, 1, 1};
@@ -158,6 +160,22 @@ static int read_model(const Ctrl *c, UkfModel *m, char *err, size_t n) {
     return 0;
 }
 
+/* The four-axis process model's fields, each from its record est.model4.<field> (ukf_model4.h's list). */
+static int read_model4(const Ctrl *c, Ukf4Model *m, char *err, size_t n) {
+    int i;
+    memset(m, 0, sizeof(*m));
+#define READ_DOUBLES(f, count)                                                                   \
+    {                                                                                            \
+        const double *v = f64(c, "est.model4." #f, count, err, n);                               \
+        double *dst = (double *)(void *)&m->f;                                                   \
+        if (!v) return -1;                                                                       \
+        for (i = 0; i < count; i++) dst[i] = v[i];                                               \
+    }
+    UKF4_MODEL_DOUBLES(READ_DOUBLES)
+#undef READ_DOUBLES
+    return 0;
+}
+
 static int setup_mpc(Ctrl *c, char *err, size_t n) {
     MpcSetup *s = &c->ms;
     EstSetup *e = &c->es;
@@ -212,11 +230,19 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     e->Q = f64(c, "est.Q", (int64_t)e->nz * e->nz, err, n);
     e->R = f64(c, "est.R", (int64_t)c->n_motors * c->n_motors, err, n);
     e->P0 = f64(c, "est.P0", (int64_t)e->nz * e->nz, err, n);
-    if (read_model(c, &c->model, err, n) != 0) return -1;
-    e->model = &c->model;
+    if (find(c, "est.model4.F_c").data) { /* the four-axis machine: 16 states, an encoder per motor */
+        if (read_model4(c, &c->model4, err, n) != 0) return -1;
+        e->model4 = &c->model4;
+        e->nx = UKF4_NX;
+        e->nm = c->n_motors;
+        e->q_motor = f64(c, "est.q_motor", c->n_motors, err, n);
+    } else {
+        if (read_model(c, &c->model, err, n) != 0) return -1;
+        e->model = &c->model;
+    }
     e->x_star = f64(c, "est.x_star", -1, err, n);
     e->theta_m = f64(c, "est.theta_m", -1, err, n);
-    e->n_ref = (long)(find(c, "est.theta_m").count / 2);
+    e->n_ref = (long)(find(c, "est.theta_m").count / (e->nm ? e->nm : 2));
     if (e->encoder_rate) {
         e->Q_fine = f64(c, "est.Q_fine", (int64_t)e->nz * e->nz, err, n);
         e->x_star_fine = f64(c, "est.x_star_fine", -1, err, n);
@@ -238,9 +264,12 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     c->n_ref = s->n_samples;
     {
         const double *nz = f64(c, "est.noise", 4, err, n), *g = f64(c, "est.gear", c->n_motors, err, n);
-        if (!nz || !g) return -1;
+        const double *sd = find(c, "est.side").data ? f64(c, "est.side", c->n_motors, err, n) : NULL;
+        int i;
+        if (!nz || !g || err[0]) return -1;
         memcpy(c->noise, nz, sizeof(c->noise));
         memcpy(c->gear, g, sizeof(double) * (size_t)c->n_motors);
+        for (i = 0; i < c->n_motors; i++) c->side[i] = sd ? sd[i] : 1.0;
         c->Q = (double *)e->Q; /* the blob is this instance's own copy: tuning writes into it */
         c->Q_fine = (double *)e->Q_fine;
         memcpy(c->R, e->R, sizeof(double) * (size_t)(c->n_motors * c->n_motors));
@@ -264,6 +293,7 @@ static void process_noise(const Ctrl *c, double *Q, double T) {
         int k;
         for (k = 0; k < 2; k++) {
             dens = k == 0 ? (c->noise[1] >= 0.0 ? c->noise[1] : c->noise[0] / c->gear[i]) : c->noise[0];
+            if (k == 0 && c->side[i] != 1.0) dens = dens * c->side[i]; /* the lift's joint is in metres */
             for (a = 0; a < 2; a++)
                 for (b = 0; b < 2; b++) Q[idx[k][a] * nz + idx[k][b]] = pow(dens, 2) * block[a * 2 + b];
         }
@@ -281,7 +311,10 @@ int ctrl_set_noise(Ctrl *c, int which, double value) {
     {
         int K = c->n_motors, i, j;
         for (i = 0; i < K; i++)
-            for (j = 0; j < K; j++) c->R[i * K + j] = i == j ? c->noise[3] * pow(c->es.q, 2) / 12.0 : 0.0;
+            for (j = 0; j < K; j++) {
+                double q = c->es.q_motor ? c->es.q_motor[i] : c->es.q;
+                c->R[i * K + j] = i == j ? c->noise[3] * pow(q, 2) / 12.0 : 0.0;
+            }
     }
     est_set_R(c->est, c->R);
     return 0;
@@ -313,6 +346,22 @@ static int setup_lti(Ctrl *c, char *err, size_t n) {
     return 0;
 }
 
+/* Each encoder's resolution and zero offset: one record value for all motors, or one per motor. 0, or -1 if a
+ * resolution is not positive or a count is neither. */
+static int read_encoders(Ctrl *c) {
+    Rec q = find(c, "encoder.q"), z = find(c, "encoder.zero_offset");
+    int m;
+    if (!q.data || q.type != 0 || (q.count != 1 && q.count != c->n_motors)) return -1;
+    if (z.data && (z.type != 0 || (z.count != 1 && z.count != c->n_motors))) return -1;
+    for (m = 0; m < c->n_motors; m++) {
+        memcpy(&c->q[m], (const double *)q.data + (q.count == 1 ? 0 : m), sizeof(double));
+        c->zero_offset[m] = 0.0;
+        if (z.data) memcpy(&c->zero_offset[m], (const double *)z.data + (z.count == 1 ? 0 : m), sizeof(double));
+        if (!(c->q[m] > 0.0)) return -1;
+    }
+    return 0;
+}
+
 Ctrl *ctrl_open(const char *path, char *err, size_t err_size) {
     Ctrl *c;
     FILE *f;
@@ -341,11 +390,9 @@ Ctrl *ctrl_open(const char *path, char *err, size_t err_size) {
     c->kind = (int)ctrl_scalar(c, "kind", -1);
     c->n_motors = (int)ctrl_scalar(c, "n_motors", 0);
     c->ratio = (int)ctrl_scalar(c, "ratio", 0);
-    c->q = ctrl_scalar(c, "encoder.q", 0.0);
-    c->zero_offset = ctrl_scalar(c, "encoder.zero_offset", 0.0);
     c->plant_step = ctrl_scalar(c, "plant_step", 0.0);
     if (c->n_motors < 1 || c->n_motors > CTRL_MAX_MOTORS || c->ratio < 1 || c->ratio > CTRL_MAX_LATCH ||
-        !(c->q > 0.0) || !(c->plant_step > 0.0)) {
+        read_encoders(c) != 0 || !(c->plant_step > 0.0)) {
         snprintf(err, err_size, "controller data: bad motors, rate ratio, encoder resolution or plant step");
         ctrl_close(c);
         return NULL;
@@ -383,15 +430,17 @@ void ctrl_reset(Ctrl *c) {
     c->past_end = 0;
 }
 
-/* The encoder: y = q round((theta_m - z) / q) + z, as the master's (round half to even). */
-static double quantise(const Ctrl *c, double theta) { return c->q * nearbyint((theta - c->zero_offset) / c->q) + c->zero_offset; }
+/* The encoder of motor m: y = q round((theta_m - z) / q) + z, as the master's (round half to even). */
+static double quantise(const Ctrl *c, int m, double theta) {
+    return c->q[m] * nearbyint((theta - c->zero_offset[m]) / c->q[m]) + c->zero_offset[m];
+}
 
 int ctrl_step(Ctrl *c, const int *counts, const double *angles) {
     int m, nm = c->n_motors;
     long i = c->tick, j;
     double *y = c->ys + c->n_latched * nm;
     if (c->n_latched == 0) c->tick0 = i;
-    for (m = 0; m < nm; m++) y[m] = angles ? quantise(c, angles[m]) : c->q * (double)counts[m] + c->zero_offset;
+    for (m = 0; m < nm; m++) y[m] = angles ? quantise(c, m, angles[m]) : c->q[m] * (double)counts[m] + c->zero_offset[m];
     c->n_latched++;
     c->tick++;
     if (i % c->ratio != 0) return c->status;

@@ -21,6 +21,12 @@ typedef struct {
     double v_s;     /* the sigmoid's velocity scale at the motors [rad/s] */
 } Ukf4Model;
 
+/* Every field of Ukf4Model as X(name, count), so that a reader of the exported data file can fill it by name. */
+#define UKF4_MODEL_DOUBLES(X)                                                                                    \
+    X(dyn.a1, 1) X(dyn.a2, 1) X(dyn.b, 1) X(dyn.sh, 1) X(dyn.JhT, 1) X(dyn.Jw, 1) X(dyn.n, 4) X(dyn.k, 4)          \
+    X(dyn.d, 4) X(dyn.Jm, 4) X(dyn.bm, 4) X(dyn.K, 4) X(dyn.m_z, 1) X(dyn.J_s, 1) X(dyn.p, 1) X(dyn.g, 1)         \
+    X(F_c, 4) X(F_cz, 1) X(eta_s, 1) X(v_s, 1)
+
 /* Every row of Z (rows x nz, the sigma points) into the rows of out, with n_sub sub-steps of h [s]. model: a
  * Ukf4Model (void, for the UKF's propagation hook). */
 void ukf4_propagate_batch(const void *model, const double *Z, int rows, int nz, const double *xs0, const double *xs1,

@@ -36,14 +36,15 @@ def embedded_scenario(path: Path) -> dict:
 
 def match_fields(scn) -> dict:
     """The parts of a scenario an exported controller depends on: they must agree between export and run."""
-    r = scn.resolved()
+    r, K = scn.resolved(), scn.topology.K
     return {
         "trajectory": r["trajectory"],
         "duration": scn.duration,
         "plant_step": scn.plant.step,
         "rate_hz": scn.controller.rate_hz,
-        "encoder_resolution": scn.sensors.resolution,
-        "encoder_zero_offset": scn.sensors.zero_offset,
+        # one value for all encoders, or one per motor (the four-axis machine's differ)
+        "encoder_resolution": scn.sensors.resolution if scn.sensors.uniform else scn.sensors.resolutions(K),
+        "encoder_zero_offset": scn.sensors.zero_offset if scn.sensors.uniform else scn.sensors.zero_offsets(K),
         "amplifiers": scn.controller.amplifiers,
     }
 
@@ -158,7 +159,8 @@ class FmuController:
 
         emb = check_match(scn, path, file)
         self.path, self.rate_hz = path, scn.controller.rate_hz
-        self.q, self.z = scn.sensors.resolution, scn.sensors.zero_offset
+        K = scn.topology.K
+        self.q, self.z = np.array(scn.sensors.resolutions(K)), np.array(scn.sensors.zero_offsets(K))
         self.dt = scn.plant.step
         md = read_model_description(str(path))
         self.guid = md.guid

@@ -13,7 +13,9 @@ from controller.cest import EstSetup
 from controller.cmpc import MpcInfo, MpcSetup
 from controller.qp import QpResult
 from controller.topology import CTopology
+from controller.model4 import Scara4Dyn
 from controller.ukf_model import ScaraDyn, UkfModel
+from controller.ukf_model4 import Ukf4Model
 
 STRUCTS = {  # the C type, its header, the ctypes mirror
     "MpcSetup": ("mpc.h", MpcSetup),
@@ -22,6 +24,8 @@ STRUCTS = {  # the C type, its header, the ctypes mirror
     "EstSetup": ("est.h", EstSetup),
     "UkfModel": ("ukf_model.h", UkfModel),
     "ScaraDyn": ("scara_dyn.h", ScaraDyn),
+    "Ukf4Model": ("ukf_model4.h", Ukf4Model),
+    "Scara4Dyn": ("scara4_dyn.h", Scara4Dyn),
     "Topology": ("topology.h", CTopology),
 }
 

@@ -55,6 +55,22 @@ def test_the_fmu_in_cosim_run_equals_the_python_controller_bit_for_bit(exported,
     assert a.passed == b.passed
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_four_axis_controller_fmu_equals_the_python_controller_bit_for_bit(tmp_path, fmi):
+    """The four-axis pick and place (the UKF on 12/12/16/16-bit encoders, two amplifiers) beside the four-axis
+    plant FMU, through the lift's first stroke and into the extend."""
+    name = "scara4_pick_place"
+    fmu = export_controller(SCENARIOS / f"{name}.yaml", tmp_path / "c4.fmu", fmi=fmi, set={"duration": DURATION})
+    a = run(_fmu_scenario(name, fmu, tmp_path))
+    b = run(SCENARIOS / f"{name}.yaml", set={"duration": DURATION})
+    assert a.status == b.status == "completed"
+    ta, tb = a.timeseries, b.timeseries
+    cols = [f"{s}{m}" for s in ("theta_m", "u", "y") for m in range(1, 5)] + ["theta1", "theta2", "z", "psi"]
+    for col in cols:
+        assert np.array_equal(ta[col].to_numpy(), tb[col].to_numpy()), col
+    assert np.ptp(tb["u3"]) > 0.1 and np.ptp(tb["u4"]) > 0.01  # the lift and the wrist were driven
+
+
 def test_a_scenario_that_differs_from_the_embedded_one_is_refused(exported, tmp_path):
     path = _fmu_scenario("mpc_ukf_switched_12bit", exported["mpc_ukf_switched_12bit"], tmp_path)
     with pytest.raises(InputError, match="exported for duration = 0.3"):
