@@ -11,9 +11,9 @@ import pytest
 from controller import clib
 from controller.cest import EstSetup
 from controller.cmpc import MpcInfo, MpcSetup
+from controller.model4 import Scara4Dyn
 from controller.qp import QpResult
 from controller.topology import CTopology
-from controller.model4 import Scara4Dyn
 from controller.ukf_model import ScaraDyn, UkfModel
 from controller.ukf_model4 import Ukf4Model
 
