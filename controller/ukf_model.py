@@ -125,13 +125,14 @@ def propagate(model: UkfModel, z, xs0, xs1, u, h, n_sub, out) -> None:
     )  # fmt: skip
 
 
-def propagate_batch(model: UkfModel, Z, xs0, xs1, u, h, n_sub, out) -> None:
-    """Every row of ``Z`` (the sigma points) at once, into the rows of ``out`` (C-contiguous)."""
+def propagate_batch(model: UkfModel, Z, xs0, xs1, u, h, n_sub, out, kernel: str = "ukf_propagate_batch") -> None:
+    """Every row of ``Z`` (the sigma points) at once, into the rows of ``out`` (C-contiguous); ``kernel``: the C
+    function of the model's kind (the four-axis machine's: ``ukf4_propagate_batch``)."""
     c = _contiguous
     Z, xs0, xs1, u = c(Z), c(xs0), c(xs1), c(u)
     if not out.flags.c_contiguous or out.shape != Z.shape:
         raise ValueError("propagate_batch: out must be C-contiguous and shaped like Z")
-    library().ukf_propagate_batch(
+    getattr(library(), kernel)(
         ctypes.byref(model), Z.ctypes.data, Z.shape[0], Z.shape[1], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data,
         float(h), int(n_sub), out.ctypes.data,
     )  # fmt: skip

@@ -13,7 +13,6 @@ import numpy as np
 
 from fmu_plant.model.scara4 import Scara4Params
 
-from .clib import library
 from .model4 import Scara4Dyn, scara4_dyn
 
 __all__ = ["Ukf4Model", "process_model4", "propagate4_batch", "NZ4"]
@@ -50,11 +49,6 @@ def process_model4(p: Scara4Params) -> Ukf4Model:
 
 def propagate4_batch(model: Ukf4Model, Z, xs0, xs1, u, h, n_sub, out) -> None:
     """Every row of ``Z`` (the sigma points) at once, into the rows of ``out`` (C-contiguous)."""
-    c = np.ascontiguousarray
-    Z, xs0, xs1, u = (c(a, dtype=np.float64) for a in (Z, xs0, xs1, u))
-    if not out.flags.c_contiguous or out.shape != Z.shape:
-        raise ValueError("propagate4_batch: out must be C-contiguous and shaped like Z")
-    library().ukf4_propagate_batch(
-        ctypes.byref(model), Z.ctypes.data, Z.shape[0], Z.shape[1], xs0.ctypes.data, xs1.ctypes.data, u.ctypes.data,
-        float(h), int(n_sub), out.ctypes.data,
-    )  # fmt: skip
+    from .ukf_model import propagate_batch
+
+    propagate_batch(model, Z, xs0, xs1, u, h, n_sub, out, kernel="ukf4_propagate_batch")

@@ -20,6 +20,7 @@ from .validation import (
     KeyedError,
     Strict,
     check_kind,
+    check_unique_names,
     did_you_mean,
     file_kind,
     read_yaml,
@@ -566,12 +567,8 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _spec_names(self):
-        seen: dict[str, int] = {}
-        for i, spec in enumerate(self.specs):
-            if spec.name in seen:
-                raise KeyedError(f"specs[{i}].name", f"{spec.name!r} names specs[{seen[spec.name]}] already: each "
-                                 "spec needs its own name (reports and JUnit tell them apart by it)")  # fmt: skip
-            seen[spec.name] = i
+        why = "each spec needs its own name (reports and JUnit tell them apart by it)"
+        check_unique_names(self.specs, "specs", why)
         return self
 
     @model_validator(mode="after")

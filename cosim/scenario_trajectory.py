@@ -8,7 +8,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from .validation import KeyedError, Strict, register_union_tags
+from .validation import KeyedError, Strict, check_unique_names, register_union_tags
 
 __all__ = ["ExtendRetractCfg", "WaypointsCfg", "SegmentsCfg", "SegmentCfg", "JointPoint", "PolarPoint"]
 
@@ -128,12 +128,7 @@ class SegmentsCfg(Strict):
 
     @model_validator(mode="after")
     def _names(self):
-        seen: dict[str, int] = {}
-        for i, seg in enumerate(self.segments):
-            if seg.name in seen:
-                raise KeyedError(f"segments[{i}].name", f"{seg.name!r} names segments[{seen[seg.name]}] already: "
-                                 "each segment needs its own name")  # fmt: skip
-            seen[seg.name] = i
+        check_unique_names(self.segments, "segments", "each segment needs its own name")
         return self
 
     def spans(self) -> dict[str, tuple[float, float]]:

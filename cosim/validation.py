@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, ValidationError
 from .errors import InputError
 
 __all__ = [
+    "check_unique_names",
     "KeyedError",
     "Strict",
     "did_you_mean",
@@ -51,6 +52,15 @@ def did_you_mean(word: str, choices) -> str:
     if close:
         return "; did you mean " + " or ".join(repr(c) for c in close) + "?"
     return ""
+
+
+def check_unique_names(items, where: str, why: str) -> None:
+    """Refuse a list whose items (with a ``name``) repeat a name: the key of the second, and the first's index."""
+    seen: dict[str, int] = {}
+    for i, item in enumerate(items):
+        if item.name in seen:
+            raise KeyedError(f"{where}[{i}].name", f"{item.name!r} names {where}[{seen[item.name]}] already: {why}")
+        seen[item.name] = i
 
 
 def file_kind(data: Any) -> str | None:
