@@ -262,14 +262,14 @@ class UkfEstimator:
         self.K = len(params.n)
         self.nx, self.nz = 4 * self.K, opts.nz
         if four_axis(params):
-            unsupported = {"friction": opts.friction != "sigmoid", "estimate_friction": opts.estimate_friction,
-                           "estimate_payload": opts.estimate_payload, "update_rate": opts.update_rate != "controller"}
+            unsupported = {"estimate_friction": opts.estimate_friction, "estimate_payload": opts.estimate_payload,
+                           "update_rate": opts.update_rate != "controller"}
             bad = [k for k, v in unsupported.items() if v]  # fmt: skip
             if bad:
-                raise ValueError(f"{bad[0]}: the four-axis filter runs friction: sigmoid, update_rate: controller, "
-                                 "and estimates neither friction nor payload")  # fmt: skip
+                raise ValueError(f"{bad[0]}: the four-axis filter runs update_rate: controller and estimates neither "
+                                 "friction nor payload")  # fmt: skip
             self.nz = NZ4
-            self.p = process_model4(params)
+            self.p = process_model4(params, opts.friction)
             self.Q, self.R, self.P0 = noise_matrices4(opts, params, self.Ts)
         else:
             self.p = process_model(params, opts.friction, opts.friction_index, opts.payload_index)

@@ -29,6 +29,8 @@ class Ukf4Model(ctypes.Structure):
         ("F_cz", ctypes.c_double),
         ("eta_s", ctypes.c_double),
         ("v_s", ctypes.c_double),
+        ("stiction_ratio", ctypes.c_double),
+        ("karnopp", ctypes.c_double),
     ]
 
     def records(self) -> dict[str, np.ndarray]:
@@ -38,12 +40,16 @@ class Ukf4Model(ctypes.Structure):
         return struct_records(self)
 
 
-def process_model4(p: Scara4Params) -> Ukf4Model:
-    """The process model of a parameter set (the nominal model's friction levels, its sigmoid scale)."""
+def process_model4(p: Scara4Params, friction: str = "sigmoid") -> Ukf4Model:
+    """The process model of a parameter set: the nominal model's friction levels, as a sigmoid of scale ``v_s``
+    or as the plant's stick-slip (``friction``: ``sigmoid`` or ``karnopp``)."""
+    if friction not in ("sigmoid", "karnopp"):
+        raise ValueError(f"friction: expected sigmoid or karnopp, got {friction!r}")
     m = Ukf4Model()
     m.dyn = scara4_dyn(p)
     m.F_c[:] = (p.F_c1, p.F_c2, p.F_c3, p.F_c4)
-    m.F_cz, m.eta_s, m.v_s = p.F_cz, p.eta_s, p.v_s
+    m.F_cz, m.eta_s, m.v_s, m.stiction_ratio = p.F_cz, p.eta_s, p.v_s, p.stiction_ratio
+    m.karnopp = 1.0 if friction == "karnopp" else 0.0
     return m
 
 

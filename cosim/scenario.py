@@ -589,8 +589,7 @@ class Scenario(Strict):
         c = self.controller
         if self.plant.model != "scara":
             u = c.estimator.ukf if c.kind == "mpc" and c.estimator.kind == "ukf" else None
-            four_axis_ukf = {"friction": "sigmoid", "update_rate": "controller", "estimate_friction": False,
-                             "estimate_payload": False}  # fmt: skip
+            four_axis_ukf = {"update_rate": "controller", "estimate_friction": False, "estimate_payload": False}
             for key, allowed in four_axis_ukf.items() if u is not None else ():
                 if getattr(u, key) != allowed:
                     raise KeyedError(f"controller.estimator.ukf.{key}", f"the {self.plant.model} plant's UKF runs "

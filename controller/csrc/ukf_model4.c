@@ -26,6 +26,59 @@ static void rk4(const Ukf4Model *m, double *x, const double *u, const double *d,
     for (i = 0; i < UKF4_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
+/* The Karnopp law's levels: the motors' Coulomb friction, the carriage's guides and screw loss at x. */
+static double level(const Ukf4Model *m, const double *x, int e) {
+    double tau[4];
+    if (e < 4) return m->F_c[e];
+    scara4_transmission(&m->dyn, x, tau);
+    return m->F_cz + (1.0 - m->eta_s) * fabs(tau[2] / m->dyn.p);
+}
+
+static int rate_of(int e) { return e < 4 ? 12 + e : 10; }
+
+/* What would move element e at rest: the plant's holding torque (force) plus the motor's disturbance. */
+static double holding(const Ukf4Model *m, const double *x, const double *u, const double *d, int e) {
+    return scara4_holding(&m->dyn, x, u, e) + (e < 4 ? d[e] : 0.0);
+}
+
+static void rk4_karnopp(const Ukf4Model *m, double *x, const double *u, const double *d, double h) {
+    double xt[UKF4_NX], k1[UKF4_NX], k2[UKF4_NX], k3[UKF4_NX], k4[UKF4_NX], F[5], dir[5], inertia;
+    int stuck[5], e, i;
+    for (e = 0; e < 5; e++) {
+        const int r = rate_of(e);
+        const double Fe = level(m, x, e);
+        inertia = e < 4 ? m->dyn.Jm[e] : m->dyn.m_z + m->dyn.J_s / (m->dyn.p * m->dyn.p);
+        stuck[e] = fabs(x[r]) <= Fe * h / inertia && fabs(holding(m, x, u, d, e)) <= m->stiction_ratio * Fe;
+        if (stuck[e]) x[r] = 0.0;
+        dir[e] = stuck[e] ? 0.0 : x[r] != 0.0 ? (x[r] > 0.0) - (x[r] < 0.0) : 0.0;
+        if (!stuck[e] && dir[e] == 0.0) {
+            const double Tn = holding(m, x, u, d, e);
+            dir[e] = (Tn > 0.0) - (Tn < 0.0);
+        }
+        F[e] = stuck[e] ? 0.0 : Fe * dir[e];
+    }
+#define STAGE(in, out)                                                                           \
+    if (scara4_rhs(&m->dyn, in, u, F, F[4], d, stuck, out) != 0)                                 \
+        for (i = 0; i < UKF4_NX; i++) out[i] = NAN;
+    STAGE(x, k1)
+    for (i = 0; i < UKF4_NX; i++) xt[i] = x[i] + 0.5 * h * k1[i];
+    STAGE(xt, k2)
+    for (i = 0; i < UKF4_NX; i++) xt[i] = x[i] + 0.5 * h * k2[i];
+    STAGE(xt, k3)
+    for (i = 0; i < UKF4_NX; i++) xt[i] = x[i] + h * k3[i];
+    STAGE(xt, k4)
+#undef STAGE
+    for (i = 0; i < UKF4_NX; i++) x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    for (e = 0; e < 5; e++) { /* a sliding element whose rate reached or crossed zero sticks if stiction holds */
+        const int r = rate_of(e);
+        if (!stuck[e] && dir[e] != 0.0 && x[r] * dir[e] <= 0.0) {
+            const double v = x[r];
+            x[r] = 0.0;
+            if (!(fabs(holding(m, x, u, d, e)) <= m->stiction_ratio * level(m, x, e))) x[r] = v;
+        }
+    }
+}
+
 void ukf4_propagate_batch(const void *model, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
                           const double *u, double h, int n_sub, double *out) {
     const Ukf4Model *m = (const Ukf4Model *)model;
@@ -35,7 +88,12 @@ void ukf4_propagate_batch(const void *model, const double *Z, int rows, int nz, 
         const double *z = Z + r * nz;
         double *o = out + r * nz;
         for (i = 0; i < UKF4_NX; i++) x[i] = xs0[i] + z[i];
-        for (s = 0; s < n_sub; s++) rk4(m, x, u, z + UKF4_NX, h);
+        for (s = 0; s < n_sub; s++) {
+            if (m->karnopp != 0.0)
+                rk4_karnopp(m, x, u, z + UKF4_NX, h);
+            else
+                rk4(m, x, u, z + UKF4_NX, h);
+        }
         for (i = 0; i < UKF4_NX; i++) o[i] = x[i] - xs1[i];
         for (i = UKF4_NX; i < nz; i++) o[i] = z[i];
     }

@@ -4,7 +4,9 @@
  * from sample k to k + 1 is RK4 on x*_k + z with the input held, then x*_{k+1} subtracted. The dynamics are the
  * plant's own (scara4_dyn.h) with smooth friction: F_c tanh(v / v_s) on each motor, and on the carriage its
  * guides' and the screw's loss, (F_cz + (1 - eta_s) |tau3 / p|) tanh(dz n3 / (p v_s)) (the motor's v_s carried
- * to the carriage). Plain C99, no allocation, no global state. */
+ * to the carriage); or the plant's Karnopp stick-slip on the same five elements, decided once per sub-step: with no
+ * stuck flag in the state, an element counts as stuck when friction alone could stop it within the sub-step and
+ * stiction holds what would move it (its disturbance included). Plain C99, no allocation, no global state. */
 #ifndef SCARA_UKF_MODEL4_H
 #define SCARA_UKF_MODEL4_H
 
@@ -19,13 +21,15 @@ typedef struct {
     double F_cz;    /* the carriage's guides and seals [N] */
     double eta_s;   /* the ball screw's efficiency */
     double v_s;     /* the sigmoid's velocity scale at the motors [rad/s] */
+    double stiction_ratio; /* F_s / F_c (Karnopp) */
+    double karnopp; /* 1: the plant's stick-slip on the motors and the carriage (UKF_FRICTION_KARNOPP), 0: sigmoid */
 } Ukf4Model;
 
 /* Every field of Ukf4Model as X(name, count), so that a reader of the exported data file can fill it by name. */
 #define UKF4_MODEL_DOUBLES(X)                                                                                    \
     X(dyn.a1, 1) X(dyn.a2, 1) X(dyn.b, 1) X(dyn.sh, 1) X(dyn.JhT, 1) X(dyn.Jw, 1) X(dyn.n, 4) X(dyn.k, 4)          \
     X(dyn.d, 4) X(dyn.Jm, 4) X(dyn.bm, 4) X(dyn.K, 4) X(dyn.m_z, 1) X(dyn.J_s, 1) X(dyn.p, 1) X(dyn.g, 1)         \
-    X(F_c, 4) X(F_cz, 1) X(eta_s, 1) X(v_s, 1)
+    X(F_c, 4) X(F_cz, 1) X(eta_s, 1) X(v_s, 1) X(stiction_ratio, 1) X(karnopp, 1)
 
 /* Every row of Z (rows x nz, the sigma points) into the rows of out, with n_sub sub-steps of h [s]. model: a
  * Ukf4Model (void, for the UKF's propagation hook). */

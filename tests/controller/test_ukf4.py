@@ -28,6 +28,23 @@ def ref():
     return build_reference4(traj, Scara4Params(), 1e-3, 900)
 
 
+def test_stick_slip_holds_a_motor_at_rest_and_lets_a_driven_one_go(ref):
+    """The Karnopp process model: at rest at the end of the move, a disturbance torque within stiction leaves the
+    wrist's motor exactly where it was; one above it moves it, and the sigmoid model moves it either way."""
+    p = Scara4Params()
+    k = len(ref.t) - 5  # the final pose, at rest
+    out = np.empty((3, NZ4))
+    Z = np.zeros((3, NZ4))
+    Z[1, 19] = 0.5 * p.stiction_ratio * p.F_c4  # within stiction
+    Z[2, 19] = 3.0 * p.stiction_ratio * p.F_c4  # above it
+    for friction, moved in (("karnopp", [False, False, True]), ("sigmoid", [False, True, True])):
+        propagate4_batch(process_model4(p, friction), Z, ref.x_star[k], ref.x_star[k + 1], ref.u_star[k], 2e-4, 5,
+                         out)  # fmt: skip
+        assert [bool(abs(out[r, 7]) > 1e-12) for r in range(3)] == moved, friction
+        if friction == "karnopp":
+            assert out[1, 7] == 0.0 and out[1, 15] == 0.0  # exactly stuck: angle and rate
+
+
 def test_the_process_model_is_the_nominal_model_without_friction(ref):
     """Friction off and no disturbance: the sigma points' propagation is the nominal model's RK4 from the
     reference plus the deviation, less the next reference; the disturbance states pass through."""
@@ -48,15 +65,16 @@ def test_the_process_model_is_the_nominal_model_without_friction(ref):
     np.testing.assert_array_equal(out[:, 16:], Z[:, 16:])
 
 
-@pytest.mark.parametrize("measurement", ["point", "interval"])
-def test_compiled_equals_filterpy(ref, measurement):
+@pytest.mark.parametrize(("measurement", "friction"), [("point", "sigmoid"), ("interval", "sigmoid"),
+                                                      ("point", "karnopp")])  # fmt: skip
+def test_compiled_equals_filterpy(ref, measurement, friction):
     """300 samples of quantised, offset measurements through the move, the lift's stroke and the hand's turn, each
     from the same state: the compiled filter and filterpy's equations (both on the compiled process model)
     agree to round-off."""
     rng = np.random.default_rng(11)
     q = np.array(Q)
-    est = {impl: UkfEstimator(ref, Scara4Params(M_L=0.2), UkfOptions(resolution_rad=Q, impl=impl,
-                                                                     measurement=measurement))
+    opts = {"resolution_rad": Q, "measurement": measurement, "friction": friction}
+    est = {impl: UkfEstimator(ref, Scara4Params(M_L=0.2), UkfOptions(impl=impl, **opts))
            for impl in ("compiled", "filterpy")}  # fmt: skip
     offset = rng.uniform(0, 1, 4) * q
     diff, dev = np.zeros(16), np.zeros(16)
@@ -73,8 +91,7 @@ def test_compiled_equals_filterpy(ref, measurement):
 
 
 @pytest.mark.parametrize(
-    "change", [{"friction": "karnopp"}, {"estimate_friction": True}, {"estimate_payload": True},
-               {"update_rate": "encoder"}],  # fmt: skip
+    "change", [{"estimate_friction": True}, {"estimate_payload": True}, {"update_rate": "encoder"}],
 )
 def test_options_of_the_two_axis_filter_are_refused(ref, change):
     with pytest.raises(ValueError, match="four-axis filter"):
