@@ -41,8 +41,8 @@ def with_(base, **changes):
 @pytest.mark.parametrize(
     ("changes", "key", "what"),
     [
-        ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"friction": "karnopp"}}},
-         "controller.estimator.ukf.friction", "sigmoid"),
+        ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"update_rate": "encoder"}}},
+         "controller.estimator.ukf.update_rate", "controller"),
         ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"estimate_payload": True}}},
          "controller.estimator.ukf.estimate_payload", "false"),
         ({"controller__kind": "lti", "controller__lti": {"kp": [1.0, 1.0]}}, "controller.lti.kp", "2 gains for 4"),
