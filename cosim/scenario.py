@@ -721,19 +721,25 @@ class Scenario(Strict):
 
     @model_validator(mode="after")
     def _waypoints_reachable(self):
-        """Polar waypoints within the arm's reach (of the controller's model, which plans the move)."""
-        if self.trajectory.kind != "waypoints":
+        """Polar waypoints, starts and segment targets within the arm's reach (of the controller's model, which
+        plans the move)."""
+        tr = self.trajectory
+        if tr.kind == "waypoints":
+            points = [(f"trajectory.points[{i}]", pt) for i, pt in enumerate(tr.points)]
+        elif tr.kind == "segments":
+            points = [("trajectory.start", tr.start)] + [(f"trajectory.segments[{i}]", s)
+                                                          for i, s in enumerate(tr.segments)]  # fmt: skip
+        else:
             return self
-        from controller.model import ScaraParams
         from controller.reference import polar_to_joint
 
-        params = ScaraParams().replace(**self.controller.model.parameters)
-        for i, pt in enumerate(self.trajectory.points):
-            if hasattr(pt, "R"):
+        params = plant_model(self).params().replace(**self.controller.model.parameters)
+        for key, pt in points:
+            if getattr(pt, "R", None) is not None:
                 try:
                     polar_to_joint(pt.R, math.radians(pt.phi_deg), params)
                 except ValueError as exc:
-                    raise KeyedError(f"trajectory.points[{i}].R", str(exc)) from None
+                    raise KeyedError(f"{key}.R", str(exc)) from None
         return self
 
     @model_validator(mode="after")

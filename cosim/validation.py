@@ -94,14 +94,26 @@ def check_kind(data: Any, expected: str, file: str) -> None:
 
 
 # -- errors ------------------------------------------------------------------
+TRAJECTORY_KINDS = ("extend_retract", "waypoints", "segments")  # the trajectory union's discriminator tags
+
+
+def _trajectory_tag(loc: tuple, i: int) -> bool:
+    """Whether ``loc[i]`` is the trajectory union's tag pydantic puts after ``trajectory`` (``segments`` is also
+    a key of that kind: the tag is the one not followed by an index)."""
+    if loc[i] not in TRAJECTORY_KINDS or i == 0 or loc[i - 1] != "trajectory":
+        return False
+    nxt = loc[i + 1] if i + 1 < len(loc) else None
+    return not (isinstance(nxt, int) or (isinstance(nxt, str) and nxt.startswith("[")))
+
+
 def _key(loc: tuple) -> str:
     out = ""
-    for part in loc:
+    for i, part in enumerate(loc):
         if isinstance(part, int):
             out += f"[{part}]"
         elif isinstance(part, str) and part.startswith("["):
             out += part
-        elif not part or part in ("extend_retract", "waypoints") + _UNION_TAGS:
+        elif not part or part in _UNION_TAGS or _trajectory_tag(loc, i):
             continue  # pydantic's union/discriminator tags are not keys of the file
         else:
             out += ("." if out else "") + str(part)
@@ -205,6 +217,8 @@ def _format(exc: ValidationError, root: Any) -> tuple[str, str]:
         return key, "unknown key" + hint
     if err["type"] == "missing":
         return key, "required key is missing"
+    if err["type"] == "string_pattern_mismatch" and loc and loc[-1] == "name" and "segments" in loc:
+        return key, f"expected a name of letters, digits and '_', not starting with a digit (got {value!r})"
     if err["type"] == "string_pattern_mismatch":  # the names that become file and folder names
         return key, f"expected letters, digits, '_', '.' and '-', not starting with '.' (got {value!r})"
     if isinstance(value, str) and len(value) > 200:
