@@ -1,8 +1,8 @@
 name: scara4_pick_place
 description: >-
   Pick and place on the four-axis SCARA with two amplifiers: the arm motors share one, the lift and the wrist the
-  other. At each end of the paper's arm move the lift descends 20 mm, dwells and rises; the hand turns 90 degrees
-  during the move. Offset-free LTV MPC, full state.
+  other. The paper's extend and retract, the hand turning 90 degrees and back during them; in each dwell the lift
+  descends 20 mm, holds and rises. Offset-free LTV MPC with the UKF on the four encoders.
 duration: 3.2
 plant:
   model: scara4
