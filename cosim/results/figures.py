@@ -335,6 +335,16 @@ def commands_fig(runs: list[RunData]):
 STATE_LABELS = ("theta1", "theta2", "theta_m1", "theta_m2", "dtheta1", "dtheta2", "dtheta_m1", "dtheta_m2")
 
 
+def _state_labels(r: RunData) -> tuple[str, ...]:
+    """The estimated states' names, by how many the controller table holds (8: the two-axis arm; 16: four-axis)."""
+    n = sum(1 for c in r.ctrl.columns if c.startswith("xhat_"))
+    if n == 16:
+        from fmu_plant.model.scara4 import STATE_NAMES
+
+        return STATE_NAMES
+    return STATE_LABELS
+
+
 def _has_estimates(r: RunData) -> bool:
     return r.ctrl is not None and "xhat_0" in r.ctrl.columns and len(r.ctrl) > 0
 
@@ -344,25 +354,31 @@ def estimation_fig(runs: list[RunData]):
     runs = [r for r in runs if _has_estimates(r)]
     fig, axes = plt.subplots(3, 2, figsize=(10, 8.5), sharex=True)
     fig.subplots_adjust(left=0.1, right=0.98, top=0.93, bottom=0.07, hspace=0.42, wspace=0.3)
+    K = len(_state_labels(runs[0])) // 4 if runs else 2
+    joint = "arm angle error [urad]" if K == 2 else "joint error [urad; um for z]"
+    joint_rate = "arm rate error [mrad/s]" if K == 2 else "joint rate error [mrad/s; mm/s for z]"
     panels = [
-        (axes[0, 0], (0, 1), 1e6, "arm angle error [urad]"),
-        (axes[0, 1], (2, 3), 1e3, "motor angle error [mrad]"),
-        (axes[1, 0], (4, 5), 1e3, "arm rate error [mrad/s]"),
-        (axes[1, 1], (6, 7), 1.0, "motor rate error [rad/s]"),
+        (axes[0, 0], range(0, K), 1e6, joint),
+        (axes[0, 1], range(K, 2 * K), 1e3, "motor angle error [mrad]"),
+        (axes[1, 0], range(2 * K, 3 * K), 1e3, joint_rate),
+        (axes[1, 1], range(3 * K, 4 * K), 1.0, "motor rate error [rad/s]"),
     ]
-    styles = ("-", ":")
+    styles = ("-", ":", "--", "-.")
     for c, r in zip(_colours(len(runs)), runs, strict=True):
+        labels = _state_labels(r)
         dt = float(r.ts["t"].iloc[1] - r.ts["t"].iloc[0]) if len(r.ts) > 1 else 1.0
         rows = np.clip(np.rint(r.ctrl["t"].to_numpy() / dt).astype(int), 0, len(r.ts) - 1)
         t = r.ctrl["t"].to_numpy()
         for ax, idx, scale, ylabel in panels:
-            for s, i in zip(styles, idx, strict=True):
-                err = (r.ctrl[f"xhat_{i}"].to_numpy() - r.ts[STATE_LABELS[i]].to_numpy()[rows]) * scale
-                ax.plot(*_env(t, err), color=c, ls=s, lw=0.7, label=f"{STATE_LABELS[i]} ({r.label})")
+            for s, i in zip(styles, idx, strict=False):
+                if f"xhat_{i}" not in r.ctrl.columns:
+                    continue
+                err = (r.ctrl[f"xhat_{i}"].to_numpy() - r.ts[labels[i]].to_numpy()[rows]) * scale
+                ax.plot(*_env(t, err), color=c, ls=s, lw=0.7, label=f"{labels[i]} ({r.label})")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             ax.legend(loc="upper right", fontsize=6)
-        for s, i in zip(styles, (0, 1), strict=True):
+        for s, i in zip(styles, range(K), strict=False):
             if f"dist_{i}" in r.ctrl.columns:
                 axes[2, 0].plot(t, r.ctrl[f"dist_{i}"] * 1e3, color=c, ls=s, lw=0.7, label=f"d{i + 1} ({r.label})")
             if f"friction_{i}" in r.ctrl.columns:

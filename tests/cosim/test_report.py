@@ -160,3 +160,19 @@ def test_markup_in_a_description_is_shown_as_text(tmp_path):
     md = (out / "report.md").read_text()
     assert "<script>" not in md and "&lt;script&gt;" in md
     assert json.loads((out / "summary.json").read_text())["run"]["description"] == data["description"]
+
+
+def test_the_estimation_figure_of_the_four_axis_machine_compares_like_with_like(tmp_path):
+    """Each of the 16 estimated states against its own true state: a mapping by the two-axis layout would plot
+    the lift's height against motor 1's angle (errors of hundreds of radians)."""
+    out = tmp_path / "four"
+    assert main(["run", str(SCENARIOS / "scara4_pick_place.yaml"), "--quiet", "--out", str(out),
+                 "--set", "duration=0.4"]) in (0, 1)  # fmt: skip
+    fig = figures.draw("estimation", [_run_data(out)])
+    try:
+        labels = {line.get_label().split(" ")[0]: line for ax in fig.axes[:4] for line in ax.get_lines()}
+        assert {"theta1", "z", "psi", "theta_m3", "theta_m4", "dz", "dtheta_m4"} <= set(labels)
+        assert np.nanmax(np.abs(labels["theta_m1"].get_ydata())) < 5.0  # mrad: within a few 12-bit codes
+        assert np.nanmax(np.abs(labels["z"].get_ydata())) < 100.0  # um
+    finally:
+        figures.plt_module().close(fig)
