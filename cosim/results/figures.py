@@ -162,8 +162,12 @@ def _tracking_fig(runs: list[RunData], axes_rows) -> object:
     reference is the first run's ``<name>_ref``.
     """
     plt = plt_module()
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6), sharex=True)
-    fig.subplots_adjust(left=0.09, right=0.98, top=0.92, bottom=0.09, hspace=0.3, wspace=0.3)
+    # one legend for the four axes, below them: a comparison's labels are longer than an axis is wide
+    extra = 0.2 * (len(runs) + 1)  # inches of legend, a row per entry
+    height = 6 + extra
+    fig, axes = plt.subplots(2, 2, figsize=(10, height), sharex=True)
+    fig.subplots_adjust(left=0.09, right=0.98, top=1 - 0.48 / height, bottom=(0.6 + extra) / height, hspace=0.3,
+                        wspace=0.3)  # fmt: skip
     ref = runs[0].ts
     for j, (name, scale, ylabel, title, error, eylabel, etitle) in enumerate(axes_rows):
         ax = axes[0, j]
@@ -174,11 +178,13 @@ def _tracking_fig(runs: list[RunData], axes_rows) -> object:
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize=7)
         axes[1, j].set_ylabel(eylabel)
         axes[1, j].set_title(etitle)
         axes[1, j].set_xlabel("t [s]")
         axes[1, j].grid(True, alpha=0.3)
+    handles, labels = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", fontsize=7, frameon=False, ncol=1,
+               bbox_to_anchor=(0.5, 0.005))  # fmt: skip
     return fig
 
 
