@@ -19,9 +19,9 @@ __all__ = ["jacobian", "zoh", "ltv_along", "prediction_model"]
 
 def prediction_model(params):
     """The nominal friction-free model of a parameter set: the two-axis arm's or the four-axis machine's."""
-    if len(params.n) == 4:
-        from .model4 import Scara4Model
+    from .model4 import Scara4Model, four_axis
 
+    if four_axis(params):
         return Scara4Model(params)
     return ScaraModel(params, "none")
 

@@ -16,8 +16,9 @@ import numpy as np
 from fmu_plant.model.scara4 import Scara4Params
 
 from .clib import library
+from .model import _rows
 
-__all__ = ["Scara4Dyn", "Scara4Model", "scara4_dyn", "NX4", "NU4"]
+__all__ = ["Scara4Dyn", "Scara4Model", "scara4_dyn", "four_axis", "NX4", "NU4"]
 
 NX4, NU4 = 16, 4
 _d4 = ctypes.c_double * 4
@@ -38,15 +39,15 @@ def scara4_dyn(p: Scara4Params) -> Scara4Dyn:
     d = Scara4Dyn()
     library().scara4_inertia(p.L, p.E, p.m1, p.c1, p.J1, p.m_e, p.m2, p.c2, p.J2, p.m_w, p.J_w, p.m3, p.c3, p.J3,
                              p.M_L, p.J_L, p.m_c, ctypes.byref(d))  # fmt: skip
-    for name, axis in (("n", "n"), ("k", "k"), ("d", "d"), ("Jm", "Jm"), ("bm", "bm"), ("K", "K")):
-        getattr(d, name)[:] = [getattr(p, f"{axis}{i}") for i in range(1, 5)]
+    for name in ("n", "k", "d", "Jm", "bm", "K"):
+        getattr(d, name)[:] = [getattr(p, f"{name}{i}") for i in range(1, 5)]
     d.J_s, d.p, d.g = p.J_s, p.screw, p.g
     return d
 
 
-def _rows(a, width: int) -> tuple[np.ndarray, tuple[int, ...]]:
-    a = np.ascontiguousarray(a, dtype=np.float64)
-    return a.reshape(-1, width), a.shape[:-1]
+def four_axis(params) -> bool:
+    """Whether ``params`` are the four-axis machine's (16 states, four motors) rather than the two-axis arm's."""
+    return len(params.n) == 4
 
 
 class Scara4Model:

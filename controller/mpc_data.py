@@ -31,9 +31,11 @@ def output_matrix(params, arm: bool) -> np.ndarray:
     """The cost's outputs: the motor angles, and with ``arm`` also each joint in motor units (``n_i theta_i``;
     the lift's ``n3 z / p``), so that their weights compare with ``Q``. The states are the ``K`` joints, the
     ``K`` motors and their rates (two-axis arm: ``K = 2``; four-axis machine: ``K = 4``)."""
+    from .model4 import four_axis
+
     K = len(params.n)
     side = np.ones(K)
-    if K == 4:
+    if four_axis(params):
         side[2] = 1.0 / params.screw  # the lift's joint is the screw's angle z / p
     C = np.zeros((2 * K if arm else K, 4 * K))
     for i in range(K):

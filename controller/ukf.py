@@ -26,6 +26,7 @@ import numpy as np
 
 from .base import Measurement
 from .model import ScaraParams
+from .model4 import four_axis
 from .reference import ReferenceTable
 from .ukf_model import FRICTION_MODES, NZ, process_model, propagate, propagate_batch
 from .ukf_model4 import NZ4, Ukf4Model, process_model4, propagate4_batch
@@ -93,11 +94,6 @@ class UkfOptions:
     def nz(self) -> int:
         """The filter's state dimension."""
         return NZ + 2 * self.estimate_friction + self.estimate_payload
-
-
-def four_axis(params) -> bool:
-    """Whether ``params`` are the four-axis machine's (its 16 states, four encoders)."""
-    return len(params.n) == 4
 
 
 def noise_matrices(opts: UkfOptions, params: ScaraParams, Ts: float):
@@ -260,8 +256,9 @@ class UkfEstimator:
         self.ref, self.params, self.opts = ref, params, opts
         self.Ts = ref.dt
         self.K = len(params.n)
+        self.four = four_axis(params)
         self.nx, self.nz = 4 * self.K, opts.nz
-        if four_axis(params):
+        if self.four:
             unsupported = {"estimate_friction": opts.estimate_friction, "estimate_payload": opts.estimate_payload,
                            "update_rate": opts.update_rate != "controller"}
             bad = [k for k, v in unsupported.items() if v]  # fmt: skip
@@ -302,12 +299,11 @@ class UkfEstimator:
         o, nz = self.opts, self.nz
         pts = MerwePoints(nz, o.alpha, o.beta, o.kappa)
         lam = o.alpha**2 * (nz + o.kappa) - nz  # filterpy's lambda; the sigma points spread by lambda + n
-        four = four_axis(self.params)
         return CompiledEstimator(
             Wm=pts.Wm, Wc=pts.Wc, scale=lam + nz, Q=self.Q,
             Q_fine=self.Q_fine if o.update_rate == "encoder" else None, R=self.R, P0=self.P0, p=self.p, ref=self.ref,
             ref_fine=self.fine, n_sub=o.n_sub, encoder_rate=o.update_rate == "encoder",
-            interval=o.measurement == "interval", q=resolutions(o, 4) if four else o.resolution_rad,
+            interval=o.measurement == "interval", q=resolutions(o, 4) if self.four else o.resolution_rad,
         )  # fmt: skip
 
     def reset(self) -> None:
@@ -321,11 +317,11 @@ class UkfEstimator:
             return
         from filterpy.kalman import MerweScaledSigmaPoints
 
-        if four_axis(self.params) and not self.batched:
+        if self.four and not self.batched:
             raise ValueError("the four-axis filter propagates its sigma points in one call (batched)")
         pts = MerweScaledSigmaPoints(self.nz, alpha=o.alpha, beta=o.beta, kappa=o.kappa)
         cls = _filterpy_ukf(self.batched)
-        hx = _hx4 if four_axis(self.params) else _hx
+        hx = _hx4 if self.four else _hx
         self.kf = cls(dim_x=self.nz, dim_z=self.K, dt=self.Ts, hx=hx, fx=_fx_single, points=pts)
         self.kf.Q, self.kf.R = self.Q.copy(), self.R.copy()
         self.kf.x = np.zeros(self.nz)
@@ -385,8 +381,7 @@ class UkfEstimator:
         """The measurement update: filterpy's point update, or both codes as intervals."""
         kf = self.kf
         if self.opts.measurement == "interval":  # the C's equations in numpy, on filterpy's x and P
-            q = resolutions(self.opts, self.K)
-            interval_update_numpy(kf.x, kf.P, z, q if four_axis(self.params) else self.opts.resolution_rad, self.K)
+            interval_update_numpy(kf.x, kf.P, z, resolutions(self.opts, self.K), self.K)
         else:
             kf.update(z)
 

@@ -63,9 +63,7 @@ def make_trajectory(scn: Scenario, params: ScaraParams, file: str = "<scenario>"
         )
     if tr.kind == "segments":
         poses = [Pose(0.0, *_arm_pose(tr.start, params, file, "trajectory.start"))]
-        t = 0.0
-        for i, seg in enumerate(tr.segments):
-            t += seg.duration
+        for i, (seg, (_, t)) in enumerate(zip(tr.segments, tr.spans().values(), strict=True)):
             pose = _arm_pose(seg, params, file, f"trajectory.segments[{i}]") if seg.arm_given else None
             poses.append(Pose(t, *(pose or (poses[-1].theta1, poses[-1].theta2))))
         return Trajectory(poses)
@@ -92,9 +90,8 @@ def axis_profiles(scn: Scenario):
     tr = scn.trajectory
     if tr.kind != "segments":
         return AxisProfile.held(0.0), AxisProfile.held(0.0)
-    z, psi, t = [(0.0, tr.start.z)], [(0.0, math.radians(tr.start.psi_deg))], 0.0
-    for seg in tr.segments:
-        t += seg.duration
+    z, psi = [(0.0, tr.start.z)], [(0.0, math.radians(tr.start.psi_deg))]
+    for seg, (_, t) in zip(tr.segments, tr.spans().values(), strict=True):
         z.append((t, z[-1][1] if seg.z is None else seg.z))
         psi.append((t, psi[-1][1] if seg.psi_deg is None else math.radians(seg.psi_deg)))
     return AxisProfile(tuple(z)), AxisProfile(tuple(psi))

@@ -136,45 +136,45 @@ static int read_topology(Ctrl *c, char *err, size_t n) {
     return 0;
 }
 
+/* count doubles from the record called name into dst; 0, or -1 (the message in err) if it is missing or short. */
+static int read_doubles(const Ctrl *c, const char *name, double *dst, int count, char *err, size_t n) {
+    const double *v = f64(c, name, count, err, n);
+    int i;
+    if (!v) return -1;
+    for (i = 0; i < count; i++) dst[i] = v[i];
+    return 0;
+}
+
+/* A field f of the model m from its record MODEL_RECORD "f", as the process models' field lists name them. */
+#define READ_DOUBLES(f, count)                                                                   \
+    if (read_doubles(c, MODEL_RECORD #f, (double *)(void *)&m->f, count, err, n) != 0) return -1;
+
 /* The process model's fields, each from its record est.model.<field> (ukf_model.h's list of them). */
 static int read_model(const Ctrl *c, UkfModel *m, char *err, size_t n) {
-    int i;
     memset(m, 0, sizeof(*m));
-#define READ_DOUBLES(f, count)                                                                   \
-    {                                                                                            \
-        const double *v = f64(c, "est.model." #f, count, err, n);                                \
-        double *dst = (double *)(void *)&m->f;                                                   \
-        if (!v) return -1;                                                                       \
-        for (i = 0; i < count; i++) dst[i] = v[i];                                               \
-    }
+#define MODEL_RECORD "est.model."
 #define READ_INT(f)                                                                              \
     {                                                                                            \
-        const int32_t *v = i32(c, "est.model." #f, 1, err, n);                                   \
+        const int32_t *v = i32(c, MODEL_RECORD #f, 1, err, n);                                   \
         if (!v) return -1;                                                                       \
         m->f = v[0];                                                                             \
     }
     UKF_MODEL_DOUBLES(READ_DOUBLES)
     UKF_MODEL_INTS(READ_INT)
-#undef READ_DOUBLES
 #undef READ_INT
+#undef MODEL_RECORD
     return 0;
 }
 
 /* The four-axis process model's fields, each from its record est.model4.<field> (ukf_model4.h's list). */
 static int read_model4(const Ctrl *c, Ukf4Model *m, char *err, size_t n) {
-    int i;
     memset(m, 0, sizeof(*m));
-#define READ_DOUBLES(f, count)                                                                   \
-    {                                                                                            \
-        const double *v = f64(c, "est.model4." #f, count, err, n);                               \
-        double *dst = (double *)(void *)&m->f;                                                   \
-        if (!v) return -1;                                                                       \
-        for (i = 0; i < count; i++) dst[i] = v[i];                                               \
-    }
+#define MODEL_RECORD "est.model4."
     UKF4_MODEL_DOUBLES(READ_DOUBLES)
-#undef READ_DOUBLES
+#undef MODEL_RECORD
     return 0;
 }
+#undef READ_DOUBLES
 
 static int setup_mpc(Ctrl *c, char *err, size_t n) {
     MpcSetup *s = &c->ms;

@@ -179,6 +179,17 @@ def _record_instances(scenario, seconds: float, overrides=()):
     return ctx, calls, rec
 
 
+def _estimator_pass(est):
+    """One estimator update per call, from its reset at the first sample (each timed pass starts afresh)."""
+
+    def update(j, meas, u):
+        if j == 0:
+            est.reset()
+        return est.update(j, meas, u)
+
+    return update
+
+
 def run_bench(
     repeat: int = 3, seconds: float = 1.5, reference_every: int = 15, miqp_instances: int = 30, progress=print
 ) -> dict:
@@ -253,13 +264,7 @@ def run_bench(
     est4, r4 = ctx4.controller.estimator, ctx4.scn.ratio
     ys4, us4 = rec4.y[::r4], rec4.u[::r4]
     calls_e4 = [(j, Measurement(j * 1e-3, ys4[j]), us4[j - 1] if j else np.zeros(4)) for j in range(len(ys4))]
-
-    def ukf4_pass(j, meas, u):
-        if j == 0:
-            est4.reset()
-        return est4.update(j, meas, u)
-
-    out["ukf4"], _ = time_calls(ukf4_pass, calls_e4, repeat)
+    out["ukf4"], _ = time_calls(_estimator_pass(est4), calls_e4, repeat)
     if daqp_installed():
         progress("DAQP's mixed-integer branch and bound on the same instances ...")
         out["daqp_ns3"], out["daqp_ns3_agrees"] = bench_daqp(data3, calls, res3, 3, repeat)
@@ -300,13 +305,7 @@ def run_bench(
     est = UkfEstimator(ctx_u.ref_ctrl, ctx_u.params, UkfOptions(resolution_rad=ctx_u.scn.sensors.resolution))
     u_prev = [np.zeros(2)] + [us[j - 1] for j in range(1, len(ys))]
     ukf_calls = [(j, Measurement(j * 1e-3, ys[j]), u_prev[j]) for j in range(len(ys))]
-
-    def ukf_pass(j, meas, u):
-        if j == 0:
-            est.reset()
-        return est.update(j, meas, u)
-
-    out["ukf"], _ = time_calls(ukf_pass, ukf_calls, repeat)
+    out["ukf"], _ = time_calls(_estimator_pass(est), ukf_calls, repeat)
 
     # the estimator as the bundled scenario configures it: everything it does in one 1 ms sample
     from ..controllers import _ukf
@@ -317,7 +316,7 @@ def run_bench(
     for j, (_, meas, u) in enumerate(ukf_calls):  # with every latched encoder sample, as the master hands them
         ticks = np.arange(max((j - 1) * ratio + 1, 0), j * ratio + 1)
         est_calls.append((j, Measurement(meas.t, meas.y, None, ticks * dt, enc(rec_u.x[ticks, 2:4])), u))
-    out["estimator"], _ = time_calls(ukf_pass, est_calls, repeat)
+    out["estimator"], _ = time_calls(_estimator_pass(est), est_calls, repeat)
     out["estimator"]["update_rate"] = est.opts.update_rate
 
     progress("plant step through the master ...")
