@@ -75,8 +75,9 @@ def _schema_default(parts: list[str], data: Any = None) -> Any:
         weights = MPC_WEIGHTS.get(model, MPC_WEIGHTS["scara"])
         return list(weights["Q" if parts[2] == "P" else parts[2]])
     if parts[:2] == ["controller", "lti"] and len(parts) == 3 and parts[2] in ("kp", "notch_hz"):
-        d = LTI_TUNING.get(model, LTI_TUNING["scara"])[parts[2]]
-        return list(d) if isinstance(d, list) else [d] * (4 if model == "scara4" else 2)
+        tuning = LTI_TUNING.get(model, LTI_TUNING["scara"])
+        d = tuning[parts[2]]
+        return list(d) if isinstance(d, list) else [d] * len(tuning["kp"])  # kp: one per motor
 
     model: Any = Scenario
     for i, part in enumerate(parts):
