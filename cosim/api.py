@@ -538,7 +538,8 @@ def identify(
 
     The experiments run the switched LTI on the scenario's plant, encoders and amplifier, with the
     experiments' excitation on the command; the fit simulates that closed loop on the controller's process
-    model and sees only what a drive sees (the encoders and its own commands).
+    model and sees only what a drive sees (the encoders and its own commands). The breakaway experiment
+    then ramps each motor's torque at standstill and brackets its stiction on the fitted model.
 
     Parameters
     ----------
@@ -557,7 +558,9 @@ def identify(
     -------
     Identification
         ``status`` ``"identified"``, ``"poorly identified"`` (``poor`` names them) or ``"aborted"``
-        (``error``); ``parameters`` the estimates; ``result`` the fit (intervals, correlations, residuals).
+        (``error``); ``parameters`` the estimates; ``result`` the fit (intervals, correlations, residuals);
+        ``breakaway`` each motor's stiction with its bracket (``identify.breakaway``; its ``stiction_ratio`` is
+        in ``parameters``).
 
     Raises
     ------

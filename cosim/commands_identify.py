@@ -38,6 +38,16 @@ def _cmd_identify(args: argparse.Namespace) -> int:
             flag = "  poorly identified" if n in ident.poor else ""
             print(f"  {n:<15} {r.estimate[n]:>11.5g}  +- {half:.3g} ({rel:.2g} %)  nominal {r.nominal[n]:.5g}{flag}",
                   file=stream)  # fmt: skip
+    b = ident.breakaway
+    if b is not None:
+        for m, (f, (lo, hi)) in enumerate(zip(b.F_s, b.interval, strict=True)):
+            print(f"  {f'F_s{m + 1}':<15} {f:>11.5g}  in [{lo:.5g}, {hi:.5g}]  (breakaway)", file=stream)
+        flag = "  poorly identified" if "stiction_ratio" in ident.poor else ""
+        lo, hi = b.ratio_interval
+        print(f"  {'stiction_ratio':<15} {b.stiction_ratio:>11.5g}  in [{lo:.4g}, {hi:.4g}]  nominal "
+              f"{b.ratio_nominal:.5g}{flag}", file=stream)  # fmt: skip
+        for note in b.notes:
+            print(f"  note: {note}", file=stream)
     if ident.error:
         print(f"  aborted: {ident.error}", file=stream)
     print(f"  results: {out}  (use: cosim run {args.scenario} --overlay {out / 'identified.yaml'})", file=stream)

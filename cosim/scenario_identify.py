@@ -13,7 +13,8 @@ from pydantic import Field, model_validator
 
 from .validation import KeyedError, Strict
 
-__all__ = ["IdentifyCfg", "ExperimentCfg", "ExcitationCfg", "OffsetPoint", "FITTABLE", "DEFAULT_PARAMETERS"]
+__all__ = ["IdentifyCfg", "ExperimentCfg", "ExcitationCfg", "BreakawayCfg", "OffsetPoint", "FITTABLE",
+           "DEFAULT_PARAMETERS", "BREAKAWAY"]  # fmt: skip
 
 PosFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
@@ -21,6 +22,7 @@ Finite = Annotated[float, Field(allow_inf_nan=False)]
 # what the process model has that motor encoders and commands can tell apart (docs/commissioning.md)
 FITTABLE = ("F_c1", "F_c2", "M_L", "k1", "k2", "d1", "d2", "bm1", "bm2", "stiction_ratio")
 DEFAULT_PARAMETERS = ["F_c1", "F_c2", "M_L", "k1", "k2"]
+BREAKAWAY = "breakaway"  # the breakaway experiment's name in the saved data
 
 
 class OffsetPoint(Strict):
@@ -104,6 +106,19 @@ DEFAULT_EXPERIMENTS = [
 ]
 
 
+class BreakawayCfg(Strict):
+    """The breakaway experiment: a slow torque ramp per motor at standstill gives its stiction ``F_s``."""
+
+    u_max_V: Annotated[float, Field(gt=0.002, le=10, allow_inf_nan=False)] = Field(
+        1.0, description="the coarse ramp's ceiling [V]: a motor still held there is reported as such"
+    )
+    fine_s: PosFloat = Field(
+        1.0, description="the fine ramps rise by the coarse ramp's breakaway level in this time [s]: slower is "
+        "tighter (the interval is the rise during the time the motor takes to move one code)"
+    )
+    settle_s: PosFloat = Field(0.4, description="at rest after each ramp [s]: the transmission relaxes")
+
+
 class IdentifyCfg(Strict):
     """Identification of the plant (``cosim identify``; ``controller.model.identify``)."""
 
@@ -115,6 +130,10 @@ class IdentifyCfg(Strict):
     )
     bounds: dict[str, tuple[Finite, Finite]] = Field(
         {}, description="parameter: [low, high] the fit stays within (defaults: 0.1x to 10x nominal, M_L 0-2 kg)"
+    )
+    breakaway: BreakawayCfg | None = Field(
+        BreakawayCfg(), description="the stiction experiment (run after the others; null: none, stiction_ratio "
+        "stays the model's)"
     )
     sub_steps: Annotated[int, Field(ge=1, le=200)] = Field(
         20, description="RK4 sub-steps of the model per plant step in the fit (20: the built-in plant's 10 us)"
@@ -139,4 +158,10 @@ class IdentifyCfg(Strict):
         names = [e.name for e in self.experiments]
         if len(set(names)) != len(names):
             raise KeyedError("experiments", "two experiments have the same name")
+        if BREAKAWAY in names:
+            raise KeyedError(f"experiments[{names.index(BREAKAWAY)}].name",
+                             f"{BREAKAWAY!r} is the breakaway experiment's (identify.breakaway): choose another")
+        if self.breakaway is not None and "stiction_ratio" in self.parameters:
+            raise KeyedError("parameters", "stiction_ratio comes from the breakaway experiment "
+                             "(identify.breakaway): fit it from the moves only with breakaway: null")
         return self

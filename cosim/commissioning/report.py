@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..results.atomic import write_bytes, write_text
+from ..scenario_identify import BREAKAWAY
 from .run import RESOLUTION_FLOOR, Identification
 
 __all__ = ["summary", "write_outputs", "markdown", "figures"]
@@ -58,6 +59,24 @@ def summary(ident: Identification) -> dict:
         out["fit"] = {"evaluations": r.evaluations, "seconds": r.seconds, "message": r.status,
                       "autocorrelation_time": r.autocorrelation_time}  # fmt: skip
         out["timing"]["fit_s"] = r.seconds
+    b = ident.breakaway
+    if b is not None:
+        out["breakaway"] = {
+            "F_s": [{"motor": m + 1, "estimate": f, "interval": list(iv), "unit": "N m"}
+                    for m, (f, iv) in enumerate(zip(b.F_s, b.interval, strict=True))],  # fmt: skip
+            "ramps": b.ramps,
+            "notes": b.notes,
+        }
+        if r is not None:
+            out["parameters"]["stiction_ratio"] = {
+                "estimate": ident.parameters.get("stiction_ratio", b.stiction_ratio),
+                "sigma": None,
+                "interval95": list(b.ratio_interval),
+                "bracket": True,  # from the breakaway ramps: bounds, not a 95 % interval
+                "nominal": b.ratio_nominal,
+                "unit": "",
+                "well_identified": "stiction_ratio" not in ident.poor,
+            }
     return out
 
 
@@ -86,7 +105,8 @@ def markdown(s: dict, figure_links: dict[str, str] | None = None) -> str:
         lo, hi = p["interval95"]
         rel = 100 * 0.5 * (hi - lo) / abs(p["estimate"]) if p["estimate"] else float("inf")
         verdict = "PASS" if p["well_identified"] else "FAIL"
-        lines.append(f"| {n} | {_g(p['estimate'])} | [{_g(lo)}, {_g(hi)}] | {rel:.2g} | {_g(p['nominal'])} | "
+        mark = " (bracket)" if p.get("bracket") else ""
+        lines.append(f"| {n} | {_g(p['estimate'])} | [{_g(lo)}, {_g(hi)}]{mark} | {rel:.2g} | {_g(p['nominal'])} | "
                      f"{p['unit']} | {verdict} |")  # fmt: skip
     names = s["correlation"]["names"]
     lines += ["", "## Correlations of the estimates", "", "| | " + " | ".join(names) + " |",
@@ -101,6 +121,26 @@ def markdown(s: dict, figure_links: dict[str, str] | None = None) -> str:
     for name, r in s["residual_rms"].items():
         e, m = r["estimate"], r["nominal"]
         lines.append(f"| {name} | {e['y_counts']:.3g} | {m['y_counts']:.3g} | {e['u_V']:.3g} | {m['u_V']:.3g} |")
+    if "breakaway" in s:
+        lines += ["", "## Stiction, from the breakaway ramps", "",
+                  "Each motor in turn, at standstill: a coarse geometric ramp, then a slow linear one in each "
+                  "direction, each stopped at the first encoder code. The command just before the code moved "
+                  "bounds the stiction from above; the time the identified model takes to move one code after "
+                  "breaking away bounds it from below. A bracket, not a 95 % interval.", "",
+                  "| motor | F_s [N m] | bracket [N m] |", "|---|---|---|"]  # fmt: skip
+        for f in s["breakaway"]["F_s"]:
+            lo, hi = f["interval"]
+            lines.append(f"| {f['motor']} | {_g(f['estimate'])} | [{_g(lo)}, {_g(hi)}] |")
+        lines += ["", "| motor | ramp | detected at | command | one code takes |", "|---|---|---|---|---|"]
+        for r in s["breakaway"]["ramps"]:
+            ramp = f"{r['kind']} {'+' if r['sign'] > 0 else '-'}"
+            if r.get("detected_s") is None:
+                lines.append(f"| {r['motor']} | {ramp} | not moved | | |")
+                continue
+            one = r.get("one_code_s")
+            one = f"{one * 1e3:.3g} ms" if one is not None and np.isfinite(one) else ""
+            lines.append(f"| {r['motor']} | {ramp} | {r['detected_s']:.4f} s | {r['u_V'] * 1e3:.4g} mV | {one} |")
+        lines += ["", *[f"Note: {n}" for n in s["breakaway"]["notes"]]]
     f = s["fit"]
     lines += ["", f"Fit: {f['evaluations']} simulations of every experiment in {f['seconds']:.1f} s; "
               f"residual autocorrelation time {f['autocorrelation_time']:.3g} samples (the intervals are widened "
@@ -130,6 +170,9 @@ def figures(ident: Identification) -> dict[str, bytes]:
     p_nom = process_model(nominal, friction="karnopp")
     plt = plt_module()
     out = {}
+    ramps = next((d for d in ident.data if d.name == BREAKAWAY), None)
+    if ramps is not None:
+        out[f"identify_{BREAKAWAY}"] = _breakaway_figure(plt, ramps, scn)
     for e in ident.experiments or experiments_for(scn, ident.data, file):
         y_est, u_est, _ = simulate(p_est, e, scn.identify.sub_steps)
         y_nom, u_nom, _ = simulate(p_nom, e, scn.identify.sub_steps)
@@ -153,6 +196,28 @@ def figures(ident: Identification) -> dict[str, bytes]:
         fig.tight_layout()
         out[f"identify_{e.name}"] = to_png(fig)
     return out
+
+
+def _breakaway_figure(plt, d, scn) -> bytes:
+    """Per motor: its command and how many codes its encoder moved, over the breakaway experiment."""
+    from ..results.figures import to_png
+
+    K = d.y.shape[1]
+    qs = scn.sensors.resolutions(K)
+    t = np.arange(d.n) * d.dt
+    fig, axes = plt.subplots(K, 1, figsize=(11, 2.6 * K), sharex=True, squeeze=False)
+    for m in range(K):
+        ax = axes[m, 0]
+        ax.plot(t, d.u[:, m] * 1e3, lw=0.8, color="C0")
+        ax.set_ylabel(f"u{m + 1} [mV]", color="C0")
+        tw = ax.twinx()
+        tw.step(t, (d.y[:, m] - d.y[0, m]) / qs[m], lw=0.8, color="C1", where="post")
+        tw.set_ylabel("encoder moved [codes]", color="C1")
+        ax.set_title(f"motor {m + 1}", fontsize=9)
+    axes[-1, 0].set_xlabel("t [s]")
+    fig.suptitle("breakaway: torque ramps at standstill, each stopped at the first code")
+    fig.tight_layout()
+    return to_png(fig)
 
 
 def write_outputs(ident: Identification, out: Path, figs: bool = True) -> dict:

@@ -7,9 +7,13 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import InputError
 from ..runner import controller_for, nominal_params, resolve_fmu
 from ..scenario import Scenario
+from ..scenario_identify import BREAKAWAY
+from .breakaway import BreakawayResult, analyse, phases_for, run_breakaway
 from .experiments import ExperimentData, excitation, experiment_scenario, load_data, run_experiment, save_data
 from .fit import Experiment, FitResult, fit
 
@@ -40,6 +44,7 @@ class Identification:
     experiments_s: float
     wall_s: float
     experiments: list[Experiment] = field(default_factory=list, repr=False)  # what the fit simulated
+    breakaway: BreakawayResult | None = None  # the stiction, from identify.breakaway
 
     @property
     def exit_code(self) -> int:
@@ -47,8 +52,12 @@ class Identification:
 
     @property
     def parameters(self) -> dict[str, float]:
-        """The estimates, as ``controller.model.parameters`` takes them."""
-        return dict(self.result.estimate) if self.result else {}
+        """The estimates, as ``controller.model.parameters`` takes them (the breakaway's ``stiction_ratio``
+        with the fit's)."""
+        out = dict(self.result.estimate) if self.result else {}
+        if self.breakaway is not None and np.isfinite(self.breakaway.stiction_ratio):
+            out["stiction_ratio"] = max(1.0, float(self.breakaway.stiction_ratio))
+        return out
 
     def overlay(self) -> dict:
         """``identified.yaml``'s content: an overlay of the controller's model."""
@@ -72,6 +81,8 @@ def experiments_for(scn: Scenario, data: list[ExperimentData], file: str) -> lis
     by_name = {e.name: e for e in scn.identify.experiments}
     out = []
     for d in data:
+        if d.name == BREAKAWAY:  # not a loop the fit simulates (.breakaway reads it)
+            continue
         exp = by_name[d.name]
         escn = experiment_scenario(scn, exp, file)
         lti = controller_for(escn)
@@ -85,6 +96,12 @@ def experiments_for(scn: Scenario, data: list[ExperimentData], file: str) -> lis
     return out
 
 
+def experiment_names(scn: Scenario) -> list[str]:
+    """The experiments an identification of ``scn`` runs, in order (the breakaway's last)."""
+    names = [e.name for e in scn.identify.experiments]
+    return names + [BREAKAWAY] if scn.identify.breakaway is not None else names
+
+
 def read_data(scn: Scenario, path: Path) -> tuple[list[ExperimentData], dict]:
     """Saved experiment data that fit the scenario's ``identify:`` section, or :class:`InputError` (``--data``)."""
     data, meta = load_data(path)
@@ -93,19 +110,23 @@ def read_data(scn: Scenario, path: Path) -> tuple[list[ExperimentData], dict]:
 
 
 def _check_data(scn: Scenario, data: list[ExperimentData], path: Path) -> None:
-    want = [e.name for e in scn.identify.experiments]
+    want = experiment_names(scn)
     have = [d.name for d in data]
     if have != want:
-        raise InputError(
-            f"holds the experiments {have}, the scenario's identify section has {want}", file=str(path), key="--data"
-        )
+        hint = (" (saved without the breakaway experiment: refit with --set identify.breakaway=null)"
+                if want[-1:] == [BREAKAWAY] and have == want[:-1] else "")  # fmt: skip
+        raise InputError(f"holds the experiments {have}, the scenario's identify section has {want}{hint}",
+                         file=str(path), key="--data")  # fmt: skip
     if abs(data[0].dt - scn.plant.step) > 1e-12:
         raise InputError(f"recorded at a step of {data[0].dt:g} s, the scenario's plant.step is {scn.plant.step:g}",
                          file=str(path), key="--data")  # fmt: skip
-    for d, e in zip(data, scn.identify.experiments, strict=True):
-        if d.error is None and len(d.y) != round(e.duration / d.dt) + 1:
-            raise InputError(f"experiment {d.name}: {len(d.y)} samples, the scenario's gives "
-                             f"{round(e.duration / d.dt) + 1}", file=str(path), key="--data")  # fmt: skip
+    lengths = [round(e.duration / data[0].dt) + 1 for e in scn.identify.experiments]
+    if scn.identify.breakaway is not None:
+        lengths.append(phases_for(scn)[1] + 1)
+    for d, n in zip(data, lengths, strict=True):
+        if d.error is None and len(d.y) != n:
+            raise InputError(f"experiment {d.name}: {len(d.y)} samples, the scenario's gives {n}", file=str(path),
+                             key="--data")  # fmt: skip
 
 
 def identify_scenario(
@@ -144,6 +165,11 @@ def identify_scenario(
             data.append(d)
             if d.error:
                 break
+        if cfg.breakaway is not None and not any(d.error for d in data):
+            _, n = phases_for(scn)
+            say(f"experiment {len(cfg.experiments) + 1}/{len(cfg.experiments) + 1}: {BREAKAWAY} "
+                f"({n * scn.plant.step:.3g} s on the plant: a torque ramp per motor at standstill)")  # fmt: skip
+            data.append(run_breakaway(scn, base, file, progress=progress))
         t_exp = time.perf_counter() - t0
         if save_to is not None:
             save_data(save_to, data, {"scenario": scn.name, "fmu_sha256": sha, "plant_step": scn.plant.step})
@@ -160,7 +186,23 @@ def identify_scenario(
 
     result = fit(experiments, list(cfg.parameters), nominal, dict(cfg.bounds), cfg.sub_steps, progress=tick)
     poor = poorly_identified(result, cfg.tolerance)
+    stiction = None
+    ramps = next((d for d in data if d.name == BREAKAWAY), None)
+    if ramps is not None:
+        say("breakaway: each motor's stiction from its ramps, on the identified model")
+        p = nominal.replace(**result.estimate)
+        F_c = [result.interval.get(k, (getattr(p, k), getattr(p, k))) for k in ("F_c1", "F_c2")]
+        stiction = analyse(scn, ramps, p, experiments[0].x0, cfg.sub_steps, F_c)
+        if not _well_bracketed(stiction.stiction_ratio, stiction.ratio_interval, cfg.tolerance):
+            poor.append("stiction_ratio")
     status = "poorly identified" if poor else "identified"
     return Identification(
-        scn, data, result, poor, status, None, sha, t_exp, time.perf_counter() - t_wall, experiments
+        scn, data, result, poor, status, None, sha, t_exp, time.perf_counter() - t_wall, experiments, stiction
     )  # fmt: skip
+
+
+def _well_bracketed(estimate: float, interval: tuple[float, float], tolerance: float) -> bool:
+    """Whether half the bracket is within ``tolerance`` of the estimate (the ratio's excess over 1 is what
+    stiction adds, but the ratio itself is what the model takes, so the test is on the ratio)."""
+    lo, hi = interval
+    return bool(np.isfinite(estimate) and 0.5 * (hi - lo) <= tolerance * abs(estimate))

@@ -47,6 +47,11 @@ def test_identifies_a_plant_it_was_not_told(first):
     ident, out = first
     assert ident.status == "identified" and ident.exit_code == 0
     _within_targets(ident.parameters, DRAWS[0])
+    # the stiction from the breakaway ramps, on the identified model: the plant's 1.2 inside the bracket
+    lo, hi = ident.breakaway.ratio_interval
+    assert lo <= 1.2 <= hi and ident.parameters["stiction_ratio"] == pytest.approx(1.2, rel=0.02)
+    for m, F_c in enumerate((DRAWS[0]["F_c1"], DRAWS[0]["F_c2"])):
+        assert ident.breakaway.F_s[m] == pytest.approx(1.2 * F_c, rel=0.03)
     # the nominal model misses the loop by far more than the identified one
     for r in ident.result.residual_rms.values():
         assert r["estimate"]["u_V"] < 0.2 * r["nominal"]["u_V"]
@@ -69,7 +74,8 @@ def test_outputs_and_the_overlay(first, tmp_path):
         assert lo < p["estimate"] < hi and p["nominal"] == pytest.approx(getattr(cosim_params(), name))
     assert np.allclose(np.diag(s["correlation"]["matrix"]), 1.0)
     md = (out / "report.md").read_text()
-    assert "95 % interval" in md and "| k1 |" in md
+    assert "95 % interval" in md and "| k1 |" in md and "| stiction_ratio |" in md and "breakaway ramps" in md
+    assert s["parameters"]["stiction_ratio"]["bracket"] and len(s["breakaway"]["ramps"]) == 6
     # the overlay is what cosim run --overlay takes: the controller's model, the plant untouched
     scn = cosim.load_scenario(BASE, overlay=out / "identified.yaml")
     for k, v in ident.parameters.items():
@@ -98,7 +104,7 @@ def test_data_of_other_experiments_is_refused(first, tmp_path, capsys):
     other = "identify.experiments=[{name: a, duration: 1.0, points: [{t: 0.5}]}]"
     args = ["identify", str(BASE), "--data", str(out / "experiments.npz"), "--out", str(tmp_path / "o"), "--quiet"]
     assert main([*args, "--set", other]) == 2
-    assert "holds the experiments ['turns', 'reach', 'modes']" in capsys.readouterr().err
+    assert "holds the experiments ['turns', 'reach', 'modes', 'breakaway']" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
@@ -106,7 +112,7 @@ def test_the_fit_sees_only_what_a_drive_sees(first):
     """The saved data hold the encoder readings and the commands only: multiples of the code, never the state."""
     ident, out = first
     z = np.load(out / "experiments.npz")
-    assert sorted(k.split(".")[-1] for k in z.files if k != "meta") == ["u"] * 3 + ["y"] * 3
+    assert sorted(k.split(".")[-1] for k in z.files if k != "meta") == ["u"] * 4 + ["y"] * 4
     q = 2 * np.pi / 4096
     for d in ident.data:
         counts = (d.y - DRAWS[0]["zero"]) / q
@@ -186,6 +192,10 @@ def test_poorly_identified_is_named_and_exits_1():
         (["identify.bounds={k1: [3.0e4, 1.0e4]}"], "identify.bounds.k1"),
         (["identify.bounds={k2: [1.0e4, 3.0e4]}", "identify.parameters=[k1]"], "identify.bounds.k2"),
         (["identify.experiments=[{name: a, duration: 1.0, points: [{t: 2.0}]}]"], "identify.experiments[0].points"),
+        (["identify.experiments=[{name: breakaway, duration: 1.0, points: [{t: 0.5}]}]"],
+         "identify.experiments[0].name"),
+        (["identify.parameters=[F_c1, stiction_ratio]"], "identify.parameters"),
+        (["identify.breakaway.u_max_V=0.001"], "identify.breakaway.u_max_V"),
     ],
 )
 def test_bad_identify_sections_exit_2_before_any_work(tmp_path, capsys, sets, key):
@@ -244,13 +254,15 @@ def test_studies_identify_once_per_plant(monkeypatch):
 
     monkeypatch.setattr(comm, "identify_scenario", counting)
     monkeypatch.setenv("SCARA_COSIM_PRECOMPUTE_CACHE", "1")
-    sets = {**_set(DRAWS[1]), "controller.model.identify": True, "identify.experiments": _short()}
+    sets = {**_set(DRAWS[1]), "controller.model.identify": True, "identify.experiments": _short(),
+            "identify.breakaway": None}  # fmt: skip
     scn = cosim.load_scenario(BASE, set=sets)
     a = comm.commissioned(scn)
     b = comm.commissioned(cosim.load_scenario(BASE, set=sets))
     assert a.controller.model.parameters == b.controller.model.parameters
     assert len(calls) <= 1  # 0 when a previous test session left the entry in the cache
     assert a.controller.model.parameters["F_c2"] == pytest.approx(DRAWS[1]["F_c2"], rel=0.1)
+    assert "stiction_ratio" not in a.controller.model.parameters  # no breakaway experiment: the model's own
     told = comm.commissioned(cosim.load_scenario(BASE, set={**_set(DRAWS[1]), "controller.model.from_plant": True}))
     assert told.controller.model.parameters["k1"] == DRAWS[1]["k1"]
 
