@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Topology", "TopologyError", "TOPO_MAX_MOTORS", "TOPO_MAX_PAT"]
+__all__ = ["Topology", "TopologyError", "TOPO_MAX_MOTORS", "TOPO_MAX_PAT", "partitions"]
 
 TOPO_MAX_MOTORS = 16  # TOPO_MAX_MOTORS in csrc/topology.h
 TOPO_MAX_PAT = 64  # TOPO_MAX_PAT: patterns of one topology
@@ -267,3 +267,39 @@ class Topology:
 
     def __str__(self) -> str:
         return str(self.as_list())
+
+
+def partitions(K: int, amplifiers: int | Iterable[int] | None = None) -> list[tuple[tuple[int, ...], ...]]:
+    """Every wiring of the motors ``1..K``: the set partitions (Bell(K): 2 for two motors, 15 for four), or
+    those with ``amplifiers`` amplifiers (a count or several).
+
+    In a fixed order: fewer amplifiers first, then lexicographically; motors in each amplifier ascending, the
+    amplifiers by their first motor.
+
+    Examples
+    --------
+    >>> partitions(3)
+    [((1, 2, 3),), ((1,), (2, 3)), ((1, 2), (3,)), ((1, 3), (2,)), ((1,), (2,), (3,))]
+    >>> len(partitions(4)), len(partitions(4, 2))
+    (15, 7)
+    """
+    if not isinstance(K, int) or not 1 <= K <= TOPO_MAX_MOTORS:
+        raise TopologyError(f"expected 1 to {TOPO_MAX_MOTORS} motors, got {K!r}")
+    counts = None if amplifiers is None else {amplifiers} if isinstance(amplifiers, int) else set(amplifiers)
+    if counts is not None and not all(isinstance(m, int) and 1 <= m <= K for m in counts):
+        raise TopologyError(f"amplifiers: expected counts in 1..{K}, got {sorted(counts, key=str)}")
+
+    def grow(m: int, blocks: list[list[int]]):
+        if m > K:
+            yield tuple(tuple(b) for b in blocks)
+            return
+        for b in blocks:  # motor m joins an amplifier already there
+            b.append(m)
+            yield from grow(m + 1, blocks)
+            b.pop()
+        blocks.append([m])  # or gets one of its own
+        yield from grow(m + 1, blocks)
+        blocks.pop()
+
+    out = [p for p in grow(1, []) if counts is None or len(p) in counts]
+    return sorted(out, key=lambda p: (len(p), p))

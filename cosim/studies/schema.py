@@ -62,13 +62,36 @@ class Evaluation(Strict):
     variants: dict[str, dict[str, Any] | None] = Field(
         {}, description="NAME: {overrides}; a variant may name its own base scenario"
     )
-    grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(
-        {}, description="dotted key: [values]; every combination is a run"
+    grid: dict[str, Any] = Field(
+        {}, description="dotted key: [values]; every combination is a run. controller.amplifiers also takes "
+        "partitions (every wiring of the plant's motors: 15 for four) or {partitions: M} (those with M amplifiers, "
+        "a count or a list of counts)"
     )
     where: str | None = Field(
         None, description="keep only grid points where this holds, e.g. 'controller.mpc.Ns <= controller.mpc.N'"
     )
     montecarlo: MonteCarlo | None = None
+
+    @model_validator(mode="after")
+    def _grid(self):
+        for key, v in self.grid.items():
+            if isinstance(v, list) and v:
+                continue
+            if key == "controller.amplifiers":
+                counts = v.get("partitions") if isinstance(v, dict) and set(v) == {"partitions"} else None
+                if v == "partitions" or _counts(counts):
+                    continue
+                raise KeyedError(f"grid.{key}", f"expected [values...], partitions or {{partitions: M}} (M a "
+                                 f"number of amplifiers or a list of them), got {v!r}")  # fmt: skip
+            raise KeyedError(f"grid.{key}", f"expected a non-empty list of values, got {v!r}")
+        return self
+
+
+def _counts(c) -> bool:
+    def one(m) -> bool:
+        return isinstance(m, int) and not isinstance(m, bool) and m >= 1
+
+    return one(c) or (isinstance(c, list) and bool(c) and all(one(m) for m in c))
 
 
 class SweepFile(Evaluation):
@@ -92,7 +115,10 @@ class SearchDist(Strict):
     uniform: Range | None = None
     log_uniform: Range | None = None
     int: Range | None = None
-    choice: Annotated[list[Any], Field(min_length=1)] | None = None
+    choice: Annotated[list[Any], Field(min_length=1)] | Literal["partitions"] | dict[str, Any] | None = Field(
+        None, description="[values...]; for controller.amplifiers also partitions or {partitions: M}: the plant's "
+        "wirings"
+    )
 
     @model_validator(mode="after")
     def _one(self):
@@ -102,6 +128,9 @@ class SearchDist(Strict):
                 "expected exactly one of {uniform: [low, high]}, {log_uniform: [low, high]}, {int: [low, high]}, "
                 "{choice: [values...]}"
             )
+        c = self.choice
+        if isinstance(c, dict) and not (set(c) == {"partitions"} and _counts(c["partitions"])):
+            raise KeyedError("choice", f"expected [values...], partitions or {{partitions: M}}, got {c!r}")
         return self
 
 

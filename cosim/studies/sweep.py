@@ -247,8 +247,11 @@ def expand_spec(
         return apply_overrides(data, flatten_overrides(spec.get("set") or {}), file=file), p
 
     grid = spec.get("grid") or {}
-    if not isinstance(grid, dict) or not all(isinstance(v, list) and v for v in grid.values()):
-        raise InputError("expected KEY: [values...] entries", file=file, key=f"{kp}grid")
+    if not isinstance(grid, dict) or not all(
+        (isinstance(v, list) and v) or (k == AMPLIFIERS and is_partitions(v)) for k, v in grid.items()
+    ):
+        raise InputError("expected KEY: [values...] entries (controller.amplifiers also: partitions, or "
+                         "{partitions: M})", file=file, key=f"{kp}grid")  # fmt: skip
     mc = spec.get("montecarlo")
     draws, seed, vary = 1, 0, {}
     if mc is not None:
@@ -264,17 +267,20 @@ def expand_spec(
                 )
         if not isinstance(vary, dict):
             raise InputError("expected KEY: {distribution} entries", file=file, key=f"{kp}montecarlo.vary")
-    # the count before any expansion: a grid of a billion points is refused, not enumerated ("where" can only
-    # drop points, so this bounds the runs from above)
-    bound = len(variants) * math.prod(len(v) for v in grid.values()) * draws
-    check_runs(bound, file=file, what="runs (variants x grid points x draws, before where:)")
-    runs: list[SweepRun] = []
-    keys = list(grid)
+    loaded = []
     for vname, vover in variants.items():
         vover = dict(vover or {})
         base, base_path = load_base(vover.pop("base", None) or spec.get("base"))
         vdata = apply_overrides(base, flatten_overrides(vover), file=file)
-        for values in itertools.product(*(grid[k] for k in keys)):
+        loaded.append((vname, vdata, base_path, wirings_grid(grid, vdata, file, kp)))
+    # the count before any expansion: a grid of a billion points is refused, not enumerated ("where" can only
+    # drop points, so this bounds the runs from above)
+    bound = sum(math.prod(len(v) for v in g.values()) for *_, g in loaded) * draws
+    check_runs(bound, file=file, what="runs (variants x grid points x draws, before where:)")
+    runs: list[SweepRun] = []
+    keys = list(grid)
+    for vname, vdata, base_path, vgrid in loaded:
+        for values in itertools.product(*(vgrid[k] for k in keys)):
             point = dict(zip(keys, values, strict=True))
             if spec.get("where") and not _where(spec["where"], point, file):
                 continue
@@ -297,6 +303,38 @@ def expand_spec(
                     labels.update(drawn)
                 runs.append(SweepRun(len(runs), labels, resolved, scenario_hash(resolved), str(base_path.parent)))
     return runs
+
+
+AMPLIFIERS = "controller.amplifiers"
+
+
+def is_partitions(v) -> bool:
+    return v == "partitions" or (isinstance(v, dict) and set(v) == {"partitions"})
+
+
+def wirings_grid(grid: dict, vdata: dict, file: str, kp: str) -> dict:
+    """``grid`` with the wiring shorthand (``controller.amplifiers: partitions`` or ``{partitions: M}``)
+    replaced by every partition of the variant's plant's motors (with ``M`` amplifiers: a count or a list)."""
+    v = grid.get(AMPLIFIERS)
+    if not is_partitions(v):
+        return grid
+    from controller.topology import TopologyError, partitions
+    from fmu_plant.model import model_named
+
+    plant = vdata.get("plant") if isinstance(vdata.get("plant"), dict) else {}
+    try:
+        K = model_named(plant.get("model", "scara")).motors
+    except (KeyError, ValueError) as exc:
+        raise InputError(f"partitions need the plant's model: {exc}", file=file, key=f"{kp}grid.{AMPLIFIERS}") from None
+    counts = v["partitions"] if isinstance(v, dict) else None
+    if counts is not None and not (isinstance(counts, int) or (isinstance(counts, list) and counts)):
+        raise InputError(f"expected a number of amplifiers or a list of them, got {counts!r}", file=file,
+                         key=f"{kp}grid.{AMPLIFIERS}.partitions")  # fmt: skip
+    try:
+        wirings = partitions(K, counts)
+    except TopologyError as exc:
+        raise InputError(str(exc), file=file, key=f"{kp}grid.{AMPLIFIERS}.partitions") from None
+    return {**grid, AMPLIFIERS: [[list(a) for a in p] for p in wirings]}
 
 
 def flatten_overrides(d: dict, prefix: str = "") -> dict[str, Any]:

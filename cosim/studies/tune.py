@@ -39,6 +39,7 @@ class Dimension:
     low: float | None = None
     high: float | None = None
     choices: tuple = ()
+    encoded: bool = False  # choices held as JSON text (a wiring is a list of lists; Optuna takes plain values)
 
     def suggest(self, trial) -> Any:
         if self.kind == "uniform":
@@ -47,10 +48,14 @@ class Dimension:
             return trial.suggest_float(self.key, self.low, self.high, log=True)
         if self.kind == "int":
             return trial.suggest_int(self.key, int(self.low), int(self.high))
-        return trial.suggest_categorical(self.key, list(self.choices))
+        return self.decode(trial.suggest_categorical(self.key, list(self.choices)))
+
+    def decode(self, value: Any) -> Any:
+        """A trial's stored value as the scenario takes it."""
+        return json.loads(value) if self.encoded and isinstance(value, str) else value
 
     def probe_values(self) -> list:
-        return list(self.choices) if self.kind == "choice" else [self.low, self.high]
+        return [self.decode(c) for c in self.choices] if self.kind == "choice" else [self.low, self.high]
 
 
 @dataclass
@@ -78,7 +83,11 @@ def _dimension(key: str, spec: Any, file: str) -> Dimension:
             file=file,
             key=where,
         )
+    from .sweep import AMPLIFIERS, is_partitions
+
     ((kind, arg),) = spec.items()
+    if kind == "choice" and key == AMPLIFIERS and is_partitions(arg):
+        return Dimension(key, "wirings", choices=(arg,))  # the plant's partitions: resolved by load_tune
     if kind == "choice":
         if not isinstance(arg, list) or not arg:
             raise InputError(f"expected a non-empty list of values, got {arg!r}", file=file, key=f"{where}.choice")
@@ -95,6 +104,16 @@ def _dimension(key: str, spec: Any, file: str) -> Dimension:
     if kind == "log_uniform" and low <= 0:
         raise InputError(f"log_uniform needs low > 0, got {low!r}", file=file, key=f"{where}.log_uniform")
     return Dimension(key, kind, float(low), float(high))
+
+
+def _resolved(d: Dimension, data: dict, file: str) -> Dimension:
+    """A ``choice: partitions`` of the wiring as the plant's partitions, each held as JSON text."""
+    from .sweep import AMPLIFIERS, wirings_grid
+
+    if d.kind != "wirings":
+        return d
+    grid = wirings_grid({AMPLIFIERS: d.choices[0]}, data, file, "space.")
+    return Dimension(d.key, "choice", choices=tuple(json.dumps(p) for p in grid[AMPLIFIERS]), encoded=True)
 
 
 def _objective(spec: Any, file: str) -> dict:
@@ -136,6 +155,7 @@ def load_tune(path: str | Path, overlay: dict | None = None) -> TuneSpec:
     dims = [_dimension(str(k), v, file) for k, v in space.items()]
     sweep = {"base": data["base"], "set": data.get("set") or {}, **evaluate}
     runs = expand_spec(sweep, path, file=file, key_prefix="evaluate.", overlay=overlay or None)  # valid as a whole
+    dims = [_resolved(d, runs[0].data, file) for d in dims]
     swept = set(evaluate.get("grid") or {}) | set((evaluate.get("montecarlo") or {}).get("vary") or {})
     for d in dims:
         if d.key in swept:
@@ -349,7 +369,7 @@ def _run_tune(spec: TuneSpec, trials: int, workers, scheduler, out: Path, storag
     return {
         "path": out,
         "trials": trials_frame(spec, study),
-        "best_params": dict(best.params) if best else None,
+        "best_params": {d.key: d.decode(best.params[d.key]) for d in spec.space} if best else None,
         "best_value": best.value if best else None,
         "passed": bool(best.user_attrs.get("passed")) if best else False,
         "complete": len(complete),

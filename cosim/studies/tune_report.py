@@ -66,7 +66,7 @@ def _best_yaml(spec, best) -> str:
     # the study's --overlay first, its own set: next, then the searched keys: the very configuration scored
     values = {k: _plain(v) for k, v in getattr(spec, "overlay", {}).items()}
     values.update({k: _plain(v) for k, v in flatten_overrides(spec.sweep.get("set") or {}).items()})
-    values.update({d.key: _plain(best.params[d.key]) for d in spec.space})
+    values.update({d.key: _plain(d.decode(best.params[d.key])) for d in spec.space})
     return head + yaml.safe_dump(values, sort_keys=False)
 
 

@@ -117,3 +117,20 @@ def test_the_check_of_a_command():
     assert FOUR.violation(np.array([0.1, 0.0, 0.0, 0.2]), 1) is None
     assert "motor 3" in FOUR.violation(np.array([0.1, 0.0, 0.3, 0.2]), 1)
     assert "does not exist" in FOUR.violation(np.zeros(4), 4)
+
+
+def test_partitions_are_every_wiring_once():
+    """Bell numbers of wirings, each a valid topology, none twice, each amplifier count as asked."""
+    from controller.topology import TopologyError, partitions
+
+    for K, bell in ((1, 1), (2, 2), (3, 5), (4, 15), (5, 52)):
+        ps = partitions(K)
+        assert len(ps) == bell and len(set(ps)) == bell
+        for p in ps:
+            assert sorted(m for a in p for m in a) == list(range(1, K + 1))
+            Topology(p, K=K)  # validates
+    assert [len(partitions(4, m)) for m in (1, 2, 3, 4)] == [1, 7, 6, 1]  # Stirling numbers of the second kind
+    assert partitions(4, [1, 4]) == [((1, 2, 3, 4),), ((1,), (2,), (3,), (4,))]
+    assert ((1, 2), (3, 4)) in partitions(4, 2) and ((1, 3), (2, 4)) in partitions(4, 2)
+    with pytest.raises(TopologyError, match="expected counts in 1..4"):
+        partitions(4, 5)

@@ -173,3 +173,28 @@ def test_summary_and_report_show_one_wall_time(tmp_path):
     for name in ("report.md", "report.html"):
         shown = re.search(r"wall / simulated time[^0-9]*([0-9.]+) s", (out / name).read_text())
         assert shown and float(shown.group(1)) == pytest.approx(wall, abs=0.005), name
+
+
+def test_the_wiring_shorthand_gives_the_plants_partitions(tmp_path):
+    """controller.amplifiers: partitions is every wiring of the variant's plant: 15 for the four-axis machine, 2
+    for the arm; {partitions: M} those with M amplifiers. Bad counts are one-line errors naming the key."""
+    f = tmp_path / "w.yaml"
+    f.write_text(f"base: {SCENARIOS / 'lti_switched_12bit.yaml'}\n"
+                 f"variants: {{arm: {{}}, four: {{base: {SCENARIOS / 'scara4_pick_place.yaml'}}}}}\n"
+                 "grid: {controller.amplifiers: partitions}\n")  # fmt: skip
+    runs, _ = expand_sweep(f)
+    arm = [r.labels["controller.amplifiers"] for r in runs if r.labels["variant"] == "arm"]
+    four = [r.labels["controller.amplifiers"] for r in runs if r.labels["variant"] == "four"]
+    assert arm == [[[1, 2]], [[1], [2]]] and len(four) == 15 and [[1, 2], [3, 4]] in four
+    assert all(r.data["controller"]["amplifiers"] == r.labels["controller.amplifiers"] for r in runs)
+    f.write_text(f"base: {SCENARIOS / 'scara4_pick_place.yaml'}\ngrid: {{controller.amplifiers: {{partitions: 2}}}}\n")
+    assert len(expand_sweep(f)[0]) == 7
+    for bad, match in (("{partitions: 5}", "expected counts in 1..4"), ("parts", "partitions or"),
+                       ("{partitions: [2, 0]}", "partitions or")):  # fmt: skip
+        f.write_text(f"base: {SCENARIOS / 'scara4_pick_place.yaml'}\ngrid: {{controller.amplifiers: {bad}}}\n")
+        with pytest.raises(InputError, match=match) as e:
+            expand_sweep(f)
+        assert "grid.controller.amplifiers" in str(e.value)
+    f.write_text(f"base: {SCENARIOS / 'lti_switched_12bit.yaml'}\ngrid: {{duration: partitions}}\n")
+    with pytest.raises(InputError, match="grid.duration: expected a non-empty list"):
+        expand_sweep(f)

@@ -252,3 +252,27 @@ def test_overlay_is_scored_kept_in_best_yaml_and_a_resume_with_another_is_refuse
     assert main(["tune", str(f), "--trials", "2", "--workers", "1", "--out", str(out), "--overlay", str(other)]) == 2
     assert "was run with --overlay" in capsys.readouterr().err
     assert main(["tune", str(f), "--trials", "1", "--workers", "1", "--out", str(out), "--quiet"]) == 2
+
+
+def test_the_wiring_as_a_searched_choice(tmp_path):
+    """space: {controller.amplifiers: {choice: partitions}}: the plant's wirings, each trial run on the one it
+    drew, best.yaml holding it as the scenario writes it."""
+    f = tune_file(tmp_path, """
+base: LTI
+set: {duration: 0.3, specs: [{name: line_error, signal: e_line, abs_max: 1.0e-3}]}
+space:
+  controller.amplifiers: {choice: partitions}
+seed: 0
+""")  # fmt: skip
+    spec = load_tune(f)
+    (d,) = spec.space
+    assert d.probe_values() == [[[1, 2]], [[1], [2]]]
+    code, out = run_tune(f, trials=3, out=tmp_path / "t")
+    assert code == 0
+    best = yaml.safe_load((out / "best.yaml").read_text())
+    assert best["controller.amplifiers"] in ([[1, 2]], [[1], [2]])
+    runs = [p for p in (out / "runs").iterdir() if (p / "scenario.resolved.yaml").is_file()]
+    assert 1 <= len(runs) <= 2  # three trials over the two wirings of the arm (a wiring drawn again is reused)
+    for run in runs:
+        s = yaml.safe_load((run / "scenario.resolved.yaml").read_text())
+        assert s["controller"]["amplifiers"] in ([[1, 2]], [[1], [2]])
