@@ -116,6 +116,11 @@ class SegmentCfg(ArmTarget):
     z: Finite | None = Field(None, description="the lift's height at the segment's end [m] (four-axis plant)")
     psi_deg: Finite | None = Field(None, description="the hand's angle at the segment's end (four-axis plant)")
 
+    @property
+    def moves(self) -> bool:
+        """Whether the segment gives an axis a target (a move), rather than holding every axis (a dwell)."""
+        return self.arm_given or self.z is not None or self.psi_deg is not None
+
 
 class SegmentsCfg(Strict):
     """Named segments one after another from a start pose; the last pose is held to the end of the run."""
@@ -125,23 +130,33 @@ class SegmentsCfg(Strict):
     segments: Annotated[list[SegmentCfg], Field(min_length=1, max_length=1000)] = Field(
         description="the segments in order: {name, duration, and the targets of the axes that move}"
     )
+    time_scale: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = Field(
+        1.0, description="every segment that moves an axis lasts its duration times this, the dwells keep theirs "
+        "(the cycle time as one number; spec windows follow their segments; the run's duration does not)"
+    )
 
     @model_validator(mode="after")
     def _names(self):
         check_unique_names(self.segments, "segments", "each segment needs its own name")
         return self
 
+    def seconds(self, seg: SegmentCfg) -> float:
+        """How long ``seg`` lasts at this ``time_scale`` [s]."""
+        return seg.duration * self.time_scale if seg.moves else seg.duration
+
     def spans(self) -> dict[str, tuple[float, float]]:
-        """Each segment's ``(start, end)`` [s]."""
+        """Each segment's ``(start, end)`` [s], at the ``time_scale``."""
         out, t = {}, 0.0
         for seg in self.segments:
-            out[seg.name] = (t, t + seg.duration)
-            t += seg.duration
+            d = self.seconds(seg)
+            out[seg.name] = (t, t + d)
+            t += d
         return out
 
     @property
     def end_s(self) -> float:
-        return sum(seg.duration for seg in self.segments)
+        """When the last segment ends [s]: the cycle."""
+        return sum(self.seconds(seg) for seg in self.segments)
 
 
 register_union_tags("JointPoint", "PolarPoint")  # the two waypoint forms: alternatives, not keys of the file

@@ -89,3 +89,33 @@ def test_two_axis_segments_are_the_same_motion_as_waypoints(tmp_path):
     for col in ("theta_m1", "theta_m2", "u1", "u2", "x_load_ref", "y_load_ref"):
         assert np.array_equal(a[col].to_numpy(), b[col].to_numpy()), col
     assert abs(a["x_load_ref"].iloc[-1] + 0.85) < 1e-12 and math.isfinite(a["e_abs"].max())
+
+
+def test_time_scale_stretches_the_moves_and_keeps_the_dwells():
+    """time_scale multiplies the durations of the segments that move an axis; the dwells keep theirs, spec windows
+    follow their segments, and the reference makes the same moves faster (peak rate over the scale)."""
+    from cosim.runner import controller_for
+
+    base = parse_scenario(BASE)
+    fast = parse_scenario(changed(lambda d: d["trajectory"].update(time_scale=0.8)))
+    one = parse_scenario(changed(lambda d: d["trajectory"].update(time_scale=1.0)))
+    assert one.trajectory.spans() == base.trajectory.spans()  # the default, exactly
+    for seg in base.trajectory.segments:
+        a, b = base.trajectory.spans()[seg.name], fast.trajectory.spans()[seg.name]
+        assert b[1] - b[0] == pytest.approx((a[1] - a[0]) * (0.8 if seg.moves else 1.0)), seg.name
+    dwells = [s.name for s in base.trajectory.segments if not s.moves]
+    assert {"place_dwell", "pick_dwell"} <= set(dwells) and "extend" not in dwells
+    assert {s.name: s.span for s in fast.specs}["place_xy"] == fast.trajectory.spans()["place_dwell"]
+    # the same poses, reached sooner: the joints at the end of each move agree, and the rates peak 1/0.8 higher
+    ra, rb = (controller_for(s).reference for s in (base, fast))
+    for name in ("extend", "place_descent"):
+        ka, kb = (round(s.trajectory.spans()[name][1] / r.dt) for s, r in ((base, ra), (fast, rb)))
+        assert np.allclose(ra.x_star[ka, :4], rb.x_star[kb, :4], atol=1e-9), name
+    n = len(ra.x_star) // 2
+    peak = np.abs(ra.x_star[:n, 8]).max(), np.abs(rb.x_star[:n, 8]).max()  # theta1's rate over the extend
+    assert peak[1] == pytest.approx(peak[0] / 0.8, rel=1e-3)
+
+
+@pytest.mark.parametrize("value", [0, -1, 200, "fast"])
+def test_a_bad_time_scale_is_one_line(value):
+    assert "time_scale" in err(changed(lambda d: d["trajectory"].update(time_scale=value)), r"trajectory\.time_scale")
