@@ -92,3 +92,18 @@ def test_a_motor_stiction_cannot_move_is_said():
     r = analyse(scn, data, true, _start_state(scn), 20)
     assert np.isnan(r.F_s[0]) and r.interval[1][0] <= 1.2 * 0.003 <= r.interval[1][1]
     assert any("motor 1 did not break away below 0.1 V" in n for n in r.notes)
+
+
+def test_identification_brackets_a_stiction_the_model_was_not_told():
+    """End to end, on the identified model (not the plant's own parameters): a plant whose stiction ratio is 1.45,
+    friction and payload off nominal; identified.yaml's ratio is the plant's to 2 %, inside its bracket."""
+    plant = {"F_c1": 0.012, "F_c2": 0.0065, "M_L": 0.22, "k1": 19300.0, "stiction_ratio": 1.45}
+    sets = {f"plant.parameters.{k}": v for k, v in plant.items()}
+    ident = cosim.identify(BASE, set={**sets, "sensors.zero_offset_rad": 4.4e-4})
+    assert ident.exit_code == 0, ident.poor
+    lo, hi = ident.breakaway.ratio_interval
+    assert lo <= 1.45 <= hi and ident.parameters["stiction_ratio"] == pytest.approx(1.45, rel=0.02)
+    for m, F_c in enumerate((plant["F_c1"], plant["F_c2"])):
+        blo, bhi = ident.breakaway.interval[m]
+        assert blo <= 1.45 * F_c <= bhi, (m, blo, bhi)
+    assert ident.overlay()["controller"]["model"]["parameters"]["stiction_ratio"] == pytest.approx(1.45, rel=0.02)
