@@ -32,11 +32,11 @@ COMMON_SOURCES = {  # the generic plant instance behind the model interface
 MODEL_SOURCES = {  # per plant model: its equations and its adaptor to the instance (as plant.h)
     "scara": {
         "scara.c": _M / "scara.c", "scara.h": _M / "scara.h", "scara_dyn.c": _M / "scara_dyn.c",
-        "scara_dyn.h": _M / "scara_dyn.h", "plant.h": _M / "scara_plant.h",
+        "scara_dyn.h": _M / "scara_dyn.h", "plant.h": _M / "scara_plant.h", "amplifier.h": _M / "amplifier.h",
     },
     "scara4": {
         "scara4.c": _M / "scara4.c", "scara4.h": _M / "scara4.h", "scara4_dyn.c": _M / "scara4_dyn.c",
-        "scara4_dyn.h": _M / "scara4_dyn.h", "plant.h": _M / "scara4_plant.h",
+        "scara4_dyn.h": _M / "scara4_dyn.h", "plant.h": _M / "scara4_plant.h", "amplifier.h": _M / "amplifier.h",
     },
 }  # fmt: skip
 # the generic FMI glue, one per version, for every model of the project (the exported controller's too)

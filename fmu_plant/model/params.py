@@ -44,6 +44,8 @@ class Params:
                     raise ParameterError(f"parameter {f.name}: expected {op} {lo}, got {value!r}")
         if not self.u_m < self.u_M:
             raise ParameterError(f"parameters u_m, u_M: expected u_m < u_M, got {self.u_m} and {self.u_M}")
+        if not getattr(self, "tau_amp", 0.0) <= 1.0:  # a current loop slower than a second is a typo
+            raise ParameterError(f"parameter tau_amp: expected at most 1 s, got {self.tau_amp!r}")
         self._check()
 
     def _check(self) -> None:

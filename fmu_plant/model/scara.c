@@ -22,6 +22,7 @@ void scara_default_params(ScaraParams *p) {
     p->stiction_ratio = 1.2;
     p->K1 = 0.18; p->K2 = 0.18;
     p->u_m = -10.0; p->u_M = 10.0;
+    p->tau_amp = 0.0;
     p->sub_step = 1.0e-5;
     p->friction_model = SCARA_FRICTION_KARNOPP;
 }
@@ -58,6 +59,7 @@ const char *scara_check_params(const ScaraParams *p) {
     if (!(p->F_c1 >= 0.0 && p->F_c2 >= 0.0)) return "F_c1, F_c2 must be >= 0";
     if (!(p->stiction_ratio >= 1.0)) return "stiction_ratio must be >= 1";
     if (!(p->u_m < p->u_M)) return "u_m must be < u_M";
+    if (!(p->tau_amp >= 0.0 && p->tau_amp <= 1.0)) return "tau_amp must be in [0, 1] s";
     if (!(p->sub_step > 0.0 && p->sub_step <= 1e-3)) return "sub_step must be in (0, 1e-3] s";
     if (p->friction_model != SCARA_FRICTION_NONE && p->friction_model != SCARA_FRICTION_KARNOPP)
         return "friction_model must be 0 (none) or 1 (karnopp)";
@@ -94,13 +96,14 @@ static void rk4(const ScaraInertia *in, double x[SCARA_NX], const double u[2], c
 }
 
 int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
-                  const double u[2], long n_sub) {
+                  const double u_cmd[2], long n_sub) {
     const int karnopp = p->friction_model == SCARA_FRICTION_KARNOPP;
     const double Fc[2] = {p->F_c1, p->F_c2};
     long s;
     int i;
     for (s = 0; s < n_sub; s++) {
-        double F[2] = {0.0, 0.0}, dir[2] = {0.0, 0.0};
+        double F[2] = {0.0, 0.0}, dir[2] = {0.0, 0.0}, u[2];
+        amplifier_substep(2, p->tau_amp, p->sub_step, u_cmd, st->u_amp, &st->amp_ready, u);
         if (karnopp) {
             /* Stick-slip logic once per sub-step: the friction direction is
              * frozen over the sub-step so RK4 sees smooth dynamics. */

@@ -8,6 +8,7 @@
 #ifndef SCARA_H
 #define SCARA_H
 
+#include "amplifier.h"
 #include "scara_dyn.h"
 
 #define SCARA_NX SCARA_DYN_NX
@@ -31,6 +32,7 @@ typedef struct {
     double stiction_ratio;       /* F_s / F_c */
     double K1, K2;               /* torque per amplifier volt */
     double u_m, u_M;             /* amplifier command limits */
+    double tau_amp;              /* the amplifier's current loop: time constant (0: ideal), amplifier.h */
     double sub_step;             /* internal RK4 step */
     int friction_model;          /* SCARA_FRICTION_* */
 } ScaraParams;
@@ -42,6 +44,8 @@ typedef ScaraDyn ScaraInertia;
 typedef struct {
     double x[SCARA_NX];          /* theta1 theta2 theta_m1 theta_m2 and their rates */
     int stuck[2];
+    double u_amp[2];             /* the commands the motors' currents correspond to (tau_amp > 0) */
+    int amp_ready;
 } ScaraState;
 
 void scara_default_params(ScaraParams *p);

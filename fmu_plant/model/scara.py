@@ -77,6 +77,8 @@ class ScaraParams(Params):
     K2: float = param(0.18, "N.m/V", "motor 2 torque per amplifier volt")
     u_m: float = param(-10.0, "V", "amplifier lower limit", None)
     u_M: float = param(10.0, "V", "amplifier upper limit", None)
+    tau_amp: float = param(0.0, "s", "the amplifier's current loop: time constant, 1 / (2 pi bandwidth); 0: ideal "
+                           "(plant only)", 0.0, False)
     v_s: float = param(0.5, "rad/s", "sigmoid friction velocity scale (models only)")
 
     @property

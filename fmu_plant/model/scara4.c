@@ -18,7 +18,7 @@ void scara4_default_params(Scara4Params *p) {
     p->n3 = 2.0; p->Jm3 = 1.4e-5; p->k3 = 200.0; p->d3 = 0.02; p->bm3 = 1.0e-5; p->F_c3 = 0.005; p->K3 = 0.18;
     p->F_cz = 5.0; p->eta_s = 0.9; p->g = 9.81;
     p->n4 = 50.0; p->Jm4 = 2.5e-6; p->k4 = 800.0; p->d4 = 0.1; p->bm4 = 1.0e-6; p->F_c4 = 0.001; p->K4 = 0.032;
-    p->stiction_ratio = 1.2; p->u_m = -10.0; p->u_M = 10.0;
+    p->stiction_ratio = 1.2; p->u_m = -10.0; p->u_M = 10.0; p->tau_amp = 0.0;
     p->sub_step = 1.0e-5;
     p->friction_model = SCARA4_FRICTION_KARNOPP;
 }
@@ -34,6 +34,7 @@ const char *scara4_check_params(const Scara4Params *p) {
     if (!(p->eta_s >= 0.0 && p->eta_s <= 1.0)) return "eta_s must be in [0, 1]";
     if (!(p->stiction_ratio >= 1.0)) return "stiction_ratio must be >= 1";
     if (!(p->u_m < p->u_M)) return "u_m must be < u_M";
+    if (!(p->tau_amp >= 0.0 && p->tau_amp <= 1.0)) return "tau_amp must be in [0, 1] s";
     if (!(p->sub_step > 0.0 && p->sub_step <= 1e-3)) return "sub_step must be in (0, 1e-3] s";
     if (p->friction_model != SCARA4_FRICTION_NONE && p->friction_model != SCARA4_FRICTION_KARNOPP)
         return "friction_model must be 0 (none) or 1 (karnopp)";
@@ -100,13 +101,14 @@ static int rk4(const Scara4Dyn *dy, double x[SCARA4_NX], const double u[4], cons
     return 0;
 }
 
-int scara4_advance(const Scara4Params *p, const Scara4Dyn *dy, Scara4State *st, const double u[SCARA4_NU],
+int scara4_advance(const Scara4Params *p, const Scara4Dyn *dy, Scara4State *st, const double u_cmd[SCARA4_NU],
                    long n_sub) {
     const int karnopp = p->friction_model == SCARA4_FRICTION_KARNOPP;
     long s;
     int e, i;
     for (s = 0; s < n_sub; s++) {
-        double F[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, dir[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+        double F[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, dir[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, u[SCARA4_NU];
+        amplifier_substep(SCARA4_NU, p->tau_amp, p->sub_step, u_cmd, st->u_amp, &st->amp_ready, u);
         if (karnopp) {
             /* stick or slip once per sub-step, each element's friction direction and level frozen over it */
             for (e = 0; e < SCARA4_NF; e++) {

@@ -5,6 +5,7 @@
 #ifndef SCARA4_H
 #define SCARA4_H
 
+#include "amplifier.h"
 #include "scara4_dyn.h"
 
 #define SCARA4_NU 4
@@ -18,6 +19,7 @@ typedef struct {
     double m_c, lead, J_s, n3, Jm3, k3, d3, bm3, F_c3, K3, F_cz, eta_s, g;
     double n4, Jm4, k4, d4, bm4, F_c4, K4;
     double stiction_ratio, u_m, u_M;
+    double tau_amp;    /* the amplifier's current loop: time constant (0: ideal), amplifier.h */
     double sub_step;   /* internal RK4 step */
     int friction_model; /* SCARA4_FRICTION_* */
 } Scara4Params;
@@ -25,6 +27,8 @@ typedef struct {
 typedef struct {
     double x[SCARA4_NX];
     int stuck[SCARA4_NF];
+    double u_amp[SCARA4_NU]; /* the commands the motors' currents correspond to (tau_amp > 0) */
+    int amp_ready;
 } Scara4State;
 
 void scara4_default_params(Scara4Params *p);

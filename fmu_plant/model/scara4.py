@@ -115,6 +115,8 @@ class Scara4Params(Params):
     stiction_ratio: float = param(1.2, "1", "static over Coulomb friction, F_s / F_c (plant only)", 1.0, False)
     u_m: float = param(-10.0, "V", "amplifier lower limit", None)
     u_M: float = param(10.0, "V", "amplifier upper limit", None)
+    tau_amp: float = param(0.0, "s", "the amplifier's current loop: time constant, 1 / (2 pi bandwidth); 0: ideal "
+                           "(plant only)", 0.0, False)
     v_s: float = param(0.5, "rad/s", "sigmoid friction velocity scale (models only)")
 
     def _check(self) -> None:

@@ -226,3 +226,38 @@ def test_a_misbehaving_log_message_cannot_break_the_run(fmu_path):
     p.do_step(0.0, DT)  # still stepping
     assert p.log_lines[0].startswith("[Error]") and p.log_lines[1].startswith("[99]")
     p.terminate()
+
+
+def test_the_amplifiers_current_loop_is_a_first_order_lag(fmu_path):
+    """tau_amp > 0: a motor's torque follows its command through a first-order lag. A pulse of one plant step
+    on motor 1 at rest (0 V before: the lag starts at the first command, so a run has no transient at t = 0),
+    friction off: at the pulse's end the motor has the fraction (T - tau (1 - e^(-T/tau))) / T of the ideal
+    amplifier's speed; some tau later the decaying current has delivered the rest (the lag keeps the impulse),
+    so the speeds agree again. State save and restore carry the lag."""
+    tau = 80e-6
+    pulse = lambda t: (1.0, 0.0) if DT / 2 < t < 1.5 * DT else (0.0, 0.0)  # noqa: E731
+    ideal = make(fmu_path, parameters={"friction_model": 0}, name="ideal")
+    lagged = make(fmu_path, parameters={"friction_model": 0, "tau_amp": tau}, name="lagged")
+    a, b = run(ideal, pulse, 9), run(lagged, pulse, 9)
+    assert a[0, 6] == b[0, 6] == 0.0
+    want = (DT - tau * (1 - math.exp(-DT / tau))) / DT
+    assert b[1, 6] / a[1, 6] == pytest.approx(want, rel=2e-3)
+    assert b[-1, 6] / a[-1, 6] == pytest.approx(1.0, abs=2e-2)  # 1.6 ms later: the impulse delivered
+    assert b[-1, 7] != 0.0 and a[-1, 7] != 0.0  # motor 2 feels the arm through its transmission either way
+    # a rewind replays the lag exactly: the state holds the currents
+    s = lagged.get_state()
+    again = run(lagged, lambda t: (0.5, 0.0), 3, t0=8 * DT)
+    lagged.set_state(s)
+    assert np.array_equal(run(lagged, lambda t: (0.5, 0.0), 3, t0=8 * DT), again)
+    ideal.terminate()
+    lagged.terminate()
+
+
+def test_an_ideal_amplifier_is_the_plant_without_the_lag(fmu_path):
+    """tau_amp = 0 (the default) is bit for bit the plant without a current loop: the command itself."""
+    u = lambda t: (0.3 * math.sin(40 * t), -0.2)  # noqa: E731
+    a = run(make(fmu_path, name="default"), u, 200)
+    b = run(make(fmu_path, parameters={"tau_amp": 0.0}, name="zero"), u, 200)
+    assert np.array_equal(a, b)
+    with pytest.raises(PlantError, match="tau_amp"):
+        make(fmu_path, parameters={"tau_amp": 2.0}, name="slow")
