@@ -13,6 +13,7 @@ from ..master import Recording
 from ..scenario import scenario_hash
 from ..versions import versions
 from .metrics import (
+    amplifier_figures,
     at_bound_fraction,
     count_switches,
     evaluate_specs,
@@ -125,6 +126,7 @@ def summarise(ctx, rec: Recording, ts: pd.DataFrame, wall_s: float) -> dict:
             "u_abs_max_v": float(np.nanmax(np.abs(ts[input_columns(ts)].to_numpy()))) if len(ts) else None,
             "u_at_bound_fraction": at_bound_fraction(ts, scn.ratio, ctx.params),
             "motor_moving_fraction": motor_moving_fraction(ts, scn.specs, scn.sensors.resolution),
+            "amplifiers": amplifier_figures(ts, scn.topology, scn.ratio, scn.controller.rate_hz),
         },
         "timing": {
             "wall_s": wall_s,

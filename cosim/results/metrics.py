@@ -16,6 +16,7 @@ __all__ = [
     "SpecResult",
     "evaluate_specs",
     "count_switches",
+    "amplifier_figures",
     "motor_moving_fraction",
     "at_bound_fraction",
 ]
@@ -135,6 +136,28 @@ def count_switches(pattern: np.ndarray) -> int:
     return int(np.count_nonzero(np.diff(s) != 0)) if s.size > 1 else 0
 
 
+def amplifier_figures(ts, topology, ratio: int, rate_hz: float) -> dict[str, list[float | None]]:
+    """Per amplifier (in the order of ``controller.amplifiers``): how often it hands over to another motor
+    (``switch_rate_hz``: changes of its served motor between controller samples, per second of the run), and its
+    output, the command of the motor it serves (``u_peak_v``, ``u_rms_v`` over the plant samples): what a
+    shared amplifier must be rated for. A run that declared no service pattern has no switch rate."""
+    u = ts[input_columns(ts)].to_numpy() if len(ts) else np.zeros((0, topology.K))
+    out: dict[str, list] = {"switch_rate_hz": [], "u_peak_v": [], "u_rms_v": []}
+    pattern = ts["pattern"].to_numpy(dtype=float)[::ratio] if len(ts) else np.zeros(0)
+    known = pattern[np.isfinite(pattern)].astype(int)
+    duration = len(pattern) / rate_hz if len(pattern) else 0.0
+    for a, motors in enumerate(topology.amplifiers):
+        output = u[:, [m - 1 for m in motors]].sum(axis=1)  # one motor at a time; the others at exactly 0 V
+        out["u_peak_v"].append(float(np.abs(output).max()) if len(output) else None)
+        out["u_rms_v"].append(float(np.sqrt(np.mean(output**2))) if len(output) else None)
+        if len(known) != len(pattern) or not duration:
+            out["switch_rate_hz"].append(None)
+            continue
+        served = np.array([topology.serving(int(p))[a] for p in range(topology.n_pat)])[known]
+        out["switch_rate_hz"].append(float(np.count_nonzero(np.diff(served))) / duration)
+    return out
+
+
 def motor_moving_fraction(ts, specs, resolution: float) -> dict[str, list[float]]:
     """Per windowed spec, per motor: the fraction of the window's plant samples at which the TRUE motor
     angle changed by more than 1 % of an encoder code since the previous sample (a hunting loop moves,
@@ -170,9 +193,10 @@ def flat_metrics(metrics: dict) -> dict[str, float | int | None]:
     out: dict = {}
     for k, v in (metrics or {}).items():
         if isinstance(v, dict):
+            tag = "a" if k == "amplifiers" else "m"  # per amplifier, else per motor
             for name, vals in v.items():
                 for i, x in enumerate(vals, 1):
-                    out[f"{k}.{name}.m{i}"] = x
+                    out[f"{k}.{name}.{tag}{i}"] = x
         else:
             out[k] = v
     return out

@@ -41,6 +41,18 @@ def figures(runs, parallel: bool = True) -> dict[str, bytes]:
     return figs_mod.render(runs, parallel=parallel)
 
 
+def _amplifier_rows(a: dict | None) -> list[str]:
+    """One row per amplifier: its switch rate and its output's peak and RMS (summaries written before lack it)."""
+    if not a:
+        return []
+    rows = []
+    for i, (rate, peak, rms) in enumerate(zip(a["switch_rate_hz"], a["u_peak_v"], a["u_rms_v"], strict=True)):
+        hz = "-" if rate is None else f"{rate:.0f}/s"
+        rows.append(f"| amplifier {i + 1}: switches, peak / RMS output | {hz}, {_fmt(peak, 1.0, ' V')} / "
+                    f"{_fmt(rms, 1.0, ' V')} |")  # fmt: skip
+    return rows
+
+
 def _fmt(v, scale=1.0, unit=""):
     return "-" if v is None else f"{v * scale:.4g}{unit}"
 
@@ -170,9 +182,11 @@ def markdown(summaries: list[dict], figure_links: dict[str, str] | None = None, 
             f"| switches | {m['switches']} |",
             f"| solver fallbacks | {m['solver_fallbacks']} |",
             *[
-                f"| motors moving in {_esc(name)} (motor 1 / 2) | {100 * f[0]:.0f} % / {100 * f[1]:.0f} % |"
+                f"| motors moving in {_esc(name)} (motor {' / '.join(str(i + 1) for i in range(len(f)))}) | "
+                + " / ".join(f"{100 * x:.0f} %" for x in f) + " |"
                 for name, f in (m.get("motor_moving_fraction") or {}).items()
             ],
+            *_amplifier_rows(m.get("amplifiers")),
             f"| controller step p50 / p99 / max | {tm['controller_step']['p50_us']:.0f} / "
             f"{tm['controller_step']['p99_us']:.0f} / {tm['controller_step']['max_us']:.0f} us |",
             f"| deadline misses | {tm['deadline_misses']} of {tm.get('controller_steps', '?')} steps |",

@@ -194,7 +194,10 @@ def check_pivot(pivot: dict, runs: list[SweepRun], file: str) -> None:
     labels = list(dict.fromkeys(k for r in runs for k in r.labels))
     specs = list(dict.fromkeys(s["name"] for r in runs for s in r.data.get("specs") or []))
     values = [*TABLE_METRICS, *(f"spec.{n}" for n in specs)]
-    values += [f"motor_moving_fraction.{n}.m{i}" for n in specs for i in (1, 2)]
+    motors = max((sum(len(a) for a in r.data["controller"]["amplifiers"]) for r in runs), default=2)
+    amps = max((len(r.data["controller"]["amplifiers"]) for r in runs), default=1)
+    values += [f"motor_moving_fraction.{n}.m{i}" for n in specs for i in range(1, motors + 1)]
+    values += [f"amplifiers.{f}.a{i}" for f in ("switch_rate_hz", "u_peak_v", "u_rms_v") for i in range(1, amps + 1)]
     for key in ("index", "columns"):
         if pivot[key] not in labels:
             hint = did_you_mean(pivot[key], labels)

@@ -66,3 +66,26 @@ def test_motor_moving_fraction_counts_steps_above_one_percent_of_a_code():
     out = motor_moving_fraction(ts, specs, q)
     assert set(out) == {"w"}  # only windowed specs the run reached
     assert out["w"][0] == pytest.approx(len(moving) / win.sum(), rel=1e-9) and out["w"][1] == 0.0
+
+
+def test_amplifier_figures_follow_each_amplifiers_served_motor():
+    """Per amplifier: its hand-overs per second (only where its own served motor changes), and the peak and RMS
+    of its output (the served motor's command); no switch rate without a declared pattern."""
+    import pandas as pd
+
+    from controller.topology import Topology
+    from cosim.results.metrics import amplifier_figures, flat_metrics
+
+    topo = Topology(((1, 2), (3,)), K=3)  # amplifier 1 shares motors 1 and 2; amplifier 2 serves motor 3 alone
+    # controller samples at 1 kHz, 2 plant steps each: patterns 0 (motor 1), 0, 1 (motor 2), 0
+    pattern = np.repeat([0, 0, 1, 0], 2).astype(float)
+    u1 = np.where(pattern == 0, 2.0, 0.0)
+    u2 = np.where(pattern == 1, -4.0, 0.0)
+    ts = pd.DataFrame({"pattern": pattern, "u1": u1, "u2": u2, "u3": np.full(8, 1.0)})
+    f = amplifier_figures(ts, topo, ratio=2, rate_hz=1000.0)
+    assert f["switch_rate_hz"] == [2 / 0.004, 0.0]  # two hand-overs in 4 ms; the lone motor never
+    assert f["u_peak_v"] == [4.0, 1.0]
+    assert f["u_rms_v"][0] == pytest.approx(math.sqrt((6 * 4.0 + 2 * 16.0) / 8)) and f["u_rms_v"][1] == 1.0
+    assert flat_metrics({"amplifiers": f})["amplifiers.u_peak_v.a2"] == 1.0
+    ts["pattern"] = np.nan  # an open-loop run declares none
+    assert amplifier_figures(ts, topo, 2, 1000.0)["switch_rate_hz"] == [None, None]
