@@ -26,6 +26,7 @@ nav:
       - Scenario files: reference/scenario.md
       - Sweep files: reference/sweep.md
       - Tune files: reference/tune.md
+      - Cycle files: reference/cycle.md
       - Command line: reference/cli.md
       - Python API: reference/api.md
   - Guides:

@@ -289,6 +289,36 @@ def sweep(
 
 
 @dataclass
+class CycleResult:
+    """A shortest-cycle study: ``table`` (a row per variant and wiring) and the folder ``path``."""
+
+    table: pd.DataFrame
+    path: Path
+
+
+def cycle(
+    path: str | Path,
+    *,
+    out: str | Path | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = False,
+) -> CycleResult:
+    """Run or resume a shortest-cycle study: per variant and wiring, the shortest ``trajectory.time_scale`` from
+    which every slower scale holds every spec on every case (encoder offsets drawn per encoder, payloads).
+
+    A coarse grid from the slowest scale down, then bisection; every run in its own folder of ``out`` (default
+    ``results/cycles/<file stem>``), so a second call reuses them. The whole file is checked first.
+    """
+    from .studies.cycle import run_cycle
+
+    out = _path_arg(out, "out")
+    out = Path(out) if out is not None else Path("results") / "cycles" / Path(path).stem
+    table, out_dir = run_cycle(path, out, workers=workers, progress=progress, scheduler=scheduler)
+    return CycleResult(table, out_dir)
+
+
+@dataclass
 class TuneResult:
     """A study's outcome: its folder, the best trial and the table of every trial."""
 
@@ -367,6 +397,11 @@ def validate(path: str | Path) -> tuple[str, Any]:
 
         spec = load_tune(path)
         return kind, {"runs": spec.n_runs, "space": [d.key for d in spec.space], "evaluate": spec.labels}
+    if kind == "cycle":
+        from .studies.cycle import load_cycle
+
+        spec = load_cycle(path)
+        return kind, {"searches": dict(spec.wirings), "cases": sum(len(c) for c in spec.cases.values())}
     from .budget import check_run
 
     scn = load_scenario(path)
@@ -375,11 +410,11 @@ def validate(path: str | Path) -> tuple[str, Any]:
 
 
 def schema(kind: str = "scenario") -> dict:
-    """The JSON Schema of a ``scenario``, ``sweep`` or ``tune`` file."""
+    """The JSON Schema of a ``scenario``, ``sweep``, ``tune`` or ``cycle`` file."""
     from .studies.schema import json_schema
 
-    if kind not in ("scenario", "sweep", "tune"):
-        raise InputError(f"expected scenario, sweep or tune, got {kind!r}", key="kind")
+    if kind not in ("scenario", "sweep", "tune", "cycle"):
+        raise InputError(f"expected scenario, sweep, tune or cycle, got {kind!r}", key="kind")
     return json_schema(kind)
 
 

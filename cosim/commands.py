@@ -24,6 +24,8 @@ _CODES = {
     "  3  a run aborted or failed to start",
     "tune": "0  the best trial passes every evaluated spec on every run\n  1  no trial passes\n"
     "  2  bad input (nothing was run)\n  3  no trial finished",
+    "cycle": "0  every search finished (its answer may be: none in the range)\n  2  bad input (nothing was run)\n"
+    "  3  interrupted (the table of what finished is written; the same command resumes)",
     "report": "0  report written\n  2  bad input (no such directory, not a results directory)",
     "compare": "0  no regression\n  1  a figure regressed beyond tolerance, or a spec that passed now fails\n"
     "  2  bad input",
@@ -152,6 +154,25 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK if result.passed else EXIT_SPEC_FAILED
 
 
+def _cmd_cycle(args: argparse.Namespace) -> int:
+    from . import api
+
+    result = api.cycle(args.cycle, out=args.out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet)  # fmt: skip
+    t = result.table
+    for _, r in t.iterrows():
+        if r["shortest_scale"] != r["shortest_scale"]:  # NaN: the slowest scale failed
+            scale = f"none in the range ({r['fails_first']})"
+        else:
+            scale = f"{r['shortest_scale']:.3g} (cycle {r['cycle_s']:.3g} s)"
+            if r["failed_at"] == r["failed_at"]:
+                scale += f"; {r['fails_first']} at {r['failed_at']:.3g}"
+        print(f"  {r['variant'] or '-'} {r['wiring']}: {scale}")
+    print(f"{len(t)} searches, {int(t['runs'].sum())} runs ({int(t['reused'].sum())} reused); "
+          f"table: {result.path / 'cycle.md'}")  # fmt: skip
+    return EXIT_OK
+
+
 def _cmd_tune(args: argparse.Namespace) -> int:
     import time
 
@@ -274,6 +295,10 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     if kind == "scenario":
         print(f"# {args.file}: a valid scenario; resolved, every default filled in:")
         sys.stdout.write(yaml.safe_dump(resolved, sort_keys=False))
+    elif kind == "cycle":
+        n = sum(len(w) for w in resolved["searches"].values())
+        print(f"# {args.file}: a valid cycle study (cosim cycle): {n} searches (variant x wiring), "
+              f"{resolved['cases']} cases a scale")  # fmt: skip
     elif kind == "sweep":
         print(f"# {args.file}: a valid sweep of {len(resolved)} runs (cosim sweep); each run's swept values:")
         for i, r in enumerate(resolved):
@@ -364,6 +389,23 @@ def register(sub: argparse._SubParsersAction) -> None:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     _budget_argument(w)
     w.set_defaults(func=_cmd_sweep)
+
+    c = _add(
+        sub,
+        "cycle",
+        "the shortest cycle per wiring: time_scale searched over cases, resumable",
+        "For every variant and wiring of a cycle file, search trajectory.time_scale from the slowest scale down "
+        "(a coarse grid, then bisection) for the shortest from which every slower scale holds every spec on every "
+        "case (encoder zero offsets drawn per encoder, payloads); a scale fails at its first failing case. Every "
+        "run in its own directory: a second call resumes. Writes cycle.md, .csv, .parquet.",
+        ["cosim cycle scenarios/bom_sweep.yaml --out results/bom --workers 2"],
+    )
+    c.add_argument("cycle", help="cycle YAML file")
+    c.add_argument("--out", metavar="DIR", help="default results/cycles/<file name>/")
+    _parallel_arguments(c)
+    c.add_argument("--quiet", action="store_true", help="no progress bar")
+    _budget_argument(c)
+    c.set_defaults(func=_cmd_cycle)
 
     t = _add(
         sub,
@@ -460,7 +502,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "Print the JSON Schema of a file kind (for editors and for checking files in other tools).",
         ["cosim schema scenario > scenario.schema.json"],
     )
-    s.add_argument("kind", nargs="?", default="scenario", choices=("scenario", "sweep", "tune"))
+    s.add_argument("kind", nargs="?", default="scenario", choices=("scenario", "sweep", "tune", "cycle"))
     s.set_defaults(func=_cmd_schema)
 
     f = _add(

@@ -64,8 +64,8 @@ def check_unique_names(items, where: str, why: str) -> None:
 
 
 def file_kind(data: Any) -> str | None:
-    """``scenario``, ``sweep`` or ``tune``, judged by a file's top-level keys (None: none of these); ``results``
-    for a run's ``summary.json``, which no command takes as input."""
+    """``scenario``, ``sweep``, ``tune`` or ``cycle``, judged by a file's top-level keys (None: none of these);
+    ``results`` for a run's ``summary.json``, which no command takes as input."""
     if not isinstance(data, dict):
         return None
     keys = set(data)
@@ -73,6 +73,8 @@ def file_kind(data: Any) -> str | None:
         return "results"
     if keys & {"space", "evaluate", "objective", "sampler"}:
         return "tune"
+    if keys & {"wirings", "cases", "scales"}:
+        return "cycle"
     if keys & {"grid", "variants", "montecarlo", "pivot", "where"} and not keys & {"controller", "trajectory"}:
         return "sweep"
     if keys & {"controller", "trajectory", "duration", "name", "plant", "specs"}:
@@ -80,7 +82,7 @@ def file_kind(data: Any) -> str | None:
     return None
 
 
-COMMAND_OF = {"scenario": "cosim run", "sweep": "cosim sweep", "tune": "cosim tune"}
+COMMAND_OF = {"scenario": "cosim run", "sweep": "cosim sweep", "tune": "cosim tune", "cycle": "cosim cycle"}
 
 
 def check_kind(data: Any, expected: str, file: str) -> None:

@@ -3,7 +3,7 @@
     python docs/gen_pages.py            write them
     python docs/gen_pages.py --check    exit 1 if a committed page differs (a test runs this)
 
-Pages: the scenario, sweep and tune file references (from the pydantic models), the command-line
+Pages: the scenario, sweep, tune and cycle file references (from the pydantic models), the command-line
 reference (from the argument parser) and the plant's parameter table (from ``ScaraParams``).
 """
 
@@ -198,6 +198,17 @@ by its objective. `best.yaml` holds the study's `set:` and the best trial's valu
 """
 
 
+CYCLE_INTRO = """
+A cycle file asks, per variant (a controller) and per wiring of `controller.amplifiers`, for the
+shortest `trajectory.time_scale` from which every slower scale holds every spec on every case
+(`cosim cycle FILE`). The scales are searched from `scales.slowest` down: a coarse grid, then
+bisection to `scales.tolerance`; a scale fails at its first failing case. The cases are
+`cases.offsets` sets of encoder zero offsets, each encoder's drawn independently over its code,
+times `cases.payloads`. Every run has its own directory named by its resolved scenario's hash, so
+a second call resumes. `cosim schema cycle` prints the JSON Schema.
+"""
+
+
 def parameters_page() -> str:
     import dataclasses
 
@@ -237,12 +248,13 @@ def cli_page() -> str:
 
 def pages() -> dict[Path, str]:
     from cosim.scenario import Scenario
-    from cosim.studies.schema import SweepFile, TuneFile
+    from cosim.studies.schema import CycleFile, SweepFile, TuneFile
 
     return {
         DOCS / "reference" / "scenario.md": reference_page("Scenario files", SCENARIO_INTRO, Scenario),
         DOCS / "reference" / "sweep.md": reference_page("Sweep files", SWEEP_INTRO, SweepFile),
         DOCS / "reference" / "tune.md": reference_page("Tune files", TUNE_INTRO, TuneFile),
+        DOCS / "reference" / "cycle.md": reference_page("Cycle files", CYCLE_INTRO, CycleFile),
         DOCS / "reference" / "cli.md": cli_page(),
         DOCS / "_generated" / "parameters.md": parameters_page(),
     }

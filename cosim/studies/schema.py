@@ -13,7 +13,8 @@ from pydantic import Field, model_validator
 
 from ..scenario import KeyedError, Strict, register_union_tags, validate_model
 
-__all__ = ["SweepFile", "TuneFile", "parse_sweep_file", "parse_tune_file", "json_schema"]
+__all__ = ["SweepFile", "TuneFile", "CycleFile", "parse_sweep_file", "parse_tune_file", "parse_cycle_file",
+           "json_schema"]  # fmt: skip
 
 Number = Annotated[float, Field(allow_inf_nan=False)]
 Range = Annotated[list[Number], Field(min_length=2, max_length=2)]
@@ -158,6 +159,69 @@ class TuneFile(Strict):
 register_union_tags("MetricObjective", "literal['worst_margin']", "str", "dict[str,any]", "list[any]")
 
 
+class CycleCases(Strict):
+    """The cases every scale is judged on: encoder zero offsets times payloads."""
+
+    offsets: Annotated[int, Field(ge=1, le=1000)] = Field(
+        8, description="sets of encoder zero offsets, each encoder's drawn independently and uniformly over its code"
+    )
+    payloads: Annotated[list[Annotated[float, Field(ge=0, allow_inf_nan=False)]], Field(min_length=1)] = Field(
+        [0.0, 0.3], description="plant.parameters.M_L of the cases [kg]"
+    )
+    seed: Annotated[int, Field(ge=0)] = Field(0, description="offset set d uses the generator seeded with [seed, d]")
+
+
+class CycleScales(Strict):
+    """The range of trajectory.time_scale searched, and how finely."""
+
+    slowest: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = Field(1.0, description="the slow end")
+    fastest: Annotated[float, Field(gt=0, le=100, allow_inf_nan=False)] = Field(0.5, description="the fast end")
+    coarse: Annotated[int, Field(ge=2, le=100)] = Field(
+        6, description="scales of the coarse grid, slowest to fastest, before the bisection"
+    )
+    tolerance: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.05, description="the bisection stops when the bracket is within this fraction of the shortest scale held"
+    )
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.fastest < self.slowest:
+            raise KeyedError("fastest", f"{self.fastest:g} must be below slowest = {self.slowest:g}")
+        return self
+
+
+class CycleFile(Strict):
+    """A shortest-cycle study (``cosim cycle``): per variant and wiring, the shortest time_scale from which every
+    slower one holds every spec on every case."""
+
+    base: str = Field(description="the scenario file (a segments trajectory), relative to this file")
+    set: dict[str, Any] = Field({}, description="overrides applied to every run (dotted keys or nested)")
+    variants: dict[str, dict[str, Any] | None] = Field(
+        {}, description="NAME: {overrides}; a variant may name its own base scenario (the controllers compared)"
+    )
+    wirings: Any = Field(
+        "partitions", description="controller.amplifiers of the runs: a list of wirings, partitions (every wiring of "
+        "the plant's motors) or {partitions: M}"
+    )
+    cases: CycleCases = Field(CycleCases(), description="what every scale is judged on")
+    scales: CycleScales = Field(CycleScales(), description="the range searched")
+    workers: Annotated[int, Field(ge=1, le=1024)] | None = Field(None, description="default worker processes")
+
+    @model_validator(mode="after")
+    def _wirings(self):
+        w = self.wirings
+        ok = w == "partitions" or (isinstance(w, dict) and set(w) == {"partitions"} and _counts(w["partitions"]))
+        ok = ok or (isinstance(w, list) and bool(w) and all(isinstance(x, list) and x for x in w))
+        if not ok:
+            raise KeyedError("wirings", f"expected a list of wirings ([[[1, 2], [3, 4]], ...]), partitions or "
+                             f"{{partitions: M}}, got {w!r}")  # fmt: skip
+        return self
+
+
+def parse_cycle_file(data: Any, file: str) -> CycleFile:
+    return validate_model(CycleFile, data, file, "cycle")
+
+
 def parse_sweep_file(data: Any, file: str) -> SweepFile:
     return validate_model(SweepFile, data, file, "sweep")
 
@@ -167,8 +231,8 @@ def parse_tune_file(data: Any, file: str) -> TuneFile:
 
 
 def json_schema(kind: str) -> dict:
-    """The JSON Schema of a ``scenario``, ``sweep`` or ``tune`` file."""
+    """The JSON Schema of a ``scenario``, ``sweep``, ``tune`` or ``cycle`` file."""
     from ..scenario import Scenario
 
-    model = {"scenario": Scenario, "sweep": SweepFile, "tune": TuneFile}[kind]
+    model = {"scenario": Scenario, "sweep": SweepFile, "tune": TuneFile, "cycle": CycleFile}[kind]
     return model.model_json_schema()

@@ -439,7 +439,7 @@ def _run_sweep(
     bar = progress_bar(progress, len(runs), "sweep", "run", len(runs) - len(todo))
     failed, interrupted = 0, None
     try:
-        for run, summary in _execute(todo, out, workers, scheduler, figures):
+        for run, summary in execute_runs(todo, out, workers, scheduler, figures):
             rows[run.index] = _row(run, summary, False)
             failed += summary.get("status") != "completed" or not summary.get("passed")
             if bar is not None:
@@ -469,7 +469,7 @@ def _run_sweep(
     return table
 
 
-def _execute(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):
+def execute_runs(todo: list[SweepRun], out: Path, workers: int, scheduler: str | None, figures: bool = False):
     """Yield ``(run, summary)`` as runs finish, on local processes or a Dask cluster."""
     from .executor import Job, RunExecutor
 

@@ -1,0 +1,115 @@
+"""cosim cycle: the shortest time_scale per variant and wiring, searched over cases, resumable."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+import yaml
+
+import cosim
+from cosim.cli import main
+
+ARM = {
+    "name": "arm_cycle",
+    "duration": 1.6,
+    "plant": {"fmu": "builtin", "step": 2.0e-4},
+    "sensors": {"encoder_bits": 12},
+    "trajectory": {"kind": "segments", "start": {"R": 0.455, "phi_deg": 180},
+                   "segments": [{"name": "out", "duration": 0.9, "R": 0.85, "phi_deg": 180},
+                                {"name": "hold", "duration": 0.5}]},
+    "controller": {"kind": "lti", "amplifiers": [[1, 2]]},
+    "specs": [{"name": "hold_error", "signal": "e_abs", "window": {"segment": "hold"}, "max": 1.0e-5}],
+}  # fmt: skip
+STUDY = {"base": "arm.yaml", "wirings": "partitions", "cases": {"offsets": 2, "payloads": [0.15]},
+         "scales": {"slowest": 1.0, "fastest": 0.3, "coarse": 4, "tolerance": 0.05}}  # fmt: skip
+
+
+def write(tmp_path, study=None, arm=None):
+    (tmp_path / "arm.yaml").write_text(yaml.safe_dump(arm or ARM))
+    f = tmp_path / "cycle.yaml"
+    f.write_text(yaml.safe_dump(study or STUDY))
+    return f
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("cycle")
+    f = write(tmp)
+    return f, cosim.cycle(f, out=tmp / "out", workers=2)
+
+
+def test_the_answer_follows_from_the_scales_it_judged(study):
+    """Every scale evaluated from the answer up held, the scale that failed lies below it within the tolerance,
+    and the runs ran each search's own wiring and scale on the cases (offsets drawn per encoder, in the code)."""
+    f, r = study
+    t = r.table.set_index("wiring")
+    assert set(t.index) == {json.dumps([[1, 2]]), json.dumps([[1], [2]])}
+    for _, row in t.iterrows():
+        held, failed = json.loads(row["scales_held"]), json.loads(row["scales_failed"])
+        T = row["shortest_scale"]
+        assert all(s >= T for s in held) and T in held and max(held) == 1.0
+        if failed:
+            assert max(failed) < T and (T - row["failed_at"]) <= 0.05 * T and row["fails_first"].startswith("hold_")
+        else:
+            assert T == 0.3  # the range's fastest held
+    # one amplifier for both motors needs a slower cycle than one each
+    assert t.loc[json.dumps([[1, 2]]), "shortest_scale"] > t.loc[json.dumps([[1], [2]]), "shortest_scale"]
+    q = 2 * math.pi / 4096
+    seen = set()
+    for d in r.path.iterdir():
+        if (d / "scenario.resolved.yaml").is_file():
+            s = yaml.safe_load((d / "scenario.resolved.yaml").read_text())
+            z = s["sensors"]["zero_offset_rad"]
+            assert len(z) == 2 and z[0] != z[1] and all(0 <= v < q for v in z)
+            seen.add((json.dumps(s["controller"]["amplifiers"]), s["trajectory"]["time_scale"]))
+    for wiring, row in t.iterrows():
+        judged = json.loads(row["scales_held"]) + json.loads(row["scales_failed"])
+        assert {(wiring, s) for s in judged} <= seen
+
+
+def test_a_second_call_reuses_every_run(study, capsys):
+    f, r = study
+    assert main(["cycle", str(f), "--out", str(r.path), "--workers", "2", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    runs = int(r.table["runs"].sum())
+    assert f"{runs} runs ({runs} reused)" in out
+    assert "0.3 (cycle" in out
+
+
+def test_none_in_the_range_stops_at_the_first_batch(tmp_path):
+    arm = json.loads(json.dumps(ARM))
+    arm["specs"][0]["max"] = 1.0e-9  # no scale can hold it
+    f = write(tmp_path, {**STUDY, "wirings": [[[1, 2]]]}, arm)
+    r = cosim.cycle(f, out=tmp_path / "out", workers=2)
+    row = r.table.iloc[0]
+    assert math.isnan(row["shortest_scale"]) and row["failed_at"] == 1.0 and row["runs"] == 2
+    assert "none in the range" in (r.path / "cycle.md").read_text()
+
+
+@pytest.mark.parametrize(
+    ("study", "arm", "key"),
+    [
+        ({**STUDY, "wirings": "parts"}, None, "wirings"),
+        ({**STUDY, "scales": {"slowest": 0.5, "fastest": 0.8}}, None, "scales.fastest"),
+        ({**STUDY, "cases": {"offsets": 0}}, None, "cases.offsets"),
+        (STUDY, {**ARM, "trajectory": {"kind": "extend_retract"}, "specs": []}, "base"),
+        ({**STUDY, "wirings": [[[1, 3]]]}, None, "controller.amplifiers"),
+    ],
+)
+def test_bad_cycle_files_exit_2_before_any_run(tmp_path, capsys, study, arm, key):
+    f = write(tmp_path, study, arm)
+    assert main(["cycle", str(f), "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and key in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_folder_of_another_kind_is_refused(tmp_path, capsys):
+    f = write(tmp_path)
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "sweep.json").write_text("{}")
+    assert main(["cycle", str(f), "--out", str(out), "--quiet"]) == 2
+    assert "choose another --out" in capsys.readouterr().err
