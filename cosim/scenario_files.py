@@ -152,7 +152,7 @@ def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
             raise InputError("expected a mapping of keys at top level", file=file)
         items = list(layer.items()) if isinstance(layer, dict) else [_split(o, where) for o in layer]
         data = apply_overrides(data, layer, file=where)
-        data = _drop_other_kinds_blocks(data, [k for k, _ in items])
+        data = drop_other_kinds_blocks(data, [k for k, _ in items])
         for k, v in items:
             flat.pop(k, None)  # a later layer's value of a key is the one in force, and comes last
             flat[k] = v
@@ -161,7 +161,7 @@ def derive(data: Any, src: dict, overlay=None, overrides=None) -> Scenario:
     return scn
 
 
-def _drop_other_kinds_blocks(data: Any, keys: list[str]) -> Any:
+def drop_other_kinds_blocks(data: Any, keys: list[str]) -> Any:
     """After a layer that sets ``controller.kind``: the base's blocks of the other kinds are dropped (the layer's
     own keys stay, and are judged), so that ``--set controller.kind=lti`` on an MPC scenario just works."""
     ctrl = data.get("controller") if isinstance(data, dict) else None

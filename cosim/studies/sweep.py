@@ -28,7 +28,7 @@ from ..progress import progress_bar
 from ..results.atomic import write_text, write_with
 from ..results.metrics import flat_metrics
 from ..scenario import parse_scenario, read_yaml, scenario_hash
-from ..scenario_files import apply_overrides
+from ..scenario_files import apply_overrides, drop_other_kinds_blocks
 from .worker import done_summary
 
 __all__ = ["SweepRun", "expand_sweep", "run_sweep"]
@@ -247,7 +247,8 @@ def expand_spec(
             raise InputError("expected a scenario (a mapping of keys)", file=str(p))
         if overlay:
             data = apply_overrides(data, overlay, file="--overlay")
-        return apply_overrides(data, flatten_overrides(spec.get("set") or {}), file=file), p
+        sets = flatten_overrides(spec.get("set") or {})
+        return drop_other_kinds_blocks(apply_overrides(data, sets, file=file), list(sets)), p
 
     grid = spec.get("grid") or {}
     if not isinstance(grid, dict) or not all(
@@ -274,7 +275,9 @@ def expand_spec(
     for vname, vover in variants.items():
         vover = dict(vover or {})
         base, base_path = load_base(vover.pop("base", None) or spec.get("base"))
-        vdata = apply_overrides(base, flatten_overrides(vover), file=file)
+        vflat = flatten_overrides(vover)
+        # a variant that sets controller.kind leaves the base's blocks of the other kinds behind, as --set does
+        vdata = drop_other_kinds_blocks(apply_overrides(base, vflat, file=file), list(vflat))
         loaded.append((vname, vdata, base_path, wirings_grid(grid, vdata, file, kp)))
     # the count before any expansion: a grid of a billion points is refused, not enumerated ("where" can only
     # drop points, so this bounds the runs from above)
@@ -295,7 +298,8 @@ def expand_spec(
                     drawn[key] = _draw(
                         dist, key, base_value if base_value is not None else _default_of(key), rng, drawn, file
                     )
-                data = apply_overrides(vdata, {**point, **drawn, **(last or {})}, file=file)
+                layer = {**point, **drawn, **(last or {})}
+                data = drop_other_kinds_blocks(apply_overrides(vdata, layer, file=file), list(layer))
                 scn = parse_scenario(data, file=f"{file} (run {len(runs)}: {point | drawn})")
                 check_run(scn, file=f"{file} (run {len(runs)}: {point | drawn})")
                 resolved = scn.resolved()

@@ -198,3 +198,15 @@ def test_the_wiring_shorthand_gives_the_plants_partitions(tmp_path):
     f.write_text(f"base: {SCENARIOS / 'lti_switched_12bit.yaml'}\ngrid: {{duration: partitions}}\n")
     with pytest.raises(InputError, match="grid.duration: expected a non-empty list"):
         expand_sweep(f)
+
+
+def test_a_variant_or_grid_point_that_changes_the_controllers_kind(tmp_path):
+    """As with --set controller.kind=lti: the base's blocks of the other kinds are left behind, so an MPC
+    scenario's variant can be the switched LTI without restating the base."""
+    f = tmp_path / "k.yaml"
+    f.write_text(f"base: {SCENARIOS / 'mpc_ukf_switched_12bit.yaml'}\nset: {{duration: 0.2}}\n"
+                 "variants: {mpc: {}, lti: {controller: {kind: lti}}}\ngrid: {controller.rate_hz: [1000]}\n")  # fmt: skip
+    runs, _ = expand_sweep(f)
+    by = {r.labels["variant"]: r.data["controller"] for r in runs}
+    assert by["lti"]["kind"] == "lti" and by["lti"].get("mpc") is None and by["lti"].get("estimator") is None
+    assert by["mpc"]["kind"] == "mpc" and by["mpc"]["mpc"]["Ns"] == 3
