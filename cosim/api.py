@@ -401,7 +401,7 @@ def validate(path: str | Path) -> tuple[str, Any]:
         from .studies.cycle import load_cycle
 
         spec = load_cycle(path)
-        return kind, {"searches": dict(spec.wirings), "cases": sum(len(c) for c in spec.cases.values())}
+        return kind, {"searches": dict(spec.wirings), "cases": max(len(c) for c in spec.cases.values())}
     from .budget import check_run
 
     scn = load_scenario(path)

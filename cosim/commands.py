@@ -398,7 +398,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "(a coarse grid, then bisection) for the shortest from which every slower scale holds every spec on every "
         "case (encoder zero offsets drawn per encoder, payloads); a scale fails at its first failing case. Every "
         "run in its own directory: a second call resumes. Writes cycle.md, .csv, .parquet.",
-        ["cosim cycle scenarios/bom_sweep.yaml --out results/bom --workers 2"],
+        ["cosim cycle two_amplifiers_cycle.yaml --out results/cycle --workers 2",
+         "cosim validate two_amplifiers_cycle.yaml"],  # fmt: skip
     )
     c.add_argument("cycle", help="cycle YAML file")
     c.add_argument("--out", metavar="DIR", help="default results/cycles/<file name>/")

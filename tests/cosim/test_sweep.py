@@ -205,7 +205,8 @@ def test_a_variant_or_grid_point_that_changes_the_controllers_kind(tmp_path):
     scenario's variant can be the switched LTI without restating the base."""
     f = tmp_path / "k.yaml"
     f.write_text(f"base: {SCENARIOS / 'mpc_ukf_switched_12bit.yaml'}\nset: {{duration: 0.2}}\n"
-                 "variants: {mpc: {}, lti: {controller: {kind: lti}}}\ngrid: {controller.rate_hz: [1000]}\n")  # fmt: skip
+                 "variants: {mpc: {}, lti: {controller: {kind: lti}}}\n"
+                 "grid: {controller.rate_hz: [1000]}\n")  # fmt: skip
     runs, _ = expand_sweep(f)
     by = {r.labels["variant"]: r.data["controller"] for r in runs}
     assert by["lti"]["kind"] == "lti" and by["lti"].get("mpc") is None and by["lti"].get("estimator") is None
