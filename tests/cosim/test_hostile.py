@@ -332,8 +332,10 @@ def test_sigkill_of_a_run_leaves_no_process(tmp_path, scn):
 
 @pytest.mark.skipif(sys.platform != "linux", reason="signals")
 def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(tmp_path, scn):
-    sweep = {"base": str(scn), "set": {"duration": 0.6},
-             "grid": {"sensors.zero_offset_rad": [0.0, 1e-4, 2e-4, 3e-4, 4e-4, 5e-4]}}  # fmt: skip
+    # ten runs of 1 s: the signal must find work left however fast the runs are (with six of 0.6 s the sweep
+    # sometimes finished between the second summary and the signal, and rightly exited 0)
+    sweep = {"base": str(scn), "set": {"duration": 1.0},
+             "grid": {"sensors.zero_offset_rad": [k * 1e-4 for k in range(10)]}}  # fmt: skip
     f = tmp_path / "sw.yaml"
     f.write_text(yaml.safe_dump(sweep))
     whole = tmp_path / "whole"
@@ -343,12 +345,13 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_table(tmp_path, scn):
     t0 = time.monotonic()
     while len(list(cut.glob("*/summary.json"))) < 2 and time.monotonic() - t0 < 120:
         time.sleep(0.05)
+    assert p.poll() is None, "the sweep finished before it could be interrupted"
     os.kill(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130, err.decode()[-2000:]
     assert "Interrupted" in (cut / "sweep.md").read_text()
     finished = len(list(cut.glob("*/summary.json")))
-    assert 2 <= finished < 6
+    assert 2 <= finished < 10
     assert main(["sweep", str(f), "--workers", "1", "--quiet", "--out", str(cut)]) == 0
     import pandas as pd
 
