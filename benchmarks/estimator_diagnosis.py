@@ -21,6 +21,7 @@ import pandas as pd
 
 import cosim
 from cosim.results.estimation import diagnose_window, estimate_load_error, motor_events
+from cosim.results.metrics import sample_rows
 
 
 def _um(v: float) -> str:
@@ -35,9 +36,8 @@ def _figure(run, d, path: Path, title: str) -> None:
     from cosim.results.figures import plt_module
 
     ts, ctrl = run.timeseries, run.controller
-    dt = float(ts["t"].iloc[1] - ts["t"].iloc[0])
     tc = ctrl["t"].to_numpy()
-    rows = np.clip(np.rint(tc / dt).astype(int), 0, len(ts) - 1)
+    rows = sample_rows(ts, tc)
     lo, hi = d.window[0] - 0.4, d.window[1]
     sel = (tc >= lo) & (tc <= hi)
     p = cosim.load_scenario(run.scenario).plant.parameters

@@ -96,8 +96,8 @@ def one_code_time(params, x0: np.ndarray, motor: int, sign: int, u_b: float, rat
     zero = np.zeros(10)
     out = np.empty(10)
     start = z[2 + motor]
+    u = np.zeros(2)
     for k in range(int(limit_s / dt)):
-        u = np.zeros(2)
         u[motor] = sign * (u_b + rate * k * dt)
         propagate(p, z, zero, zero, u, dt / sub_steps, sub_steps, out)
         z[:] = out

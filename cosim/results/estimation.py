@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .metrics import sample_rows
+
 __all__ = ["MotorEvents", "WindowDiagnosis", "motor_events", "diagnose_window", "estimate_load_error"]
 
 
@@ -99,9 +101,8 @@ def diagnose_window(run, name: str, window: tuple[float, float]) -> WindowDiagno
     from controller.model import ScaraParams
 
     L, E = params.get("L", ScaraParams().L), params.get("E", ScaraParams().E)
-    dt = float(ts["t"].iloc[1] - ts["t"].iloc[0])
     tc = ctrl["t"].to_numpy()
-    rows = np.clip(np.rint(tc / dt).astype(int), 0, len(ts) - 1)
+    rows = sample_rows(ts, tc)
     theta = ts[["theta1", "theta2"]].to_numpy()[rows]
     if "xhat_0" in ctrl.columns:
         e_est = estimate_load_error(ctrl[["xhat_0", "xhat_1"]].to_numpy(), theta, L, E)

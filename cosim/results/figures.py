@@ -356,6 +356,8 @@ def _has_estimates(r: RunData) -> bool:
 
 
 def estimation_fig(runs: list[RunData]):
+    from .metrics import sample_rows
+
     plt = plt_module()
     runs = [r for r in runs if _has_estimates(r)]
     fig, axes = plt.subplots(3, 2, figsize=(10, 8.5), sharex=True)
@@ -372,8 +374,7 @@ def estimation_fig(runs: list[RunData]):
     styles = ("-", ":", "--", "-.")
     for c, r in zip(_colours(len(runs)), runs, strict=True):
         labels = _state_labels(r)
-        dt = float(r.ts["t"].iloc[1] - r.ts["t"].iloc[0]) if len(r.ts) > 1 else 1.0
-        rows = np.clip(np.rint(r.ctrl["t"].to_numpy() / dt).astype(int), 0, len(r.ts) - 1)
+        rows = sample_rows(r.ts, r.ctrl["t"].to_numpy())
         t = r.ctrl["t"].to_numpy()
         for ax, idx, scale, ylabel in panels:
             for s, i in zip(styles, idx, strict=False):

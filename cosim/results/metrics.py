@@ -17,6 +17,7 @@ __all__ = [
     "evaluate_specs",
     "count_switches",
     "amplifier_figures",
+    "sample_rows",
     "motor_moving_fraction",
     "at_bound_fraction",
 ]
@@ -122,6 +123,12 @@ def numbered(ts, prefix: str) -> list[str]:
         out.append(f"{prefix}{m}")
         m += 1
     return out
+
+
+def sample_rows(ts, t) -> np.ndarray:
+    """The time series' rows (plant steps) at the times ``t`` [s], such as the controller's samples."""
+    dt = float(ts["t"].iloc[1] - ts["t"].iloc[0]) if len(ts) > 1 else 1.0
+    return np.clip(np.rint(np.asarray(t, dtype=float) / dt).astype(int), 0, len(ts) - 1)
 
 
 def input_columns(ts) -> list[str]:

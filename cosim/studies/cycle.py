@@ -24,13 +24,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..budget import check_run, check_workers
+from ..budget import check_workers
 from ..errors import InputError
 from ..progress import progress_bar
 from ..results.atomic import write_text, write_with
-from ..scenario import parse_scenario, read_yaml, scenario_hash
+from ..scenario import parse_scenario, read_yaml
 from ..scenario_files import apply_overrides
-from .sweep import AMPLIFIERS, SweepRun, execute_runs, expand_spec, wirings_grid
+from .sweep import AMPLIFIERS, SweepRun, claim_folder, execute_runs, expand_spec, make_run, wirings_grid
 from .worker import done_summary
 
 __all__ = ["CycleSearch", "load_cycle", "run_cycle"]
@@ -102,13 +102,8 @@ def _offset_sets(qs: list[float], n: int, seed: int) -> list[list[float]]:
 
 def _run(base: SweepRun, wiring: list, scale: float, case: dict, file: str, index: int) -> SweepRun:
     point = {AMPLIFIERS: wiring, TIME_SCALE: float(scale), **case}
-    data = apply_overrides(base.data, point, file=file)
     where = f"{file} ({base.labels.get('variant') or 'run'}: {wiring} at {scale:g})"
-    scn = parse_scenario(data, file=where)
-    check_run(scn, file=where)
-    resolved = scn.resolved()
-    labels = {**base.labels, AMPLIFIERS: wiring, TIME_SCALE: float(scale), **case}
-    return SweepRun(index, labels, resolved, scenario_hash(resolved), base.base_dir)
+    return make_run(base.data, point, {**base.labels, **point}, index, base.base_dir, file, where)
 
 
 def _first_failure(summary: dict) -> str:
@@ -119,19 +114,6 @@ def _first_failure(summary: dict) -> str:
         return "no spec judged"
     s = bad[0]
     return f"{s['name']} {s['value']:.4g} > {s['limit']:.4g}" if s.get("value") is not None else s["name"]
-
-
-def _claim(out: Path, path: Path) -> None:
-    ident = out / "cycle.json"
-    mine = str(path.resolve())
-    if ident.is_file():
-        other = json.loads(ident.read_text()).get("file")
-        if other and other != mine:
-            raise InputError(f"holds the runs of another cycle study ({other}); choose another --out", file=str(out),
-                             key="--out")  # fmt: skip
-    elif any((out / f).is_file() for f in ("summary.json", "sweep.json", "trials.csv")):
-        raise InputError("holds the results of a run, a sweep or a tuning study; choose another --out", file=str(out))
-    write_text(ident, json.dumps({"file": mine}, indent=2))
 
 
 class _Evaluator:
@@ -210,7 +192,7 @@ def run_cycle(path: str | Path, out: str | Path, workers: int | None = None, pro
     out = check_out_dir(out)
     searches: list[CycleSearch] = []
     with ResultsLock(out, f"cosim cycle {path}"):
-        _claim(out, Path(path))
+        claim_folder(out, Path(path), "cycle")
         bar = progress_bar(progress, None, "cycle", "run", 0)
         ev = _Evaluator(out, workers, scheduler, bar)
         try:

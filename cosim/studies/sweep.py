@@ -298,18 +298,25 @@ def expand_spec(
                     drawn[key] = _draw(
                         dist, key, base_value if base_value is not None else _default_of(key), rng, drawn, file
                     )
-                layer = {**point, **drawn, **(last or {})}
-                data = drop_other_kinds_blocks(apply_overrides(vdata, layer, file=file), list(layer))
-                scn = parse_scenario(data, file=f"{file} (run {len(runs)}: {point | drawn})")
-                check_run(scn, file=f"{file} (run {len(runs)}: {point | drawn})")
-                resolved = scn.resolved()
                 labels = {"variant": vname} if len(variants) > 1 or vname else {}
                 labels.update(point)
                 if mc is not None:
                     labels["draw"] = d
                     labels.update(drawn)
-                runs.append(SweepRun(len(runs), labels, resolved, scenario_hash(resolved), str(base_path.parent)))
+                where = f"{file} (run {len(runs)}: {point | drawn})"
+                runs.append(make_run(vdata, {**point, **drawn, **(last or {})}, labels, len(runs),
+                                     str(base_path.parent), file, where))  # fmt: skip
     return runs
+
+
+def make_run(data: dict, layer: dict, labels: dict, index: int, base_dir: str, file: str, where: str) -> SweepRun:
+    """One run: ``layer``'s dotted overrides on ``data`` (a layer that sets controller.kind leaves the other
+    kinds' blocks behind), validated and checked against the budget (errors name ``where``), resolved and hashed."""
+    data = drop_other_kinds_blocks(apply_overrides(data, layer, file=file), list(layer))
+    scn = parse_scenario(data, file=where)
+    check_run(scn, file=where)
+    resolved = scn.resolved()
+    return SweepRun(index, labels, resolved, scenario_hash(resolved), base_dir)
 
 
 AMPLIFIERS = "controller.amplifiers"
@@ -404,14 +411,20 @@ def run_sweep(
     runs, opts = expand_sweep(path, load_overlay(overlay) if overlay is not None else None)
     out = check_out_dir(out)
     with ResultsLock(out, f"cosim sweep {path}"):
-        _claim(out, Path(path))
+        claim_folder(out, Path(path))
         return _run_sweep(path, runs, opts, out, workers, progress, scheduler, figures), out
 
 
-def _claim(out: Path, path: Path) -> None:
-    """``out`` belongs to this sweep file: a folder of another sweep's runs, or of a single run, is refused
-    (their tables and runs would mix); the same file again resumes."""
-    ident = out / "sweep.json"
+# what marks a results folder as one command's: the file it holds, and what the folder is called then
+_FOLDER_KINDS = {"sweep": ("sweep.json", "a sweep"), "cycle": ("cycle.json", "a cycle study"),
+                 "run": ("summary.json", "a run"), "tune": ("trials.csv", "a tuning study")}  # fmt: skip
+
+
+def claim_folder(out: Path, path: Path, kind: str = "sweep") -> None:
+    """``out`` belongs to this study file (``kind``: sweep or cycle): a folder of another file's runs, or of
+    another kind of results, is refused (their tables and runs would mix); the same file again resumes."""
+    name, what = _FOLDER_KINDS[kind]
+    ident = out / name
     mine = str(path.resolve())
     if ident.is_file():
         try:
@@ -419,12 +432,13 @@ def _claim(out: Path, path: Path) -> None:
         except (OSError, ValueError):
             other = None
         if other and other != mine:
-            raise InputError(
-                f"holds the runs of another sweep ({other}); choose another --out", file=str(out), key="--out"
-            )
-    elif (out / "summary.json").is_file() or (out / "trials.csv").is_file():
-        what = "a run" if (out / "summary.json").is_file() else "a tuning study"
-        raise InputError(f"holds the results of {what}, not of a sweep; choose another --out", file=str(out))
+            raise InputError(f"holds the runs of another {what.split(' ', 1)[1]} ({other}); choose another --out",
+                             file=str(out), key="--out")  # fmt: skip
+    else:
+        for k, (marker, other_what) in _FOLDER_KINDS.items():
+            if k != kind and (out / marker).is_file():
+                raise InputError(f"holds the results of {other_what}, not of {what}; choose another --out",
+                                 file=str(out))  # fmt: skip
     write_text(ident, json.dumps({"file": mine}, indent=2))
 
 

@@ -10,14 +10,28 @@
 
 #include <math.h>
 
-/* One sub-step h of n motors' lags from state[] (the commands the currents correspond to, [V]) towards u[]
+/* The lag over one sub-step h: what is left of a step after it (a) and its mean over it (m); ideal: no lag. */
+typedef struct {
+    double a, m;
+    int ideal;
+} AmplifierStep;
+
+static inline AmplifierStep amplifier_step(double tau, double h) {
+    AmplifierStep g = {0.0, 0.0, !(tau > 0.0)};
+    if (!g.ideal) {
+        g.a = exp(-h / tau);
+        g.m = tau / h * (1.0 - g.a);
+    }
+    return g;
+}
+
+/* One sub-step of n motors' lags from state[] (the commands the currents correspond to, [V]) towards u[]
  * (held over it): mean[] gets each lag's exact mean over the sub-step, what the torque integrates to, and
  * state[] its value at the end. *ready = 0 starts the lags at u (no transient at the start of a run). */
-static inline void amplifier_substep(int n, double tau, double h, const double *u, double *state, int *ready,
+static inline void amplifier_substep(int n, const AmplifierStep *g, const double *u, double *state, int *ready,
                                      double *mean) {
     int i;
-    double a, m;
-    if (!(tau > 0.0)) {
+    if (g->ideal) {
         for (i = 0; i < n; i++) mean[i] = u[i];
         return;
     }
@@ -25,11 +39,9 @@ static inline void amplifier_substep(int n, double tau, double h, const double *
         for (i = 0; i < n; i++) state[i] = u[i];
         *ready = 1;
     }
-    a = exp(-h / tau);
-    m = tau / h * (1.0 - a);
     for (i = 0; i < n; i++) {
-        mean[i] = u[i] + (state[i] - u[i]) * m;
-        state[i] = u[i] + (state[i] - u[i]) * a;
+        mean[i] = u[i] + (state[i] - u[i]) * g->m;
+        state[i] = u[i] + (state[i] - u[i]) * g->a;
     }
 }
 

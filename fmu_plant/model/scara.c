@@ -99,11 +99,12 @@ int scara_advance(const ScaraParams *p, const ScaraInertia *in, ScaraState *st,
                   const double u_cmd[2], long n_sub) {
     const int karnopp = p->friction_model == SCARA_FRICTION_KARNOPP;
     const double Fc[2] = {p->F_c1, p->F_c2};
+    const AmplifierStep amp = amplifier_step(p->tau_amp, p->sub_step); /* once per step, not per sub-step */
     long s;
     int i;
     for (s = 0; s < n_sub; s++) {
         double F[2] = {0.0, 0.0}, dir[2] = {0.0, 0.0}, u[2];
-        amplifier_substep(2, p->tau_amp, p->sub_step, u_cmd, st->u_amp, &st->amp_ready, u);
+        amplifier_substep(2, &amp, u_cmd, st->u_amp, &st->amp_ready, u);
         if (karnopp) {
             /* Stick-slip logic once per sub-step: the friction direction is
              * frozen over the sub-step so RK4 sees smooth dynamics. */

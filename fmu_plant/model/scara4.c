@@ -104,11 +104,12 @@ static int rk4(const Scara4Dyn *dy, double x[SCARA4_NX], const double u[4], cons
 int scara4_advance(const Scara4Params *p, const Scara4Dyn *dy, Scara4State *st, const double u_cmd[SCARA4_NU],
                    long n_sub) {
     const int karnopp = p->friction_model == SCARA4_FRICTION_KARNOPP;
+    const AmplifierStep amp = amplifier_step(p->tau_amp, p->sub_step); /* once per step, not per sub-step */
     long s;
     int e, i;
     for (s = 0; s < n_sub; s++) {
         double F[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, dir[5] = {0.0, 0.0, 0.0, 0.0, 0.0}, u[SCARA4_NU];
-        amplifier_substep(SCARA4_NU, p->tau_amp, p->sub_step, u_cmd, st->u_amp, &st->amp_ready, u);
+        amplifier_substep(SCARA4_NU, &amp, u_cmd, st->u_amp, &st->amp_ready, u);
         if (karnopp) {
             /* stick or slip once per sub-step, each element's friction direction and level frozen over it */
             for (e = 0; e < SCARA4_NF; e++) {
