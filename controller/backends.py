@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .mpc_data import MpcData
-from .qp import ExactQp, reduce_sequence, tie_band
+from .qp import ExactQp, reduce_sequence, set_tree_depth, tie_band
 from .status import SolverStatus
 
 __all__ = ["Solution", "FastBackend", "CvxpyEnumBackend", "CvxpyMiqpBackend", "make_backend"]
@@ -43,7 +43,8 @@ class FastBackend:
         self.n = t.K * data.N
         self.z = np.zeros(self.n)
         self.full = opts.full
-        self.qp = ExactQp(data.N, t, 1 if self.full else t.n_pat**opts.Ns, self.full)
+        self.set_depth = 0 if self.full else set_tree_depth(t, data.N, opts.Ns)
+        self.qp = ExactQp(data.N, t, 1 if self.full else t.n_pat**opts.Ns, self.full, self.set_depth)
         self.last_row = -1
         self.n_nodes = 0
         self._ptrs = None
@@ -73,7 +74,17 @@ class FastBackend:
             self.last_row = int(r.index)
             return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), SolverStatus.OPTIMAL)
         p, pp = qp.patterns_ptr(seqs)
-        lib.qp_solve_sequences(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), zo, qp._res)
+        if self.set_depth:
+            t, D = self.topology, self.set_depth
+            hint = -1
+            if self.last_row >= 0:  # the previous row shifted: its free steps after the first, then the successor
+                hint = (self.last_row % t.n_pat ** (D - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
+            lib.qp_solve_set(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), hint, zo, qp._res)
+            self.n_nodes = int(r.n_nodes)
+            if r.status == 0 and r.index >= 0:
+                self.last_row = int(r.index)
+        else:
+            lib.qp_solve_sequences(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), zo, qp._res)
         status = SolverStatus.OPTIMAL if r.status == 0 and r.index >= 0 else SolverStatus.FAILED
         return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), status)
 

@@ -150,6 +150,8 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.qp_solve_sequences.restype = None
     lib.qp_solve_full.argtypes = [p, p, p, d, p, p, p, ctypes.c_long, p, p]
     lib.qp_solve_full.restype = None
+    lib.qp_solve_set.argtypes = [p, p, p, d, p, p, p, p, i, ctypes.c_long, p, p]
+    lib.qp_solve_set.restype = None
     lib.qp_reduce.argtypes, lib.qp_reduce.restype = [p, p, p, d, p, p, p, p, p, p], d
     lib.ukf_size.argtypes, lib.ukf_size.restype = [i], sz
     lib.ukf_init.argtypes, lib.ukf_init.restype = [p, i, p, p, d, p], i

@@ -26,10 +26,20 @@ import numpy as np
 from .clib import library
 from .topology import Topology
 
-__all__ = ["ExactQp", "solve_sequences", "solve_full", "reduce_sequence", "tie_band", "TIE_REL", "TIE_ABS"]
+__all__ = ["ExactQp", "solve_sequences", "solve_full", "reduce_sequence", "tie_band", "set_tree_depth", "TIE_REL",
+           "TIE_ABS", "TREE_MIN_ROWS"]  # fmt: skip
 
 TIE_REL = 1e-9  # exact costs within this relative distance of the minimum are ties (QP_TIE_REL in qp.h)
 TIE_ABS = 1e-300  # only so that a zero minimum still has a tie band
+TREE_MIN_ROWS = 64  # a set S(N, Ns) of this many rows or more is searched by branch and bound (MPC_TREE_MIN_ROWS)
+
+
+def set_tree_depth(topology: Topology, N: int, Ns: int) -> int:
+    """The depth of the branch and bound that searches ``S(N, Ns)`` (``Ns``), or 0 where enumerating it is faster
+    (a small set, ``Ns = 0``) or it is the full set (``Ns = N``, :meth:`ExactQp.solve_full`)."""
+    if not topology.shares or Ns <= 0 or Ns >= N:
+        return 0
+    return Ns if topology.n_pat**Ns >= TREE_MIN_ROWS else 0
 
 
 def tie_band(best: float) -> float:
@@ -68,22 +78,25 @@ class ExactQp:
         The largest set :meth:`solve_sequences` is given.
     full : bool
         Also allocate the branch and bound over all ``n_pat^N`` sequences (:meth:`solve_full`).
+    set_depth : int
+        Or the branch and bound over a set ``S(N, set_depth)`` (:meth:`solve_set`); 0: none.
     """
 
-    def __init__(self, N: int, topology: Topology, n_seq_max: int = 1, full: bool = False) -> None:
+    def __init__(self, N: int, topology: Topology, n_seq_max: int = 1, full: bool = False, set_depth: int = 0) -> None:
         self.lib = library()
         self.N, self.topology, self.n_seq_max = N, topology, max(int(n_seq_max), 1)
         self.K = topology.K
         self.full = bool(full) and topology.shares
+        self.depth = N if self.full else (int(set_depth) if topology.shares else 0)
         patterns = np.ascontiguousarray(topology.patterns)
         self._patterns = patterns
         n_pat = len(patterns)
-        size = self.lib.qp_size(self.K, N, n_pat, self.n_seq_max, int(self.full))
+        size = self.lib.qp_size(self.K, N, n_pat, self.n_seq_max, self.depth)
         if size == 0:
             raise ValueError(f"exact QP: dimensions out of range (N = {N}, {self.n_seq_max} sequences)")
         self._work = ctypes.create_string_buffer(size + 8)
         self.work = (ctypes.addressof(self._work) + 7) & ~7  # aligned for doubles
-        if self.lib.qp_init(self.work, self.K, N, n_pat, _ptr(patterns), self.n_seq_max, int(self.full)) != 0:
+        if self.lib.qp_init(self.work, self.K, N, n_pat, _ptr(patterns), self.n_seq_max, self.depth) != 0:
             raise ValueError(f"exact QP: could not set up N = {N}")
         self.res = QpResult()
         self._res = ctypes.byref(self.res)
@@ -125,6 +138,24 @@ class ExactQp:
         self.lib.qp_solve_full(
             self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), int(hint_row), _ptr(z_out),
             self._res,
+        )  # fmt: skip
+        r = self.res
+        return int(r.index), float(r.cost), int(r.n_qp), int(r.n_nodes), int(r.status)
+
+    def solve_set(self, H, f, const, lb, ub, zfix, seqs, hint_row, z_out) -> tuple[int, float, int, int, int]:
+        """:meth:`solve_sequences` over ``S(N, set_depth)`` by branch and bound: the same row, cost and plan, bit
+        for bit, with fewer QPs on a large set: ``(row, cost, n_qp, n_nodes, status)``; ``hint_row`` a row solved
+        first, or -1."""
+        if self.depth < 1 or self.full:
+            raise ValueError("exact QP: set up without a set's branch and bound (set_depth=0)")
+        p = self.patterns_ptr(seqs)[0]
+        rows = self.topology.n_pat**self.depth
+        if len(p) != rows:
+            raise ValueError(f"exact QP: {len(p)} sequences, not the {rows} of S(N, {self.depth})")
+        H, f, lb, ub, zfix = _f64(H), _f64(f), _f64(lb), _f64(ub), _f64(zfix)
+        self.lib.qp_solve_set(
+            self.work, _ptr(H), _ptr(f), float(const), _ptr(lb), _ptr(ub), _ptr(zfix), _ptr(p), len(p),
+            int(hint_row), _ptr(z_out), self._res,
         )  # fmt: skip
         r = self.res
         return int(r.index), float(r.cost), int(r.n_qp), int(r.n_nodes), int(r.status)

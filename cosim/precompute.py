@@ -22,8 +22,10 @@ import dataclasses
 import functools
 import hashlib
 import json
+import mmap
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -68,11 +70,10 @@ def cached_arrays(kind: str, parts: dict, build: Callable[[], dict[str, np.ndarr
     path = _root() / f"{kind}-{_key(kind, parts)}.npz"
     if path.is_file():
         try:
-            with np.load(path, allow_pickle=False) as z:
-                out = {k: z[k] for k in z.files}
+            out = _map_npz(path)
             os.utime(path)  # recently used: the last to be pruned
             return out
-        except (OSError, ValueError, EOFError):
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
             pass  # damaged (e.g. a disk that filled up): rebuilt and replaced below
     arrays = build()
     try:
@@ -85,6 +86,49 @@ def cached_arrays(kind: str, parts: dict, build: Callable[[], dict[str, np.ndarr
     except OSError:
         pass  # a read-only or full cache costs the speed-up, never the run
     return arrays
+
+
+def _map_npz(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of an uncompressed ``.npz`` as views of the file mapped into memory: no copy and no checksum
+    pass over tens of megabytes, pages read as they are touched. The mapping is private (copy on write): an array
+    written in place changes this process's copy, never the entry. Raises on a damaged entry."""
+    with open(path, "rb") as fh:
+        mm = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_COPY)
+    out = {}
+    with zipfile.ZipFile(path) as zf:
+        for info in zf.infolist():
+            if info.compress_type != zipfile.ZIP_STORED or not info.filename.endswith(".npy"):
+                raise ValueError(f"{path.name}: {info.filename} is not a stored .npy")
+            head = info.header_offset
+            if mm[head : head + 4] != b"PK\x03\x04":
+                raise ValueError(f"{path.name}: a damaged member header")
+            name_len = int.from_bytes(mm[head + 26 : head + 28], "little")
+            extra_len = int.from_bytes(mm[head + 28 : head + 30], "little")
+            start = head + 30 + name_len + extra_len
+            f = _View(mm, start)
+            version = np.lib.format.read_magic(f)
+            header = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, fortran, dtype = header(f)
+            if dtype.hasobject:
+                raise ValueError(f"{path.name}: {info.filename} holds objects")
+            count = int(np.prod(shape, dtype=np.int64))
+            if f.pos - start + count * dtype.itemsize != info.file_size:
+                raise ValueError(f"{path.name}: {info.filename} is truncated")
+            a = np.frombuffer(mm, dtype=dtype, count=count, offset=f.pos)
+            out[info.filename[:-4]] = a.reshape(shape, order="F" if fortran else "C")
+    return out
+
+
+class _View:
+    """A file-like cursor over a memory map, for numpy's header reader."""
+
+    def __init__(self, mm: mmap.mmap, pos: int) -> None:
+        self.mm, self.pos = mm, pos
+
+    def read(self, n: int) -> bytes:
+        b = self.mm[self.pos : self.pos + n]
+        self.pos += len(b)
+        return b
 
 
 def _prune(root: Path) -> None:

@@ -12,6 +12,7 @@
 #define MPC_MAX_NU 16
 #define MPC_MAX_NY 32
 #define MPC_MAX_SET_ROWS 65536 /* rows of a switching set S(N, Ns), Ns < N */
+#define MPC_TREE_MIN_ROWS 64   /* from this many rows on a set is searched by branch and bound */
 
 typedef struct {
     MpcSetup s;
@@ -35,6 +36,13 @@ static long set_rows(const MpcSetup *s) {
 }
 static int n_sets(const MpcSetup *s) { return s->full ? 0 : (s->Ns == 0 ? s->topo.n_pat : 1); }
 
+/* The branch and bound's depth: every step for the full set, the Ns free steps for a set large enough that
+ * the tree's pruning beats enumerating it (the same answer either way, bit for bit), else none. */
+static int tree_depth(const MpcSetup *s) {
+    if (s->full) return s->N;
+    return (s->Ns > 0 && set_rows(s) >= MPC_TREE_MIN_ROWS) ? s->Ns : 0;
+}
+
 static int valid(const MpcSetup *s) {
     if (s->nx < 1 || s->nx > MPC_MAX_NX || s->nu < 1 || s->nu > MPC_MAX_NU || s->ny < 1 || s->ny > MPC_MAX_NY)
         return 0;
@@ -46,7 +54,7 @@ static int valid(const MpcSetup *s) {
 }
 
 static size_t qp_bytes(const MpcSetup *s) {
-    return qp_size(s->nu, s->N, s->topo.n_pat, (int)set_rows(s), s->full);
+    return qp_size(s->nu, s->N, s->topo.n_pat, (int)set_rows(s), tree_depth(s));
 }
 
 size_t mpc_size(const MpcSetup *s) {
@@ -72,7 +80,7 @@ int mpc_init(void *work, const MpcSetup *s) {
     w->n_sets = n_sets(s);
     w->n_seq_max = (int)w->set_rows;
     w->qp = (char *)work + num_round8(sizeof(MpcWork));
-    if (qp_init(w->qp, s->nu, s->N, s->topo.n_pat, s->topo.served, w->n_seq_max, s->full) != 0) return -1;
+    if (qp_init(w->qp, s->nu, s->N, s->topo.n_pat, s->topo.served, w->n_seq_max, tree_depth(s)) != 0) return -1;
     d = (double *)(void *)((char *)w->qp + num_round8(qp_bytes(s)));
     w->xt = d;
     d += s->nx;
@@ -242,6 +250,15 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
             hint = (w->last_row % top) * n_pat + s->topo.successor[w->last_row % n_pat];
         }
         qp_solve_full(w->qp, H, w->f, cst, lb, ub, w->zfix, hint, w->z, &res);
+        if (res.status == QP_OPTIMAL && res.index >= 0) w->last_row = res.index;
+    } else if (tree_depth(s) > 0) {
+        long hint = -1;
+        if (w->last_row >= 0) { /* the previous row shifted: its free steps after the first, then the successor */
+            long top = 1;
+            for (i = 0; i < s->Ns - 1; i++) top *= n_pat;
+            hint = (w->last_row % top) * n_pat + s->topo.successor[w->last_row % n_pat];
+        }
+        qp_solve_set(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, hint, w->z, &res);
         if (res.status == QP_OPTIMAL && res.index >= 0) w->last_row = res.index;
     } else {
         qp_solve_sequences(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, w->z, &res);

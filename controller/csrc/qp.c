@@ -12,7 +12,7 @@
 #define QP_MAX_ITER 200
 
 typedef struct {
-    int nu, N, n, n_pat, n_seq_max, full;
+    int nu, N, n, n_pat, n_seq_max, depth; /* depth: of the branch-and-bound tree (0: none; N: the full set) */
     long n_leaves;
     signed char *pat;          /* n_pat x nu */
     double *Ha, *L, *ga, *za, *lba, *uba, *wv, *rhs, *zf, *z_try, *e;
@@ -42,11 +42,11 @@ static long ipow(int b, int e) {
 static int stack_cap(int N, int n_pat) { return N * (n_pat - 1) + 2; }
 
 /* Lay the arrays out after the header; with base == NULL only count the bytes. */
-static size_t layout(QpWork *w, char *base, int nu, int N, int n_pat, int n_seq_max, int full) {
+static size_t layout(QpWork *w, char *base, int nu, int N, int n_pat, int n_seq_max, int depth) {
     size_t off = num_round8(sizeof(QpWork));
     int n = nu * N;
-    long nl = full ? ipow(n_pat, N) : 0;
-    int sc = stack_cap(N, n_pat);
+    long nl = depth > 0 ? ipow(n_pat, depth) : 0;
+    int sc = stack_cap(depth, n_pat);
 #define TAKE(ptr, type, count)                                           \
     do {                                                                 \
         if (base) w->ptr = (type *)(void *)(base + off);                 \
@@ -72,10 +72,10 @@ static size_t layout(QpWork *w, char *base, int nu, int N, int n_pat, int n_seq_
     TAKE(costs, double, n_seq_max);
     TAKE(order, int, n_seq_max);
     TAKE(order_tmp, int, n_seq_max);
-    if (full) {
-        TAKE(Hi, double, (size_t)(N + 1) * (size_t)n * (size_t)n);
-        TAKE(Zs, double, (N + 1) * n);
-        TAKE(Js, double, N + 1);
+    if (depth > 0) {
+        TAKE(Hi, double, (size_t)(depth + 1) * (size_t)n * (size_t)n);
+        TAKE(Zs, double, (depth + 1) * n);
+        TAKE(Js, double, depth + 1);
         TAKE(Hs, double, n * n);
         TAKE(zs, double, n);
         TAKE(st_code, long, sc);
@@ -87,24 +87,24 @@ static size_t layout(QpWork *w, char *base, int nu, int N, int n_pat, int n_seq_
     return off;
 }
 
-size_t qp_size(int nu, int N, int n_pat, int n_seq_max, int full) {
+size_t qp_size(int nu, int N, int n_pat, int n_seq_max, int depth) {
     if (nu < 1 || nu > QP_MAX_NU || N < 1 || N > QP_MAX_N || n_pat < 1 || n_seq_max < 0) return 0;
-    if (full && ipow(n_pat, N) < 0) return 0;
-    return layout(NULL, NULL, nu, N, n_pat, n_seq_max, full);
+    if (depth < 0 || depth > N || (depth > 0 && ipow(n_pat, depth) < 0)) return 0;
+    return layout(NULL, NULL, nu, N, n_pat, n_seq_max, depth);
 }
 
-int qp_init(void *work, int nu, int N, int n_pat, const signed char *patterns, int n_seq_max, int full) {
+int qp_init(void *work, int nu, int N, int n_pat, const signed char *patterns, int n_seq_max, int depth) {
     QpWork *w = (QpWork *)work;
-    if (qp_size(nu, N, n_pat, n_seq_max, full) == 0) return -1;
+    if (qp_size(nu, N, n_pat, n_seq_max, depth) == 0) return -1;
     memset(w, 0, sizeof(QpWork));
-    layout(w, (char *)work, nu, N, n_pat, n_seq_max, full);
+    layout(w, (char *)work, nu, N, n_pat, n_seq_max, depth);
     w->nu = nu;
     w->N = N;
     w->n = nu * N;
     w->n_pat = n_pat;
     w->n_seq_max = n_seq_max;
-    w->full = full != 0;
-    w->n_leaves = full ? ipow(n_pat, N) : 0;
+    w->depth = depth;
+    w->n_leaves = depth > 0 ? ipow(n_pat, depth) : 0;
     memcpy(w->pat, patterns, (size_t)(n_pat * nu));
     return 0;
 }
@@ -514,11 +514,16 @@ static int inverse(QpWork *w, const double *H, double *out) {
     return 1;
 }
 
+/* Leaf code of the tree: the pattern number's digits (the full set), or row code of seqs (a set whose first
+ * depth steps are free and whose later ones follow from them). */
 static double leaf(QpWork *w, const double *H, const double *f, double c, const double *lb, const double *ub,
-                   const double *zfix, long code, double *z_full) {
+                   const double *zfix, const int *seqs, long code, double *z_full) {
     int seq[QP_MAX_N], na;
     double cost;
-    digits(w, code, seq);
+    if (seqs == NULL)
+        digits(w, code, seq);
+    else
+        memcpy(seq, seqs + (size_t)code * (size_t)w->N, sizeof(int) * (size_t)w->N);
     cost = solve_one(w, H, f, c, lb, ub, zfix, seq, &na);
     if (cost == INFINITY) return INFINITY;
     store(w, zfix, na, z_full);
@@ -532,10 +537,14 @@ static void push(QpWork *w, int *top, long code, int depth, double lb) {
     (*top)++;
 }
 
-void qp_solve_full(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
-                   const double *zfix, long hint, double *z_out, QpResult *res) {
-    QpWork *w = (QpWork *)work;
-    int n = w->n, N = w->N, P = w->n_pat, top, depth, a, b, p, q, rank, nch;
+/* Depth-first branch and bound over the first D steps' patterns (D = w->depth); the leaves are the rows of
+ * seqs (or, with seqs NULL and D = N, the pattern numbers). A node's bound leaves its later steps free and
+ * drops the box, so it is below every leaf under it; a leaf's cost is its own QP's (solve_one), bit for bit
+ * the enumeration's, and the same tie rule picks among the leaves in the band, so the answer is the
+ * enumeration's over the same rows. */
+static void solve_tree(QpWork *w, const double *H, const double *f, double c, const double *lb, const double *ub,
+                       const double *zfix, const int *seqs, long hint, double *z_out, QpResult *res) {
+    int n = w->n, N = w->depth, P = w->n_pat, top, depth, a, b, p, q, rank, nch;
     long code, held = -1, best_code = -1, scale, i;
     double best = INFINITY, cost, Jr, s, node_lb, band;
     double cb[64];
@@ -544,11 +553,11 @@ void qp_solve_full(void *work, const double *H, const double *f, double c, const
     res->index = -1;
     res->cost = INFINITY;
     res->status = QP_FAILED;
-    if (!w->full || P > 64) return;
+    if (w->depth < 1 || P > 64) return;
     for (i = 0; i < w->n_leaves; i++) w->leaf[i] = INFINITY;
     if (hint >= w->n_leaves) hint = -1;
     if (hint >= 0) {
-        cost = leaf(w, H, f, c, lb, ub, zfix, hint, z_out);
+        cost = leaf(w, H, f, c, lb, ub, zfix, seqs, hint, z_out);
         res->n_qp++;
         w->leaf[hint] = cost;
         if (cost < INFINITY) {
@@ -576,7 +585,7 @@ void qp_solve_full(void *work, const double *H, const double *f, double c, const
         if (node_lb > tie_band(best)) continue;
         if (depth == N) {
             if (code == hint) continue;
-            cost = leaf(w, H, f, c, lb, ub, zfix, code, w->z_try);
+            cost = leaf(w, H, f, c, lb, ub, zfix, seqs, code, w->z_try);
             res->n_qp++;
             w->leaf[code] = cost;
             if (cost < best) best = cost;
@@ -623,10 +632,36 @@ void qp_solve_full(void *work, const double *H, const double *f, double c, const
         }
     }
     if (best_code != held) { /* rare: re-solve the chosen leaf for its plan */
-        w->leaf[best_code] = leaf(w, H, f, c, lb, ub, zfix, best_code, z_out);
+        w->leaf[best_code] = leaf(w, H, f, c, lb, ub, zfix, seqs, best_code, z_out);
         res->n_qp++;
     }
     res->index = best_code;
     res->cost = w->leaf[best_code];
     res->status = QP_OPTIMAL;
+}
+
+void qp_solve_full(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
+                   const double *zfix, long hint, double *z_out, QpResult *res) {
+    QpWork *w = (QpWork *)work;
+    res->index = -1;
+    res->status = QP_FAILED;
+    if (w->depth != w->N) {
+        res->cost = INFINITY;
+        res->n_qp = res->n_nodes = 0;
+        return;
+    }
+    solve_tree(w, H, f, c, lb, ub, zfix, NULL, hint, z_out, res);
+}
+
+void qp_solve_set(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
+                  const double *zfix, const int *seqs, int n_seq, long hint, double *z_out, QpResult *res) {
+    QpWork *w = (QpWork *)work;
+    res->index = -1;
+    res->status = QP_FAILED;
+    if (w->depth < 1 || n_seq != w->n_leaves) {
+        res->cost = INFINITY;
+        res->n_qp = res->n_nodes = 0;
+        return;
+    }
+    solve_tree(w, H, f, c, lb, ub, zfix, seqs, hint < n_seq ? hint : -1, z_out, res);
 }

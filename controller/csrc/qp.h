@@ -37,12 +37,12 @@ typedef struct {
 } QpResult;
 
 /* Bytes of workspace for nu inputs per step, horizon N, n_pat patterns and sets of up to n_seq_max
- * sequences; with full != 0 also the branch and bound over all n_pat^N sequences. 0 if out of range. */
-size_t qp_size(int nu, int N, int n_pat, int n_seq_max, int full);
-
+ * sequences; with depth > 0 also a branch and bound over the first depth steps' patterns (depth = N: over
+ * all n_pat^N sequences, qp_solve_full; 0 < depth < N: over a set S(N, depth), qp_solve_set). 0 if out of
+ * range. */
+size_t qp_size(int nu, int N, int n_pat, int n_seq_max, int depth);
 /* Set up the workspace; patterns: n_pat x nu flags. Returns 0, or -1 for dimensions out of range. */
-int qp_init(void *work, int nu, int N, int n_pat, const signed char *patterns, int n_seq_max, int full);
-
+int qp_init(void *work, int nu, int N, int n_pat, const signed char *patterns, int n_seq_max, int depth);
 /* Exact minimum over the sequences seqs (n_seq x N pattern indices, in the set's order), visited by
  * increasing lower bound (each candidate's unconstrained optimum) and pruned once the bound leaves the
  * tie band of the best cost. H: n x n (n = nu N, row-major), f, lb, ub, zfix: n. z_out: the plan. */
@@ -56,6 +56,12 @@ void qp_solve_sequences(void *work, const double *H, const double *f, double c, 
  * (the previous plan shifted), or -1. res->index is the pattern number of the optimum. */
 void qp_solve_full(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
                    const double *zfix, long hint, double *z_out, QpResult *res);
+/* The same branch and bound over a set whose first depth steps are free and whose later steps follow
+ * from them (S(N, Ns) at Ns = depth: n_seq = n_pat^depth rows, row r the pattern number of its first
+ * depth steps): the answer of qp_solve_sequences on the same rows, bit for bit, with fewer QPs once the
+ * set is large. hint: a row solved first, or -1. res->index is the row. */
+void qp_solve_set(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
+                  const double *zfix, const int *seqs, int n_seq, long hint, double *z_out, QpResult *res);
 
 /* The reduced problem of one sequence (for reference solvers): the served inputs' indices (idx, *na),
  * their Hessian block Ha (na x na, row-major, leading dimension na) and linear term ga; returns the

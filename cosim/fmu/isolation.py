@@ -99,26 +99,24 @@ class CtrlTable:
 
     @staticmethod
     def decode(m: np.ndarray, n: int, cols: list[tuple], strings: dict[int, str]) -> list[dict]:
-        out = []
-        for j in range(n):
-            row = m[j]
-            info = {}
-            for key, start, width, kind in cols:
-                v = row[start]
-                if kind == "array":
-                    info[key] = row[start : start + width].copy()
-                elif np.isnan(v):
-                    info[key] = None if kind != "float" else float(v)
-                elif kind == "bool":
-                    info[key] = bool(v)
-                elif kind == "int":
-                    info[key] = int(v)
-                elif kind == "str":
-                    info[key] = strings.get(int(v), "?")
-                else:
-                    info[key] = float(v)
-            out.append(info)
-        return out
+        # column by column (tolist converts a column at C speed), then one dict per row
+        keys, columns = [], []
+        for key, start, width, kind in cols:
+            keys.append(key)
+            if kind == "array":
+                columns.append(list(m[:n, start : start + width].copy()))
+                continue
+            vals = m[:n, start].tolist()  # NaN stays float('nan'): a float column keeps it
+            if kind == "bool":
+                vals = [None if v != v else bool(v) for v in vals]
+            elif kind == "int":
+                vals = [None if v != v else int(v) for v in vals]
+            elif kind == "str":
+                vals = [None if v != v else strings.get(int(v), "?") for v in vals]
+            columns.append(vals)
+        if not keys:
+            return [{} for _ in range(n)]
+        return [dict(zip(keys, row, strict=True)) for row in zip(*columns, strict=True)]
 
 
 class _Shared:

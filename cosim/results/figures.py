@@ -476,6 +476,7 @@ def render(runs, parallel: bool = True) -> dict[str, bytes]:
     names = names_for(runs)
     if not names:
         return {}
+    plt_module()  # imported once here, inherited by every child: each importing it was most of their time
     children = {n: _fork_render(n, runs) for n in names[1:]} if parallel else {}
     out = {names[0]: to_png(draw(names[0], runs))}
     for n, (pid, fd) in children.items():

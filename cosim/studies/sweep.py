@@ -456,6 +456,12 @@ def _run_sweep(
     workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
     bar = progress_bar(progress, len(runs), "sweep", "run", len(runs) - len(todo))
     failed, interrupted = 0, None
+    if opts.get("pivot") and todo:  # the pivot's figure needs matplotlib: imported while the workers run
+        import threading
+
+        from ..results.figures import plt_module
+
+        threading.Thread(target=plt_module, daemon=True).start()
     try:
         for run, summary in execute_runs(todo, out, workers, scheduler, figures):
             rows[run.index] = _row(run, summary, False)
@@ -496,10 +502,23 @@ def execute_runs(todo: list[SweepRun], out: Path, workers: int, scheduler: str |
     # an FMU that allows one instance per process gets a fresh worker process for every run
     fresh = any(_once_per_process(r) for r in todo)
     by_key = {str(r.index): r for r in todo}
-    jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16]), figures) for r in todo]
+    # the longest first: a long run started last keeps one worker busy alone at the end
+    order = sorted(todo, key=lambda r: -expected_cost(r.data))
+    jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16]), figures) for r in order]
     with RunExecutor(workers, scheduler, fresh_process=fresh) as ex:
         for job, summary in ex.run(jobs):
             yield by_key[job.key], summary
+
+
+def expected_cost(data: dict) -> float:
+    """A run's expected cost, for ordering only: its simulated seconds, times the MPC's horizon and free
+    steps where it has them (a sample's exact search grows with both)."""
+    ctrl = data.get("controller") or {}
+    mpc = ctrl.get("mpc") or {} if ctrl.get("kind", "mpc") == "mpc" else {}
+    try:
+        return float(data.get("duration") or 1.0) * (1.0 + int(mpc.get("N") or 0) * (1 + int(mpc.get("Ns") or 0)) / 16)
+    except (TypeError, ValueError):
+        return 0.0
 
 
 def _once_per_process(run: SweepRun) -> bool:

@@ -206,3 +206,30 @@ def test_osqp_enumeration_is_exact_on_a_subset(corpus):
 @pytest.mark.slow
 def test_osqp_enumeration_is_exact_on_the_whole_corpus(corpus):
     assert _check_osqp(corpus, range(len(corpus["row"]))) == []
+
+
+@pytest.mark.parametrize("Ns", [1, 3, 6, 9])
+def test_the_set_branch_and_bound_is_the_enumeration_bit_for_bit(corpus, Ns):
+    """Every corpus instance (start-up, moves, standstill, bounds active; +-10 V and +-1.5 V) over S(10, Ns)
+    after its last pattern: the branch and bound over the set's free steps returns the enumeration's row, cost
+    and plan to the last bit, from no warm start, a wrong one and the answer; on a large set it bounds fewer
+    nodes than the set has rows (the enumeration bounds every row)."""
+    from controller.qp import ExactQp
+
+    tree = ExactQp(10, TWO, 2**Ns, set_depth=Ns)
+    enum = ExactQp(10, TWO, 2**Ns)
+    fewer = 0
+    for i in range(len(corpus["row"])):
+        args = (corpus["H"][i], corpus["f"][i], float(corpus["const"][i]), corpus["lb"][i], corpus["ub"][i],
+                corpus["zfix"][i])  # fmt: skip
+        seqs = switching_set(10, Ns, int(corpus["last_sigma"][i]))
+        z_e, z_t = np.empty(20), np.empty(20)
+        row, cost, _, st = enum.solve_sequences(*args, seqs, z_e)
+        assert st == 0
+        for hint in (-1, (row + 1) % len(seqs), row):
+            r2, c2, _, nodes, st2 = tree.solve_set(*args, seqs, hint, z_t)
+            assert (st2, r2, c2) == (0, row, cost), (corpus["source"][i], hint)
+            assert np.array_equal(z_t, z_e), corpus["source"][i]
+        fewer += nodes < len(seqs)
+    if Ns >= 6:
+        assert fewer >= len(corpus["row"]) // 2, fewer

@@ -45,6 +45,14 @@ def test_a_damaged_entry_is_rebuilt_and_a_code_change_is_a_new_key(tmp_path, cac
     assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"]) and len(calls) == 1
     entry.write_bytes(b"not an npz")  # e.g. a disk that filled up mid-write by another tool
     assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"]) and len(calls) == 2
+    for damage in (entry.read_bytes()[:-30], b""):  # cut short (the zip's directory lost), and empty
+        entry.write_bytes(damage)
+        assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"])
+    assert len(calls) == 4
+    mapped = precompute.cached_arrays("t", {"x": 1}, build)["a"]  # a view of the entry, mapped copy-on-write
+    mapped[:] = -1.0
+    assert np.array_equal(precompute.cached_arrays("t", {"x": 1}, build)["a"], a["a"]) and len(calls) == 4
+    calls[:] = [1, 1]
     precompute.cached_arrays("t", {"x": 2}, build)
     assert len(calls) == 3 and len(list(cache.glob("t-*.npz"))) == 2
     monkeypatch.setattr(precompute, "code_version", lambda: "another version")

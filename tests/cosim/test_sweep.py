@@ -211,3 +211,16 @@ def test_a_variant_or_grid_point_that_changes_the_controllers_kind(tmp_path):
     by = {r.labels["variant"]: r.data["controller"] for r in runs}
     assert by["lti"]["kind"] == "lti" and by["lti"].get("mpc") is None and by["lti"].get("estimator") is None
     assert by["mpc"]["kind"] == "mpc" and by["mpc"]["mpc"]["Ns"] == 3
+
+
+def test_the_longest_runs_start_first():
+    """The Table 2 sweep's runs ordered by expected cost: the largest horizon and set first, the shortest last,
+    whatever the grid's order; a controller without an MPC by its duration alone."""
+    from cosim.studies.sweep import expand_sweep, expected_cost
+
+    runs, _ = expand_sweep(SCENARIOS / "table2_sweep.yaml")
+    order = sorted(runs, key=lambda r: -expected_cost(r.data))
+    point = [(r.data["controller"]["mpc"]["N"], r.data["controller"]["mpc"]["Ns"]) for r in order]
+    assert point[0] == (15, 10) and point[-1] == (1, 0)
+    lti = {"duration": 2.0, "controller": {"kind": "lti", "mpc": {"N": 10, "Ns": 3}}}
+    assert expected_cost(lti) == 2.0 < expected_cost({"duration": 2.0, "controller": {"mpc": {"N": 1, "Ns": 0}}})
