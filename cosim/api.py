@@ -470,17 +470,21 @@ def report(paths: list[str | Path] | str | Path, format: str = "md", figures: st
     if len(dirs) == 1 and not (dirs[0] / "summary.json").is_file():
         d = dirs[0]
         study = d / "report.md" if (d / "trials.csv").is_file() else None
-        if (d / "sweep.md").is_file() or study is not None:
-            md_file = study or d / "sweep.md"
+        cycle = d / "cycle.md" if (d / "cycle.md").is_file() and not (d / "sweep.md").is_file() else None
+        if (d / "sweep.md").is_file() or study is not None or cycle is not None:
+            md_file = study or cycle or d / "sweep.md"
             md = md_file.read_text()
+            if cycle is not None:
+                _draw_cycle_front(d)
             if format == "md":
                 return md
             if study is not None and (d / "report.html").is_file():
                 return (d / "report.html").read_text()
             figs = {p.stem: p.read_bytes() for p in sorted(d.glob("*.png"))}
-            return markdown_to_html(md, figs, f"sweep {d.name}")
+            return markdown_to_html(md, figs, f"{'cycle study' if cycle is not None else 'sweep'} {d.name}")
         raise InputError(
-            "not a results directory (no summary.json of a run, sweep.md of a sweep or trials.csv of a study)",
+            "not a results directory (no summary.json of a run, sweep.md of a sweep, cycle.md of a cycle study or "
+            "trials.csv of a study)",
             file=str(d),
         )
     for d in dirs:
@@ -488,6 +492,18 @@ def report(paths: list[str | Path] | str | Path, format: str = "md", figures: st
             raise InputError("not a run's results directory (no summary.json)", file=str(d))
     # one run whose figures were left for later (cosim run without --figures, a sweep's run): drawn now
     return compare_runs(dirs, format, Path(figures) if figures else None, draw_missing=len(dirs) == 1)
+
+
+def _draw_cycle_front(d: Path) -> None:
+    """A cycle study's figure, drawn from its table if missing (a study written before it had one)."""
+    from .studies.cycle_report import FIGURE, write_front
+
+    if not (d / FIGURE).is_file() and (d / "cycle.parquet").is_file():
+        import pandas as pd
+
+        first = (d / "cycle.md").read_text().splitlines()[:1]
+        title = first[0].lstrip("# ") if first and first[0].startswith("# ") else f"Shortest cycle: {d.name}"
+        write_front(pd.read_parquet(d / "cycle.parquet"), d, title)
 
 
 def bench(repeat: int = 3, miqp_instances: int = 30, progress=None) -> dict:

@@ -30,6 +30,7 @@ from ..progress import progress_bar
 from ..results.atomic import write_text, write_with
 from ..scenario import parse_scenario, read_yaml
 from ..scenario_files import apply_overrides
+from .cycle_report import FIGURE, wiring_table, write_front
 from .sweep import AMPLIFIERS, SweepRun, claim_folder, execute_runs, expand_spec, make_run, wirings_grid
 from .worker import done_summary
 
@@ -209,6 +210,8 @@ def run_cycle(path: str | Path, out: str | Path, workers: int | None = None, pro
             write_with(out / "cycle.parquet", lambda f: table.to_parquet(f, index=False))
             write_with(out / "cycle.csv", lambda f: table.to_csv(f, index=False))
             write_text(out / "cycle.md", _markdown(table, spec))
+            if len(table):
+                write_front(table, out, f"Shortest cycle: {spec.path.stem}")
     return table, out
 
 
@@ -241,8 +244,12 @@ def _markdown(table: pd.DataFrame, spec: CycleSpec) -> str:
              f"time_scale from {sc.slowest:g} down to {sc.fastest:g} ({sc.coarse} coarse scales, then bisection to "
              f"{sc.tolerance:.0%}); each scale judged on {n_cases} cases (offsets x payloads), failing at the first "
              "case that fails.", "",
-             "| variant | wiring | amplifiers | shortest scale | cycle | fails first below it | runs |",
-             "|---|---|---|---|---|---|---|"]  # fmt: skip
+             ]  # fmt: skip
+    if len(table):
+        lines += [f"![Amplifiers against the shortest cycle]({FIGURE})", "", "## Every wiring", "",
+                  wiring_table(table), "## The searches", ""]  # fmt: skip
+    lines += ["| variant | wiring | amplifiers | shortest scale | cycle | fails first below it | runs |",
+              "|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         scale = "none in the range" if pd.isna(r["shortest_scale"]) else f"{r['shortest_scale']:.3g}"
         if pd.isna(r["failed_at"]) and not pd.isna(r["shortest_scale"]):

@@ -113,3 +113,27 @@ def test_a_folder_of_another_kind_is_refused(tmp_path, capsys):
     (out / "sweep.json").write_text("{}")
     assert main(["cycle", str(f), "--out", str(out), "--quiet"]) == 2
     assert "choose another --out" in capsys.readouterr().err
+
+
+def test_the_front_and_the_table_of_every_wiring(study, capsys):
+    """The front is, per variant and amplifier count, the wiring with the shortest cycle; the figure is drawn
+    with the study and again by cosim report if it is missing; the report leads with it and the wiring table."""
+    from cosim.studies.cycle_report import FIGURE, front
+
+    f, r = study
+    t = r.table
+    fr = front(t)
+    for _, row in fr.iterrows():
+        same = t[(t["variant"] == row["variant"]) & (t["amplifiers"] == row["amplifiers"])]
+        assert row["cycle_s"] == same["cycle_s"].min()
+    assert sorted(fr["amplifiers"]) == [1, 2]  # one wiring each here: [[1, 2]] and [[1], [2]]
+    assert fr.set_index("amplifiers").loc[1, "cycle_s"] > fr.set_index("amplifiers").loc[2, "cycle_s"]
+    png = r.path / FIGURE
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    png.unlink()
+    assert main(["report", str(r.path)]) == 0
+    md = capsys.readouterr().out
+    assert png.is_file() and md.index("## Every wiring") < md.index("## The searches")
+    assert "| (1) (2) | 2 | 0.77 s | held to the range's fastest |" in md and "a1: switches / peak / RMS" in md
+    assert main(["report", str(r.path), "--format", "html"]) == 0
+    assert "data:image/png;base64" in capsys.readouterr().out

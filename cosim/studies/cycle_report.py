@@ -1,0 +1,131 @@
+"""The bill-of-materials view of a cycle study: amplifiers against the shortest cycle, and every wiring's row.
+
+The figure puts each wiring of each variant (controller) at its number of amplifiers and its shortest cycle,
+and joins the best wiring per amplifier count into a front: what one amplifier fewer costs in cycle time.
+A wiring with no scale in the range that held is drawn above the others, hollow, at "none"; one that held
+down to the range's fastest scale as a downward triangle (its cycle can be shorter still). The table beside
+it has a row per wiring and a column per variant (its shortest cycle and what failed first below it), then
+each amplifier's switch rate and the peak and RMS of its output at that cycle, the worst over the cases.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from ..results.atomic import write_with
+
+__all__ = ["front", "front_figure", "wiring_table", "write_front"]
+
+FIGURE = "cycle_front.png"
+
+
+def front(table: pd.DataFrame) -> pd.DataFrame:
+    """Per variant and number of amplifiers, the wiring with the shortest cycle (ties: the first in the study).
+
+    Columns ``variant, amplifiers, wiring, cycle_s``; an amplifier count whose wirings all had none in the range
+    is left out.
+    """
+    held = table[table["cycle_s"].notna()]
+    if held.empty:
+        return pd.DataFrame(columns=["variant", "amplifiers", "wiring", "cycle_s"])
+    best = held.loc[held.groupby(["variant", "amplifiers"], sort=True)["cycle_s"].idxmin()]
+    return best[["variant", "amplifiers", "wiring", "cycle_s"]].reset_index(drop=True)
+
+
+def front_figure(table: pd.DataFrame, title: str = ""):
+    """The figure: a point per variant and wiring at (amplifiers, shortest cycle), the front joined per variant."""
+    from ..results.figures import plt_module
+
+    plt = plt_module()
+    fig, ax = plt.subplots(figsize=(8, 4.6))
+    variants = list(dict.fromkeys(table["variant"]))
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    held = table["cycle_s"].dropna()
+    top = float(held.max()) if len(held) else 1.0
+    none_y = top * 1.12  # where "none in the range" sits, above every answer
+    fr = front(table)
+    for i, v in enumerate(variants):
+        c = colours[i % len(colours)]
+        rows = table[table["variant"] == v]
+        dx = (i - (len(variants) - 1) / 2) * 0.08  # the variants side by side at each count
+        ok = rows[rows["cycle_s"].notna() & rows["failed_at"].notna()]
+        ax.scatter(ok["amplifiers"] + dx, ok["cycle_s"], color=c, s=28, alpha=0.7, zorder=3)
+        floor = rows[rows["cycle_s"].notna() & rows["failed_at"].isna()]  # held to the range's fastest: a bound
+        if len(floor):
+            ax.scatter(floor["amplifiers"] + dx, floor["cycle_s"], color=c, marker="v", s=60, zorder=5,
+                       label="held to the range's fastest (or shorter)" if i == 0 else None)  # fmt: skip
+        miss = rows[rows["cycle_s"].isna()]
+        if len(miss):
+            ax.scatter(miss["amplifiers"] + dx, [none_y] * len(miss), facecolors="none", edgecolors=c, s=40,
+                       zorder=3)  # fmt: skip
+        f = fr[fr["variant"] == v]
+        ax.plot(f["amplifiers"] + dx, f["cycle_s"], color=c, lw=1.6, label=f"{v or 'the study'}: the best per count",
+                zorder=4)  # fmt: skip
+    if table["cycle_s"].isna().any():
+        ax.axhline(none_y, color="0.6", lw=0.6, ls=":")
+        ax.annotate("none in the range", (ax.get_xlim()[0], none_y), xytext=(4, 3), textcoords="offset points",
+                    fontsize=8, color="0.4")  # fmt: skip
+    counts = sorted(set(table["amplifiers"]))
+    ax.set_xticks(counts)
+    ax.set_xlabel("amplifiers")
+    ax.set_ylabel("shortest cycle [s]")
+    ax.set_title(title or "Shortest cycle per wiring; the best per amplifier count joined")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.subplots_adjust(left=0.11, right=0.97, top=0.9, bottom=0.12)
+    return fig
+
+
+def wiring_table(table: pd.DataFrame) -> str:
+    """A markdown table of every wiring: the shortest cycle per variant, what failed first below it, and each
+    amplifier's switch rate, peak and RMS output at that cycle (the first variant's)."""
+    variants = list(dict.fromkeys(table["variant"]))
+    wirings = list(dict.fromkeys(table["wiring"]))
+    n_amp = int(table["amplifiers"].max()) if len(table) else 0
+    head = ["wiring", "amplifiers"]
+    for v in variants:
+        head += [f"{v + ': ' if v else ''}shortest cycle", f"{v + ': ' if v else ''}fails first below it"]
+    head += [f"a{i}: switches / peak / RMS" for i in range(1, n_amp + 1)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for w in sorted(wirings, key=lambda w: (len(json.loads(w)), w)):
+        rows = table[table["wiring"] == w]
+        cells = [_wiring(w), str(int(rows["amplifiers"].iloc[0]))]
+        for v in variants:
+            r = rows[rows["variant"] == v]
+            if r.empty:
+                cells += ["", ""]
+                continue
+            r = r.iloc[0]
+            cells.append("none in the range" if pd.isna(r["cycle_s"]) else f"{r['cycle_s']:.3g} s")
+            if not pd.isna(r["failed_at"]):
+                cells.append(f"{r['fails_first']} (scale {r['failed_at']:.3g})")
+            else:
+                cells.append("" if pd.isna(r["cycle_s"]) else "held to the range's fastest")
+        first = rows.iloc[0]
+        for i in range(1, n_amp + 1):
+            keys = [f"amplifiers.{k}.a{i}" for k in ("switch_rate_hz", "u_peak_v", "u_rms_v")]
+            vals = [first.get(k) for k in keys]
+            if any(x is None or pd.isna(x) for x in vals):
+                cells.append("")
+            else:
+                cells.append(f"{vals[0]:.0f}/s, {vals[1]:.3g} V / {vals[2]:.3g} V")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _wiring(w: str) -> str:
+    """``[[1, 2], [3], [4]]`` as ``(1, 2) (3) (4)``: one bracket per amplifier, its motors inside."""
+    return " ".join("(" + ", ".join(str(m) for m in amp) + ")" for amp in json.loads(w))
+
+
+def write_front(table: pd.DataFrame, out: Path, title: str = "") -> Path | None:
+    """Draw the figure into ``out/cycle_front.png`` (None when no wiring has a row)."""
+    if table.empty:
+        return None
+    from ..results.figures import to_png
+
+    data = to_png(front_figure(table, title))
+    return write_with(out / FIGURE, lambda f: f.write_bytes(data))
