@@ -134,7 +134,15 @@ class _View:
 def _prune(root: Path) -> None:
     from .cache import precompute_limit_mb
 
+    import time
+
     limit = precompute_limit_mb() * 1e6
+    for p in root.glob("*.tmp"):  # a writer killed mid-write leaves its temporary file: gone after an hour
+        try:
+            if time.time() - p.stat().st_mtime > 3600:
+                p.unlink()
+        except OSError:
+            pass
     entries = []
     for p in root.glob("*.npz"):
         try:

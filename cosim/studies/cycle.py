@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Generator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -53,6 +54,7 @@ class CycleSearch:
     runs: int = 0
     reused: int = 0
     amplifiers: dict[str, list] = field(default_factory=dict)  # at the shortest scale, the worst over its cases
+    finished: bool = False  # False: interrupted before its answer (shortest then means nothing yet)
 
 
 @dataclass
@@ -151,11 +153,12 @@ class _Evaluator:
         return True, None, [by_index[k] for k in sorted(by_index)]
 
 
-def _search(ev: _Evaluator, search: CycleSearch, base: SweepRun, cases: list[dict], scales, file: str) -> None:
+def _plan(search: CycleSearch, scales) -> Generator[float, tuple, None]:
+    """One search as a generator: it yields the next scale to judge and is sent ``holds``'s verdict on it."""
     grid = np.linspace(scales.slowest, scales.fastest, scales.coarse)
     held_at, held_runs = None, []
     for s in grid:
-        ok, why, summaries = ev.holds(search, base, float(s), cases, file)
+        ok, why, summaries = yield float(s)
         search.verdicts[float(s)] = ok
         if not ok:
             search.failed_at, search.fails_first = float(s), why
@@ -165,7 +168,7 @@ def _search(ev: _Evaluator, search: CycleSearch, base: SweepRun, cases: list[dic
         lo, hi = search.failed_at, held_at  # lo failed, hi held
         while hi - lo > scales.tolerance * hi:
             mid = 0.5 * (lo + hi)
-            ok, why, summaries = ev.holds(search, base, mid, cases, file)
+            ok, why, summaries = yield mid
             search.verdicts[mid] = ok
             if ok:
                 hi, held_runs = mid, summaries
@@ -180,6 +183,28 @@ def _search(ev: _Evaluator, search: CycleSearch, base: SweepRun, cases: list[dic
             n = max((len(c) for c in cols), default=0)
             search.amplifiers[name] = [max((c[i] for c in cols if i < len(c) and c[i] is not None), default=None)
                                        for i in range(n)]  # fmt: skip
+    search.finished = True
+
+
+def _search_all(ev: _Evaluator, jobs: list[tuple[CycleSearch, SweepRun, list[dict]]], scales, file: str) -> None:
+    """Every search in step, the slowest scale any of them waits for first, and at one scale the searches in
+    study order (a variant's wirings one after another): the runs of one variant at one scale share their
+    reference and MPC data (they do not depend on the wiring), and judged back to back they find them in the
+    precompute cache, where one search after another would have evicted them (a four-axis entry is some
+    200 MB). Each search judges the scales it would alone, so the answers do not depend on the order."""
+    plans, pending = {}, {}
+    for j, (search, _base, _cases) in enumerate(jobs):
+        plans[j] = _plan(search, scales)
+        pending[j] = next(plans[j])
+    while pending:
+        scale = max(pending.values())
+        for j in sorted(k for k, v in pending.items() if v == scale):
+            search, base, cases = jobs[j]
+            verdict = ev.holds(search, base, scale, cases, file)
+            try:
+                pending[j] = plans[j].send(verdict)
+            except StopIteration:
+                del pending[j]
 
 
 def run_cycle(path: str | Path, out: str | Path, workers: int | None = None, progress: bool = True,
@@ -197,12 +222,14 @@ def run_cycle(path: str | Path, out: str | Path, workers: int | None = None, pro
         bar = progress_bar(progress, None, "cycle", "run", 0)
         ev = _Evaluator(out, workers, scheduler, bar)
         try:
+            jobs = []
             for base in spec.bases:
                 name = base.labels.get("variant", "")
                 for wiring in spec.wirings[name]:
                     search = CycleSearch(name, wiring)
                     searches.append(search)
-                    _search(ev, search, base, spec.cases[name], spec.scales, str(path))
+                    jobs.append((search, base, spec.cases[name]))
+            _search_all(ev, jobs, spec.scales, str(path))
         finally:
             if bar is not None:
                 bar.close()
@@ -229,7 +256,7 @@ def _table(searches: list[CycleSearch], spec: CycleSpec) -> pd.DataFrame:
                "failed_at": nan if s.failed_at is None else s.failed_at, "fails_first": s.fails_first or "",
                "scales_held": json.dumps(sorted(k for k, v in s.verdicts.items() if v)),
                "scales_failed": json.dumps(sorted(k for k, v in s.verdicts.items() if not v)),
-               "runs": s.runs, "reused": s.reused}  # fmt: skip
+               "runs": s.runs, "reused": s.reused, "finished": s.finished}  # fmt: skip
         for name, vals in s.amplifiers.items():
             for i, v in enumerate(vals, 1):
                 row[f"amplifiers.{name}.a{i}"] = v
@@ -252,7 +279,9 @@ def _markdown(table: pd.DataFrame, spec: CycleSpec) -> str:
               "|---|---|---|---|---|---|---|"]
     for _, r in table.iterrows():
         scale = "none in the range" if pd.isna(r["shortest_scale"]) else f"{r['shortest_scale']:.3g}"
-        if pd.isna(r["failed_at"]) and not pd.isna(r["shortest_scale"]):
+        if not r.get("finished", True):
+            scale = "unfinished (interrupted: the same command resumes it)"
+        elif pd.isna(r["failed_at"]) and not pd.isna(r["shortest_scale"]):
             scale += " (the range's fastest: every scale held)"
         cycle = "" if pd.isna(r["cycle_s"]) else f"{r['cycle_s']:.3g} s"
         fails = "" if pd.isna(r["failed_at"]) else f"{r['fails_first']} (at {r['failed_at']:.3g})"

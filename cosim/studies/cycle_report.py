@@ -28,7 +28,8 @@ def front(table: pd.DataFrame) -> pd.DataFrame:
     Columns ``variant, amplifiers, wiring, cycle_s``; an amplifier count whose wirings all had none in the range
     is left out.
     """
-    held = table[table["cycle_s"].notna()]
+    held = _finished(table)
+    held = held[held["cycle_s"].notna()]
     if held.empty:
         return pd.DataFrame(columns=["variant", "amplifiers", "wiring", "cycle_s"])
     best = held.loc[held.groupby(["variant", "amplifiers"], sort=True)["cycle_s"].idxmin()]
@@ -40,6 +41,7 @@ def front_figure(table: pd.DataFrame, title: str = ""):
     from ..results.figures import plt_module
 
     plt = plt_module()
+    table = _finished(table)
     fig, ax = plt.subplots(figsize=(8, 4.6))
     variants = list(dict.fromkeys(table["variant"]))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -99,6 +101,9 @@ def wiring_table(table: pd.DataFrame) -> str:
                 cells += ["", ""]
                 continue
             r = r.iloc[0]
+            if not r.get("finished", True):
+                cells += ["unfinished (interrupted)", ""]
+                continue
             cells.append("none in the range" if pd.isna(r["cycle_s"]) else f"{r['cycle_s']:.3g} s")
             if not pd.isna(r["failed_at"]):
                 cells.append(f"{r['fails_first']} (scale {r['failed_at']:.3g})")
@@ -114,6 +119,11 @@ def wiring_table(table: pd.DataFrame) -> str:
                 cells.append(f"{vals[0]:.0f}/s, {vals[1]:.3g} V / {vals[2]:.3g} V")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _finished(table: pd.DataFrame) -> pd.DataFrame:
+    """The searches that reached their answer (an interrupted study's others are left out of the figure)."""
+    return table[table["finished"].astype(bool)] if "finished" in table else table
 
 
 def _wiring(w: str) -> str:

@@ -137,3 +137,36 @@ def test_the_front_and_the_table_of_every_wiring(study, capsys):
     assert "| (1) (2) | 2 | 0.77 s | held to the range's fastest |" in md and "a1: switches / peak / RMS" in md
     assert main(["report", str(r.path), "--format", "html"]) == 0
     assert "data:image/png;base64" in capsys.readouterr().out
+
+
+def test_a_vendor_four_axis_fmu_gives_the_built_in_answer(tmp_path):
+    """The docs' study on the four-axis plant loaded as a vendor's (other names, degrees, a mapping), shortened to
+    one case and two scales: every scale judged gets the built-in plant's verdict, the answer is the same, and
+    the vendor's runs ran its FMU to the built-in plant's numbers."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    root = Path(__file__).resolve().parents[2]
+    study = yaml.safe_load((root / "docs" / "examples" / "vendor_cycle" / "cycle.yaml").read_text())
+    study["base"] = str(root / "scenarios" / "scara4_pick_place.yaml")
+    study["cases"] = {"offsets": 1, "payloads": [0.15]}
+    study["scales"] = {"slowest": 1.0, "fastest": 0.6, "coarse": 2, "tolerance": 0.1}
+    f = tmp_path / "cycle.yaml"
+    f.write_text(yaml.safe_dump(study))
+    r = cosim.cycle(f, out=tmp_path / "out", workers=2)
+    t = r.table.set_index("variant")
+    for col in ("shortest_scale", "scales_held", "scales_failed"):
+        assert t.loc["vendor", col] == t.loc["builtin", col], col
+    runs: dict[tuple, dict] = {}
+    for d in r.path.iterdir():
+        if (d / "scenario.resolved.yaml").is_file():
+            s = yaml.safe_load((d / "scenario.resolved.yaml").read_text())
+            runs[(s["plant"]["fmu"], s["trajectory"]["time_scale"])] = d
+    scales = {k[1] for k in runs}
+    assert len(runs) == 2 * len(scales) >= 4 and {k[0] for k in runs} == {"builtin", "builtin:vendor-demo"}
+    s = max(scales)
+    a = pd.read_parquet(runs[("builtin", s)] / "timeseries.parquet")
+    b = pd.read_parquet(runs[("builtin:vendor-demo", s)] / "timeseries.parquet")
+    cols = [c for c in a.columns if c.startswith(("theta", "z", "psi", "e_"))]
+    pd.testing.assert_frame_equal(b[cols], a[cols], rtol=1e-9, atol=1e-12)

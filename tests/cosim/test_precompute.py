@@ -75,6 +75,12 @@ def test_the_least_recently_used_entries_go_beyond_the_size_limit(cache, monkeyp
     precompute.cached_arrays("t", {"i": 3}, lambda: {"a": np.zeros(10000)})  # one too many
     keys = {precompute._key("t", {"i": i}) for i in (0, 3)}
     assert {p.stem.split("-")[1] for p in cache.glob("*.npz")} >= keys and len(list(cache.glob("*.npz"))) == 3
+    stale, fresh = cache / "t-killed.tmp", cache / "t-writing.tmp"  # a writer killed mid-write; one at work
+    stale.write_bytes(b"x" * 1000)
+    fresh.write_bytes(b"x")
+    os.utime(stale, (time.time() - 7200, time.time() - 7200))
+    precompute.cached_arrays("t", {"i": 4}, lambda: {"a": np.zeros(10)})
+    assert not stale.exists() and fresh.exists()
 
 
 def test_parallel_writers_never_leave_a_partial_entry(tmp_path, cache):
