@@ -132,9 +132,9 @@ class _View:
 
 
 def _prune(root: Path) -> None:
-    from .cache import precompute_limit_mb
-
     import time
+
+    from .cache import precompute_limit_mb
 
     limit = precompute_limit_mb() * 1e6
     for p in root.glob("*.tmp"):  # a writer killed mid-write leaves its temporary file: gone after an hour
