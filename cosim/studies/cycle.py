@@ -86,15 +86,25 @@ def load_cycle(path: str | Path) -> CycleSpec:
         if scn.trajectory.kind != "segments":
             raise InputError("the cycle's time_scale needs a trajectory of kind segments", file=file, key="base")
         qs = scn.sensors.resolutions(scn.topology.K)
+        # a controller that never reads the encoders runs the same at every offset: one set, not n copies of it
+        n_sets = model.cases.offsets if _reads_encoders(scn) else 1
         cases[name] = [
             {"sensors.zero_offset_rad": offsets, "plant.parameters.M_L": float(p)}
-            for offsets in _offset_sets(qs, model.cases.offsets, model.cases.seed)
+            for offsets in _offset_sets(qs, n_sets, model.cases.seed)
             for p in model.cases.payloads
         ]
         for wiring in wirings[name]:  # every wiring and case valid at the slowest scale: bad input before any run
             for case in cases[name][:1]:
                 _run(b, wiring, model.scales.slowest, case, file, 0)
     return CycleSpec(path, bases, wirings, cases, model.scales, model.workers)
+
+
+def _reads_encoders(scn) -> bool:
+    """Whether the controller's commands depend on the encoders (not the MPC on the plant's state, not open loop)."""
+    c = scn.controller
+    if c.kind == "open_loop":
+        return False
+    return not (c.kind == "mpc" and c.estimator is not None and c.estimator.kind == "full_state")
 
 
 def _offset_sets(qs: list[float], n: int, seed: int) -> list[list[float]]:
@@ -266,7 +276,11 @@ def _table(searches: list[CycleSearch], spec: CycleSpec) -> pd.DataFrame:
 
 def _markdown(table: pd.DataFrame, spec: CycleSpec) -> str:
     sc = spec.scales
-    n_cases = len(next(iter(spec.cases.values()), []))
+    counts = {name: len(c) for name, c in spec.cases.items()}
+    most = max(counts.values(), default=0)
+    fewer = sorted(n for n, c in counts.items() if c < most)
+    n_cases = f"{most}" + (f" ({counts[fewer[0]]} for {', '.join(fewer)}: it does not read the encoders, so one "
+                           "offset set stands for all)" if fewer else "")
     lines = [f"# Shortest cycle: {spec.path.stem}", "",
              f"time_scale from {sc.slowest:g} down to {sc.fastest:g} ({sc.coarse} coarse scales, then bisection to "
              f"{sc.tolerance:.0%}); each scale judged on {n_cases} cases (offsets x payloads), failing at the first "

@@ -81,12 +81,14 @@ def front_figure(table: pd.DataFrame, title: str = ""):
     return fig
 
 
-def wiring_table(table: pd.DataFrame) -> str:
+def wiring_table(table: pd.DataFrame, variants: list[str] | None = None, amplifiers: bool = True) -> str:
     """A markdown table of every wiring: the shortest cycle per variant, what failed first below it, and each
-    amplifier's switch rate, peak and RMS output at that cycle (the first variant's)."""
-    variants = list(dict.fromkeys(table["variant"]))
+    amplifier's switch rate, peak and RMS output at that cycle (of the first variant that has one).
+
+    ``variants``: the columns to show (default all); ``amplifiers``: whether to add the amplifiers' columns."""
+    variants = variants or list(dict.fromkeys(table["variant"]))
     wirings = list(dict.fromkeys(table["wiring"]))
-    n_amp = int(table["amplifiers"].max()) if len(table) else 0
+    n_amp = int(table["amplifiers"].max()) if len(table) and amplifiers else 0
     head = ["wiring", "amplifiers"]
     for v in variants:
         head += [f"{v + ': ' if v else ''}shortest cycle", f"{v + ': ' if v else ''}fails first below it"]
@@ -109,7 +111,8 @@ def wiring_table(table: pd.DataFrame) -> str:
                 cells.append(f"{r['fails_first']} (scale {r['failed_at']:.3g})")
             else:
                 cells.append("" if pd.isna(r["cycle_s"]) else "held to the range's fastest")
-        first = rows.iloc[0]
+        held = rows[rows["cycle_s"].notna()]
+        first = (held if len(held) else rows).iloc[0]  # the figures at a held cycle: the first variant with one
         for i in range(1, n_amp + 1):
             keys = [f"amplifiers.{k}.a{i}" for k in ("switch_rate_hz", "u_peak_v", "u_rms_v")]
             vals = [first.get(k) for k in keys]

@@ -170,3 +170,27 @@ def test_a_vendor_four_axis_fmu_gives_the_built_in_answer(tmp_path):
     b = pd.read_parquet(runs[("builtin:vendor-demo", s)] / "timeseries.parquet")
     cols = [c for c in a.columns if c.startswith(("theta", "z", "psi", "e_"))]
     pd.testing.assert_frame_equal(b[cols], a[cols], rtol=1e-9, atol=1e-12)
+
+
+def test_a_controller_that_reads_no_encoder_is_judged_on_one_offset_set(tmp_path):
+    """The MPC on the plant's state runs the same at every encoder offset: its searches judge each scale on one
+    offset set per payload, the LTI's on all three; the file's header says so."""
+    study = {**STUDY, "wirings": [[[1, 2]]], "cases": {"offsets": 3, "payloads": [0.15]},
+             "variants": {"lti": {}, "mpc_full_state": {"controller": {"kind": "mpc",
+                                                                      "estimator": {"kind": "full_state"}}}},
+             "scales": {"slowest": 1.0, "fastest": 0.6, "coarse": 2, "tolerance": 0.2}}  # fmt: skip
+    r = cosim.cycle(write(tmp_path, study), out=tmp_path / "out", workers=2)
+    t = r.table.set_index("variant")
+    judged = {v: len(json.loads(t.loc[v, "scales_held"]) + json.loads(t.loc[v, "scales_failed"])) for v in t.index}
+    assert t.loc["mpc_full_state", "runs"] == judged["mpc_full_state"]  # one case a scale
+    assert t.loc["lti", "runs"] > judged["lti"]  # its three offset sets (up to the first failure)
+    assert "1 for mpc_full_state: it does not read the encoders" in (r.path / "cycle.md").read_text()
+
+
+def test_the_bundled_bill_of_materials_study_validates(capsys):
+    """scenarios/bom_sweep.yaml: 15 wirings x three controllers, 16 cases a scale, valid before any run."""
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[2] / "scenarios" / "bom_sweep.yaml"
+    assert main(["validate", str(f)]) == 0
+    assert "45 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
