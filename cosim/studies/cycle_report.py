@@ -49,6 +49,7 @@ def front_figure(table: pd.DataFrame, title: str = ""):
     top = float(held.max()) if len(held) else 1.0
     none_y = top * 1.12  # where "none in the range" sits, above every answer
     fr = front(table)
+    floor_labelled = False
     for i, v in enumerate(variants):
         c = colours[i % len(colours)]
         rows = table[table["variant"] == v]
@@ -58,7 +59,8 @@ def front_figure(table: pd.DataFrame, title: str = ""):
         floor = rows[rows["cycle_s"].notna() & rows["failed_at"].isna()]  # held to the range's fastest: a bound
         if len(floor):
             ax.scatter(floor["amplifiers"] + dx, floor["cycle_s"], color=c, marker="v", s=60, zorder=5,
-                       label="held to the range's fastest (or shorter)" if i == 0 else None)  # fmt: skip
+                       label=None if floor_labelled else "held to the range's fastest (or shorter)")  # fmt: skip
+            floor_labelled = True
         miss = rows[rows["cycle_s"].isna()]
         if len(miss):
             ax.scatter(miss["amplifiers"] + dx, [none_y] * len(miss), facecolors="none", edgecolors=c, s=40,
@@ -76,8 +78,11 @@ def front_figure(table: pd.DataFrame, title: str = ""):
     ax.set_ylabel("shortest cycle [s]")
     ax.set_title(title or "Shortest cycle per wiring; the best per amplifier count joined")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    fig.subplots_adjust(left=0.11, right=0.97, top=0.9, bottom=0.12)
+    # below the axes, where it covers no point
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=8, frameon=False)
+    rows_of_legend = (len(variants) + 2) // 2
+    fig.set_size_inches(8, 4.6 + 0.22 * rows_of_legend)
+    fig.subplots_adjust(left=0.11, right=0.97, top=0.92, bottom=0.14 + 0.05 * rows_of_legend)
     return fig
 
 

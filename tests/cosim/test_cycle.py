@@ -188,9 +188,9 @@ def test_a_controller_that_reads_no_encoder_is_judged_on_one_offset_set(tmp_path
 
 
 def test_the_bundled_bill_of_materials_study_validates(capsys):
-    """scenarios/bom_sweep.yaml: 15 wirings x three controllers, 16 cases a scale, valid before any run."""
+    """scenarios/bom_sweep.yaml: 15 wirings x four variants, 16 cases a scale, valid before any run."""
     from pathlib import Path
 
     f = Path(__file__).resolve().parents[2] / "scenarios" / "bom_sweep.yaml"
     assert main(["validate", str(f)]) == 0
-    assert "45 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
+    assert "60 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
