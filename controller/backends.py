@@ -49,6 +49,14 @@ class FastBackend:
         self.n_nodes = 0
         self._ptrs = None
 
+    def _shifted_hint(self, depth: int) -> int:
+        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
+        after the first, then the successor of its last (-1 before the first optimum)."""
+        if self.last_row < 0:
+            return -1
+        t = self.topology
+        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
+
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d, qp, lib = self.data, self.qp, self.qp.lib
         # the arrays' addresses once, the instance's by offset: numpy's .ctypes costs microseconds a call
@@ -63,10 +71,7 @@ class FastBackend:
         Hk, lbk, ubk, zp = H + 8 * n * n * k, lb + 8 * n * k, ub + 8 * n * k, zf + 8 * n * k
         r = qp.res
         if self.full:
-            t, N = self.topology, d.N
-            hint = -1
-            if self.last_row >= 0:  # previous plan shifted: drop its first step, the successor at the end
-                hint = (self.last_row % t.n_pat ** (N - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
+            hint = self._shifted_hint(d.N)
             lib.qp_solve_full(qp.work, Hk, fp, float(const), lbk, ubk, zp, hint, zo, qp._res)
             self.n_nodes = int(r.n_nodes)
             if r.status != 0 or r.index < 0:
@@ -75,10 +80,7 @@ class FastBackend:
             return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), SolverStatus.OPTIMAL)
         p, pp = qp.patterns_ptr(seqs)
         if self.set_depth:
-            t, D = self.topology, self.set_depth
-            hint = -1
-            if self.last_row >= 0:  # the previous row shifted: its free steps after the first, then the successor
-                hint = (self.last_row % t.n_pat ** (D - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
+            hint = self._shifted_hint(self.set_depth)
             lib.qp_solve_set(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), hint, zo, qp._res)
             self.n_nodes = int(r.n_nodes)
             if r.status == 0 and r.index >= 0:
@@ -156,6 +158,14 @@ class CvxpyEnumBackend:
         z[ia] = za
         return z, cost
 
+    def _shifted_hint(self, depth: int) -> int:
+        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
+        after the first, then the successor of its last (-1 before the first optimum)."""
+        if self.last_row < 0:
+            return -1
+        t = self.topology
+        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
+
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         plans = [self.solve_one(k, f, const, seq) for seq in seqs]
         costs = np.array([cost for _, cost in plans])
@@ -182,6 +192,14 @@ class CvxpyMiqpBackend:
         self.solver = (solver or "SCIP").upper()
         self.miqp = MiqpFormulation(opts.N, opts.Ns, opts.topology, self.solver)
         self.z = np.zeros(opts.topology.K * opts.N)
+
+    def _shifted_hint(self, depth: int) -> int:
+        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
+        after the first, then the successor of its last (-1 before the first optimum)."""
+        if self.last_row < 0:
+            return -1
+        t = self.topology
+        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
 
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d = self.data

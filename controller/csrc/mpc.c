@@ -127,6 +127,16 @@ void mpc_reset(void *work) {
     memset(w->plan, 0, sizeof(double) * (size_t)w->n);
 }
 
+/* The previous branch-and-bound optimum shifted by one sample, as a row of the tree of depth D: its free steps
+ * after the first, then the successor of its last (-1: none yet). */
+static long shifted_hint(const MpcWork *w, int D) {
+    long top = 1;
+    int i, n_pat = w->s.topo.n_pat;
+    if (w->last_row < 0) return -1;
+    for (i = 0; i < D - 1; i++) top *= n_pat;
+    return (w->last_row % top) * n_pat + w->s.topo.successor[w->last_row % n_pat];
+}
+
 /* The linear term and constant of sample k from the feature vector v (see mpc.h). */
 static double linear_term(MpcWork *w, long k) {
     const MpcSetup *s = &w->s;
@@ -242,23 +252,12 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
         res.cost = INFINITY;
         res.n_qp = res.n_nodes = 0;
         res.status = QP_FAILED;
-    } else if (s->full) {
-        long hint = -1;
-        if (w->last_row >= 0) { /* the previous plan shifted: drop its first step, the successor at the end */
-            long top = 1;
-            for (i = 0; i < N - 1; i++) top *= n_pat;
-            hint = (w->last_row % top) * n_pat + s->topo.successor[w->last_row % n_pat];
-        }
-        qp_solve_full(w->qp, H, w->f, cst, lb, ub, w->zfix, hint, w->z, &res);
-        if (res.status == QP_OPTIMAL && res.index >= 0) w->last_row = res.index;
     } else if (tree_depth(s) > 0) {
-        long hint = -1;
-        if (w->last_row >= 0) { /* the previous row shifted: its free steps after the first, then the successor */
-            long top = 1;
-            for (i = 0; i < s->Ns - 1; i++) top *= n_pat;
-            hint = (w->last_row % top) * n_pat + s->topo.successor[w->last_row % n_pat];
-        }
-        qp_solve_set(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, hint, w->z, &res);
+        long hint = shifted_hint(w, tree_depth(s));
+        if (s->full)
+            qp_solve_full(w->qp, H, w->f, cst, lb, ub, w->zfix, hint, w->z, &res);
+        else
+            qp_solve_set(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, hint, w->z, &res);
         if (res.status == QP_OPTIMAL && res.index >= 0) w->last_row = res.index;
     } else {
         qp_solve_sequences(w->qp, H, w->f, cst, lb, ub, w->zfix, set, (int)w->set_rows, w->z, &res);

@@ -542,17 +542,21 @@ static void push(QpWork *w, int *top, long code, int depth, double lb) {
  * drops the box, so it is below every leaf under it; a leaf's cost is its own QP's (solve_one), bit for bit
  * the enumeration's, and the same tie rule picks among the leaves in the band, so the answer is the
  * enumeration's over the same rows. */
+static void set_failed(QpResult *res) {
+    res->n_qp = 0;
+    res->n_nodes = 0;
+    res->index = -1;
+    res->cost = INFINITY;
+    res->status = QP_FAILED;
+}
+
 static void solve_tree(QpWork *w, const double *H, const double *f, double c, const double *lb, const double *ub,
                        const double *zfix, const int *seqs, long hint, double *z_out, QpResult *res) {
     int n = w->n, N = w->depth, P = w->n_pat, top, depth, a, b, p, q, rank, nch;
     long code, held = -1, best_code = -1, scale, i;
     double best = INFINITY, cost, Jr, s, node_lb, band;
     double cb[64];
-    res->n_qp = 0;
-    res->n_nodes = 0;
-    res->index = -1;
-    res->cost = INFINITY;
-    res->status = QP_FAILED;
+    set_failed(res);
     if (w->depth < 1 || P > 64) return;
     for (i = 0; i < w->n_leaves; i++) w->leaf[i] = INFINITY;
     if (hint >= w->n_leaves) hint = -1;
@@ -643,25 +647,17 @@ static void solve_tree(QpWork *w, const double *H, const double *f, double c, co
 void qp_solve_full(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
                    const double *zfix, long hint, double *z_out, QpResult *res) {
     QpWork *w = (QpWork *)work;
-    res->index = -1;
-    res->status = QP_FAILED;
-    if (w->depth != w->N) {
-        res->cost = INFINITY;
-        res->n_qp = res->n_nodes = 0;
-        return;
-    }
-    solve_tree(w, H, f, c, lb, ub, zfix, NULL, hint, z_out, res);
+    if (w->depth != w->N)
+        set_failed(res);
+    else
+        solve_tree(w, H, f, c, lb, ub, zfix, NULL, hint, z_out, res);
 }
 
 void qp_solve_set(void *work, const double *H, const double *f, double c, const double *lb, const double *ub,
                   const double *zfix, const int *seqs, int n_seq, long hint, double *z_out, QpResult *res) {
     QpWork *w = (QpWork *)work;
-    res->index = -1;
-    res->status = QP_FAILED;
-    if (w->depth < 1 || n_seq != w->n_leaves) {
-        res->cost = INFINITY;
-        res->n_qp = res->n_nodes = 0;
-        return;
-    }
-    solve_tree(w, H, f, c, lb, ub, zfix, seqs, hint < n_seq ? hint : -1, z_out, res);
+    if (w->depth < 1 || n_seq != w->n_leaves)
+        set_failed(res);
+    else
+        solve_tree(w, H, f, c, lb, ub, zfix, seqs, hint, z_out, res);
 }

@@ -514,7 +514,7 @@ def expected_cost(data: dict) -> float:
     """A run's expected cost, for ordering only: its simulated seconds, times the MPC's horizon and free
     steps where it has them (a sample's exact search grows with both)."""
     ctrl = data.get("controller") or {}
-    mpc = ctrl.get("mpc") or {} if ctrl.get("kind", "mpc") == "mpc" else {}
+    mpc = (ctrl.get("mpc") or {}) if ctrl.get("kind", "mpc") == "mpc" else {}
     try:
         return float(data.get("duration") or 1.0) * (1.0 + int(mpc.get("N") or 0) * (1 + int(mpc.get("Ns") or 0)) / 16)
     except (TypeError, ValueError):
