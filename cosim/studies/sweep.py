@@ -456,12 +456,6 @@ def _run_sweep(
     workers = workers or opts.get("workers") or max(1, (os.cpu_count() or 1))
     bar = progress_bar(progress, len(runs), "sweep", "run", len(runs) - len(todo))
     failed, interrupted = 0, None
-    if opts.get("pivot") and todo:  # the pivot's figure needs matplotlib: imported while the workers run
-        import threading
-
-        from ..results.figures import plt_module
-
-        threading.Thread(target=plt_module, daemon=True).start()
     try:
         for run, summary in execute_runs(todo, out, workers, scheduler, figures):
             rows[run.index] = _row(run, summary, False)
