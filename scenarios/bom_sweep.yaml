@@ -15,3 +15,6 @@ variants:
 wirings: partitions
 cases: {offsets: 8, payloads: [0.0, 0.3]}
 scales: {slowest: 1.0, fastest: 0.5, coarse: 6, tolerance: 0.05}
+# current-mode amplifiers of 1 A per volt (10 A at the 10 V limit; motors 1-3 then have 0.18 N m/A, motor 4
+# 0.032 N m/A), at an assumed 400 (EUR) each, the list price of a 10 A, 48 V single-axis servo drive: put yours
+amplifier: {a_per_v: 1.0, price: 400}

@@ -65,6 +65,7 @@ class CycleSpec:
     cases: dict[str, list[dict]]  # per variant: the dotted overrides of each case
     scales: Any  # the CycleScales
     workers: int | None
+    amplifier: Any = None  # the CycleAmplifier: current per volt and price
 
 
 def load_cycle(path: str | Path) -> CycleSpec:
@@ -96,7 +97,7 @@ def load_cycle(path: str | Path) -> CycleSpec:
         for wiring in wirings[name]:  # every wiring and case valid at the slowest scale: bad input before any run
             for case in cases[name][:1]:
                 _run(b, wiring, model.scales.slowest, case, file, 0)
-    return CycleSpec(path, bases, wirings, cases, model.scales, model.workers)
+    return CycleSpec(path, bases, wirings, cases, model.scales, model.workers, model.amplifier)
 
 
 def _reads_encoders(scn) -> bool:
@@ -270,8 +271,29 @@ def _table(searches: list[CycleSearch], spec: CycleSpec) -> pd.DataFrame:
         for name, vals in s.amplifiers.items():
             for i, v in enumerate(vals, 1):
                 row[f"amplifiers.{name}.a{i}"] = v
+        row.update(_rating(s, spec.amplifier))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+def _rating(s: CycleSearch, amp) -> dict[str, float]:
+    """Each amplifier's peak and RMS current at the answer (its command's, times the current per volt), the
+    rating one amplifier type for the wiring needs (the largest of them), and what the wiring saves against one
+    amplifier per motor (in amplifiers, and at ``amp.price`` each if given)."""
+    nan = float("nan")
+    g = amp.a_per_v if amp is not None else 1.0
+    price = amp.price if amp is not None else None
+    out: dict[str, float] = {}
+    for volts, amps in (("u_peak_v", "i_peak_a"), ("u_rms_v", "i_rms_a")):
+        vals = [nan if v is None else g * v for v in s.amplifiers.get(volts) or []]
+        for i, v in enumerate(vals, 1):
+            out[f"amplifiers.{amps}.a{i}"] = v
+        known = [v for v in vals if v == v]
+        out[f"rating_{amps[2:]}"] = max(known) if known and len(known) == len(vals) else nan
+    saved = sum(len(a) for a in s.wiring) - len(s.wiring)
+    out["amplifiers_saved"] = saved
+    out["saved_cost"] = nan if price is None else price * saved
+    return out
 
 
 def _markdown(table: pd.DataFrame, spec: CycleSpec) -> str:

@@ -5,7 +5,8 @@ and joins the best wiring per amplifier count into a front: what one amplifier f
 A wiring with no scale in the range that held is drawn above the others, hollow, at "none"; one that held
 down to the range's fastest scale as a downward triangle (its cycle can be shorter still). The table beside
 it has a row per wiring and a column per variant (its shortest cycle and what failed first below it), then
-each amplifier's switch rate and the peak and RMS of its output at that cycle, the worst over the cases.
+each amplifier's switch rate and the peak and RMS of its current at that cycle, the worst over the cases, the
+rating they ask of the amplifier and the amplifiers (and their price) the wiring saves.
 """
 
 from __future__ import annotations
@@ -87,8 +88,10 @@ def front_figure(table: pd.DataFrame, title: str = ""):
 
 
 def wiring_table(table: pd.DataFrame, variants: list[str] | None = None, amplifiers: bool = True) -> str:
-    """A markdown table of every wiring: the shortest cycle per variant, what failed first below it, and each
-    amplifier's switch rate, peak and RMS output at that cycle (of the first variant that has one).
+    """A markdown table of every wiring: the shortest cycle per variant, what failed first below it, each
+    amplifier's switch rate and peak and RMS current at that cycle (of the first variant that has one), the
+    rating one amplifier type then needs (the largest peak and RMS of them) and the amplifiers the wiring saves
+    against one per motor (with their price, if the study gave one).
 
     ``variants``: the columns to show (default all); ``amplifiers``: whether to add the amplifiers' columns."""
     variants = variants or list(dict.fromkeys(table["variant"]))
@@ -97,7 +100,10 @@ def wiring_table(table: pd.DataFrame, variants: list[str] | None = None, amplifi
     head = ["wiring", "amplifiers"]
     for v in variants:
         head += [f"{v + ': ' if v else ''}shortest cycle", f"{v + ': ' if v else ''}fails first below it"]
-    head += [f"a{i}: switches / peak / RMS" for i in range(1, n_amp + 1)]
+    current = "amplifiers.i_peak_a.a1" in table  # a table written before the currents shows the volts
+    head += [f"a{i}: switches / peak / RMS {'current' if current else 'output'}" for i in range(1, n_amp + 1)]
+    if n_amp and current:
+        head += ["amplifier rating (peak / RMS)", "amplifiers saved"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for w in sorted(wirings, key=lambda w: (len(json.loads(w)), w)):
         rows = table[table["wiring"] == w]
@@ -118,13 +124,21 @@ def wiring_table(table: pd.DataFrame, variants: list[str] | None = None, amplifi
                 cells.append("" if pd.isna(r["cycle_s"]) else "held to the range's fastest")
         held = rows[rows["cycle_s"].notna()]
         first = (held if len(held) else rows).iloc[0]  # the figures at a held cycle: the first variant with one
+        names, unit = (("i_peak_a", "i_rms_a"), "A") if current else (("u_peak_v", "u_rms_v"), "V")
         for i in range(1, n_amp + 1):
-            keys = [f"amplifiers.{k}.a{i}" for k in ("switch_rate_hz", "u_peak_v", "u_rms_v")]
-            vals = [first.get(k) for k in keys]
+            vals = [first.get(f"amplifiers.{k}.a{i}") for k in ("switch_rate_hz", *names)]
             if any(x is None or pd.isna(x) for x in vals):
                 cells.append("")
             else:
-                cells.append(f"{vals[0]:.0f}/s, {vals[1]:.3g} V / {vals[2]:.3g} V")
+                cells.append(f"{vals[0]:.0f}/s, {vals[1]:.3g} {unit} / {vals[2]:.3g} {unit}")
+        if n_amp and current:
+            peak, rms = first.get("rating_peak_a"), first.get("rating_rms_a")
+            known = not (peak is None or pd.isna(peak) or rms is None or pd.isna(rms))
+            cells.append(f"{peak:.3g} A / {rms:.3g} A" if known and not pd.isna(first["cycle_s"]) else "")
+            saved, cost = int(first["amplifiers_saved"]), first.get("saved_cost")
+            motors = saved + int(first["amplifiers"])
+            has_cost = cost is not None and not pd.isna(cost)
+            cells.append(f"{saved} of {motors}" + (f" ({cost:,.0f})" if has_cost and saved else ""))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

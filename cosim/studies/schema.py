@@ -190,6 +190,18 @@ class CycleScales(Strict):
         return self
 
 
+class CycleAmplifier(Strict):
+    """The amplifier the table rates and prices: its currents come from the commands, its savings from the count."""
+
+    a_per_v: Annotated[float, Field(gt=0, le=1e4, allow_inf_nan=False)] = Field(
+        1.0, description="output current per volt of command [A/V] (a current-mode amplifier: a motor's torque "
+        "constant is its torque per volt K over this)"
+    )
+    price: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = Field(
+        None, description="the price of one amplifier, any currency: the table states what each wiring saves"
+    )
+
+
 class CycleFile(Strict):
     """A shortest-cycle study (``cosim cycle``): per variant and wiring, the shortest time_scale from which every
     slower one holds every spec on every case."""
@@ -205,6 +217,7 @@ class CycleFile(Strict):
     )
     cases: CycleCases = Field(CycleCases(), description="what every scale is judged on")
     scales: CycleScales = Field(CycleScales(), description="the range searched")
+    amplifier: CycleAmplifier = Field(CycleAmplifier(), description="the amplifier's current scaling and price")
     workers: Annotated[int, Field(ge=1, le=1024)] | None = Field(None, description="default worker processes")
 
     @model_validator(mode="after")

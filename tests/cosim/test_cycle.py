@@ -23,7 +23,8 @@ ARM = {
     "specs": [{"name": "hold_error", "signal": "e_abs", "window": {"segment": "hold"}, "max": 1.0e-5}],
 }  # fmt: skip
 STUDY = {"base": "arm.yaml", "wirings": "partitions", "cases": {"offsets": 2, "payloads": [0.15]},
-         "scales": {"slowest": 1.0, "fastest": 0.3, "coarse": 4, "tolerance": 0.05}}  # fmt: skip
+         "scales": {"slowest": 1.0, "fastest": 0.3, "coarse": 4, "tolerance": 0.05},
+         "amplifier": {"a_per_v": 2.0, "price": 300}}  # fmt: skip
 
 
 def write(tmp_path, study=None, arm=None):
@@ -134,9 +135,41 @@ def test_the_front_and_the_table_of_every_wiring(study, capsys):
     assert main(["report", str(r.path)]) == 0
     md = capsys.readouterr().out
     assert png.is_file() and md.index("## Every wiring") < md.index("## The searches")
-    assert "| (1) (2) | 2 | 0.77 s | held to the range's fastest |" in md and "a1: switches / peak / RMS" in md
+    assert "| (1) (2) | 2 | 0.77 s | held to the range's fastest |" in md and "a1: switches / peak / RMS current" in md
     assert main(["report", str(r.path), "--format", "html"]) == 0
     assert "data:image/png;base64" in capsys.readouterr().out
+
+
+def test_the_currents_are_the_worst_case_commands_at_the_answer(study):
+    """Each amplifier's peak and RMS current is the largest over the answer's cases of its served commands (read
+    back from the runs' time series) times the current per volt; the rating is the largest amplifier's; the
+    wiring saves one amplifier per motor beyond the first on each, priced."""
+    import pandas as pd
+
+    f, r = study
+    t = r.table.set_index("wiring")
+    for wiring, row in t.iterrows():
+        amps = json.loads(wiring)
+        peak, rms = [0.0] * len(amps), [0.0] * len(amps)
+        for d in r.path.iterdir():
+            if not (d / "scenario.resolved.yaml").is_file():
+                continue
+            s = yaml.safe_load((d / "scenario.resolved.yaml").read_text())
+            if json.dumps(s["controller"]["amplifiers"]) != wiring or s["trajectory"]["time_scale"] != row[
+                    "shortest_scale"]:  # fmt: skip
+                continue
+            ts = pd.read_parquet(d / "timeseries.parquet")
+            for a, motors in enumerate(amps):
+                out = sum(ts[f"u{m}"].to_numpy() for m in motors)
+                peak[a] = max(peak[a], float(abs(out).max()))
+                rms[a] = max(rms[a], float((out**2).mean() ** 0.5))
+        for a in range(len(amps)):
+            assert row[f"amplifiers.i_peak_a.a{a + 1}"] == pytest.approx(2.0 * peak[a], rel=1e-12)
+            assert row[f"amplifiers.i_rms_a.a{a + 1}"] == pytest.approx(2.0 * rms[a], rel=1e-12)
+        assert row["rating_peak_a"] == pytest.approx(2.0 * max(peak), rel=1e-12) and peak[0] > 0
+        assert row["amplifiers_saved"] == 2 - len(amps) and row["saved_cost"] == 300 * (2 - len(amps))
+    md = (r.path / "cycle.md").read_text()
+    assert "amplifier rating (peak / RMS)" in md and "| 1 of 2 (300) |" in md and "| 0 of 2 |" in md
 
 
 def test_a_vendor_four_axis_fmu_gives_the_built_in_answer(tmp_path):
