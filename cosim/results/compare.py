@@ -118,15 +118,18 @@ def _unit(figure: str) -> str:
     return "count" if figure in ("sharing_violations", "solver_fallbacks", "switches") else ""
 
 
-def flat_keys(d, prefix: str = "") -> dict:
-    """A nested mapping as ``{dotted.key: value}`` (list items as ``key.0``, ``key.1``, ...)."""
+def flat_keys(d, prefix: str = "", values: bool = False) -> dict:
+    """A nested mapping as ``{dotted.key: value}`` (list items as ``key.0``, ``key.1``, ...).
+
+    ``values``: a list with no mapping in it (a wiring, an offset per encoder) stays one value, as a person
+    reads it; lists of mappings (specs, segments) are still walked into."""
     out: dict = {}
     if isinstance(d, dict):
         for k, v in d.items():
-            out.update(flat_keys(v, f"{prefix}{k}."))
-    elif isinstance(d, list):
+            out.update(flat_keys(v, f"{prefix}{k}.", values))
+    elif isinstance(d, list) and not (values and not any(isinstance(v, dict) for v in d)):
         for i, v in enumerate(d):
-            out.update(flat_keys(v, f"{prefix}{i}."))
+            out.update(flat_keys(v, f"{prefix}{i}.", values))
     else:
         out[prefix[:-1]] = d
     return out

@@ -332,7 +332,7 @@ def comparison_labels(run_dirs: list[Path], summaries: list[dict]) -> list[str]:
     from .compare import flat_keys
     from .reading import read_resolved
 
-    flat = [flat_keys(read_resolved(d)) for d in run_dirs]
+    flat = [flat_keys(read_resolved(d), values=True) for d in run_dirs]
     labels = []
     for i, d in enumerate(run_dirs):
         a, b = flat[0], flat[i]

@@ -122,8 +122,9 @@ def wiring_table(table: pd.DataFrame, variants: list[str] | None = None, amplifi
                 cells.append(f"{r['fails_first']} (scale {r['failed_at']:.3g})")
             else:
                 cells.append("" if pd.isna(r["cycle_s"]) else "held to the range's fastest")
-        held = rows[rows["cycle_s"].notna()]
-        first = (held if len(held) else rows).iloc[0]  # the figures at a held cycle: the first variant with one
+        shown = rows[rows["variant"].isin(variants)]
+        held = shown[shown["cycle_s"].notna()]
+        first = (held if len(held) else shown).iloc[0]  # the figures at a held cycle: the first variant with one
         names, unit = (("i_peak_a", "i_rms_a"), "A") if current else (("u_peak_v", "u_rms_v"), "V")
         for i in range(1, n_amp + 1):
             vals = [first.get(f"amplifiers.{k}.a{i}") for k in ("switch_rate_hz", *names)]

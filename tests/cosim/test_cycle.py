@@ -227,3 +227,29 @@ def test_the_bundled_bill_of_materials_study_validates(capsys):
     f = Path(__file__).resolve().parents[2] / "scenarios" / "bom_sweep.yaml"
     assert main(["validate", str(f)]) == 0
     assert "60 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("name", "searches"), [("cycle.yaml", 20), ("payload.yaml", 5)])
+def test_the_sensitivity_studies_validate(capsys, name, searches):
+    """docs/examples/bom_sensitivity: the lead, friction and payload variants, valid before any run."""
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[2] / "docs" / "examples" / "bom_sensitivity" / name
+    assert main(["validate", str(f)]) == 0
+    assert f"{searches} searches (variant x wiring), 2 cases a scale" in capsys.readouterr().out
+
+
+def test_the_amplifier_columns_are_the_shown_variants_own():
+    """A table of some variants shows the currents of those variants' answers, not another variant's."""
+    import pandas as pd
+
+    from cosim.studies.cycle_report import wiring_table
+
+    w = json.dumps([[1, 2]])
+    rows = [{"variant": v, "wiring": w, "amplifiers": 1, "cycle_s": c, "failed_at": 0.5, "fails_first": "x",
+             "finished": True, "amplifiers.switch_rate_hz.a1": 100.0, "amplifiers.i_peak_a.a1": peak,
+             "amplifiers.i_rms_a.a1": 1.0, "rating_peak_a": peak, "rating_rms_a": 1.0, "amplifiers_saved": 1,
+             "saved_cost": float("nan")} for v, c, peak in (("a", 2.0, 3.0), ("b", 1.5, 7.0))]  # fmt: skip
+    t = pd.DataFrame(rows)
+    assert "| 100/s, 7 A / 1 A | 7 A / 1 A | 1 of 2 |" in wiring_table(t, variants=["b"])
+    assert "| 100/s, 3 A / 1 A | 3 A / 1 A | 1 of 2 |" in wiring_table(t)  # the first variant with an answer

@@ -146,6 +146,24 @@ def test_a_comparison_labels_runs_by_directory_and_differences(two_runs, capsys)
     assert md.count("| what was run | |") == 2
 
 
+def test_a_comparison_names_a_changed_wiring_as_one_value(tmp_path):
+    """A list without mappings (a wiring, an offset per encoder) is one value in a label, as a person reads it:
+    not its items as keys (`controller.amplifiers.0.2 3 -> 4, with controller.amplifiers.1`)."""
+    from cosim.results.report import comparison_labels
+
+    base = {"name": "x", "controller": {"amplifiers": [[1, 2, 3, 4]]}, "sensors": {"encoder_bits": [12, 12]},
+            "specs": [{"name": "a", "max": 1.0e-5}]}  # fmt: skip
+    other = {"name": "x", "controller": {"amplifiers": [[1, 2, 4], [3]]}, "sensors": {"encoder_bits": [12, 12]},
+             "specs": [{"name": "a", "max": 2.0e-5}]}  # fmt: skip
+    dirs = []
+    for name, data in (("one", base), ("two", other)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "scenario.resolved.yaml").write_text(yaml.safe_dump(data))
+        dirs.append(tmp_path / name)
+    labels = comparison_labels(dirs, [{}, {}])
+    assert labels == ["one", "two (controller.amplifiers [[1, 2, 3, 4]] → [[1, 2, 4], [3]], specs.0.max 1e-05 → 2e-05)"]
+
+
 def test_markup_in_a_description_is_shown_as_text(tmp_path):
     data = yaml.safe_load((SCENARIOS / "lti_switched_12bit.yaml").read_text())
     data["duration"] = 0.2
