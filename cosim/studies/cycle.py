@@ -32,6 +32,7 @@ from ..results.atomic import write_text, write_with
 from ..scenario import parse_scenario, read_yaml
 from ..scenario_files import apply_overrides
 from .cycle_report import FIGURE, wiring_table, write_front
+from .executor import RunExecutor
 from .sweep import AMPLIFIERS, SweepRun, claim_folder, execute_runs, expand_spec, make_run, wirings_grid
 from .worker import done_summary
 
@@ -133,8 +134,9 @@ def _first_failure(summary: dict) -> str:
 class _Evaluator:
     """Runs a scale's cases in batches of the workers, stopping at the first batch with a failure."""
 
-    def __init__(self, out: Path, workers: int, scheduler: str | None, bar) -> None:
+    def __init__(self, out: Path, workers: int, scheduler: str | None, bar, executor=None) -> None:
         self.out, self.workers, self.scheduler, self.bar = out, workers, scheduler, bar
+        self.executor = executor  # one pool (or Dask cluster) for every batch: not one started per batch
         self.count = 0
 
     def holds(self, search: CycleSearch, base: SweepRun, scale: float, cases: list[dict], file: str):
@@ -152,7 +154,7 @@ class _Evaluator:
                     search.reused += 1
                 else:
                     todo.append(r)
-            for run, summary in execute_runs(todo, self.out, self.workers, self.scheduler):
+            for run, summary in execute_runs(todo, self.out, self.workers, self.scheduler, executor=self.executor):
                 by_index[run.index] = summary
                 if self.bar is not None:
                     self.bar.update(1)
@@ -231,16 +233,18 @@ def run_cycle(path: str | Path, out: str | Path, workers: int | None = None, pro
     with ResultsLock(out, f"cosim cycle {path}"):
         claim_folder(out, Path(path), "cycle")
         bar = progress_bar(progress, None, "cycle", "run", 0)
-        ev = _Evaluator(out, workers, scheduler, bar)
         try:
-            jobs = []
-            for base in spec.bases:
-                name = base.labels.get("variant", "")
-                for wiring in spec.wirings[name]:
-                    search = CycleSearch(name, wiring)
-                    searches.append(search)
-                    jobs.append((search, base, spec.cases[name]))
-            _search_all(ev, jobs, spec.scales, str(path))
+            # one pool (or Dask cluster) serves every batch of every search
+            with RunExecutor(workers, scheduler) as executor:
+                ev = _Evaluator(out, workers, scheduler, bar, executor)
+                jobs = []
+                for base in spec.bases:
+                    name = base.labels.get("variant", "")
+                    for wiring in spec.wirings[name]:
+                        search = CycleSearch(name, wiring)
+                        searches.append(search)
+                        jobs.append((search, base, spec.cases[name]))
+                _search_all(ev, jobs, spec.scales, str(path))
         finally:
             if bar is not None:
                 bar.close()

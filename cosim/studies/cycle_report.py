@@ -67,11 +67,16 @@ def front_figure(table: pd.DataFrame, title: str = ""):
             ax.scatter(miss["amplifiers"] + dx, [none_y] * len(miss), facecolors="none", edgecolors=c, s=40,
                        zorder=3)  # fmt: skip
         f = fr[fr["variant"] == v]
-        ax.plot(f["amplifiers"] + dx, f["cycle_s"], color=c, lw=1.6, label=f"{v or 'the study'}: the best per count",
-                zorder=4)  # fmt: skip
+        if len(f):
+            ax.plot(f["amplifiers"] + dx, f["cycle_s"], color=c, lw=1.6, zorder=4,
+                    label=f"{v or 'the study'}: the best per count")  # fmt: skip
+        else:  # nothing to join: the legend says so with the hollow marker it is drawn with
+            ax.scatter([], [], facecolors="none", edgecolors=c, s=40, label=f"{v or 'the study'}: none in the range")
     if table["cycle_s"].isna().any():
+        low = ax.get_ylim()[0]
+        ax.set_ylim(low, none_y + 0.08 * (none_y - low))  # room for the row and its label
         ax.axhline(none_y, color="0.6", lw=0.6, ls=":")
-        ax.annotate("none in the range", (ax.get_xlim()[0], none_y), xytext=(4, 3), textcoords="offset points",
+        ax.annotate("none in the range", (ax.get_xlim()[0], none_y), xytext=(4, 7), textcoords="offset points",
                     fontsize=8, color="0.4")  # fmt: skip
     counts = sorted(set(table["amplifiers"]))
     ax.set_xticks(counts)
@@ -81,9 +86,11 @@ def front_figure(table: pd.DataFrame, title: str = ""):
     ax.grid(True, alpha=0.3)
     # below the axes, where it covers no point
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=8, frameon=False)
-    rows_of_legend = (len(variants) + 2) // 2
-    fig.set_size_inches(8, 4.6 + 0.22 * rows_of_legend)
-    fig.subplots_adjust(left=0.11, right=0.97, top=0.92, bottom=0.14 + 0.05 * rows_of_legend)
+    entries = len(ax.get_legend_handles_labels()[1])
+    rows_of_legend = (entries + 1) // 2
+    height = 4.2 + 0.2 * rows_of_legend  # the axes keep their size; the legend's rows below them add to it
+    fig.set_size_inches(8, height)
+    fig.subplots_adjust(left=0.11, right=0.97, top=1 - 0.35 / height, bottom=(0.62 + 0.2 * rows_of_legend) / height)
     return fig
 
 

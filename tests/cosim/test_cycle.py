@@ -221,12 +221,12 @@ def test_a_controller_that_reads_no_encoder_is_judged_on_one_offset_set(tmp_path
 
 
 def test_the_bundled_bill_of_materials_study_validates(capsys):
-    """scenarios/bom_sweep.yaml: 15 wirings x four variants, 16 cases a scale, valid before any run."""
+    """scenarios/bom_sweep.yaml: 15 wirings x six variants, 16 cases a scale, valid before any run."""
     from pathlib import Path
 
     f = Path(__file__).resolve().parents[2] / "scenarios" / "bom_sweep.yaml"
     assert main(["validate", str(f)]) == 0
-    assert "60 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
+    assert "90 searches (variant x wiring), 16 cases a scale" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(("name", "searches"), [("cycle.yaml", 20), ("payload.yaml", 5)])
@@ -253,3 +253,21 @@ def test_the_amplifier_columns_are_the_shown_variants_own():
     t = pd.DataFrame(rows)
     assert "| 100/s, 7 A / 1 A | 7 A / 1 A | 1 of 2 |" in wiring_table(t, variants=["b"])
     assert "| 100/s, 3 A / 1 A | 3 A / 1 A | 1 of 2 |" in wiring_table(t)  # the first variant with an answer
+
+
+def test_one_pool_of_workers_serves_every_batch(tmp_path, monkeypatch):
+    """A cycle study's batches (a scale's cases, the workers' number at a time) go to one pool of workers, or
+    one Dask cluster, for the whole study: not one started per batch (a local Dask cluster takes seconds)."""
+    from cosim.studies.executor import RunExecutor
+
+    pools = []
+    real = RunExecutor._new_pool
+
+    def counted(self, workers):
+        pools.append(workers)
+        return real(self, workers)
+
+    monkeypatch.setattr(RunExecutor, "_new_pool", counted)
+    f = write(tmp_path, {**STUDY, "wirings": [[[1], [2]]], "scales": {"slowest": 1.0, "fastest": 0.5, "coarse": 2}})
+    r = cosim.cycle(f, out=tmp_path / "out", workers=2)
+    assert r.table.iloc[0]["runs"] == 4 and pools == [2]  # two scales of two cases: two batches, one pool
