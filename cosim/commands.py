@@ -510,8 +510,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         sub,
         "build-fmu",
         "build a built-in plant FMU (cached by source hash)",
-        "Build the built-in plant as an FMI 2.0 or 3.0 Co-Simulation FMU with fmpy's build tooling (a C "
-        "compiler and cmake); the build is cached by the sources' hash.",
+        "Build the built-in plant as an FMI 2.0 or 3.0 Co-Simulation FMU, its binary compiled from its sources "
+        "as fmpy's CMake project would (a C compiler, $CC or cc); the build is cached by the sources' hash.",
         ["cosim build-fmu --fmi 3 --out SCARA.fmu", "cosim build-fmu --variant vendor-demo --out vendor.fmu",
          "cosim build-fmu --model scara4 --out SCARA4.fmu"],
     )  # fmt: skip
@@ -521,7 +521,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version (default 2)")
     f.add_argument("--variant", default="builtin", help="builtin | vendor-demo (other names, degrees)")
     f.add_argument("--force", action="store_true", help="rebuild even if cached")
-    f.add_argument("--verbose", action="store_true", help="show cmake's output")
+    f.add_argument("--verbose", action="store_true", help="show the compiler's commands and output")
     f.set_defaults(func=_cmd_build_fmu)
 
     x = _add(
@@ -547,7 +547,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a key (repeatable)")
     x.add_argument("--overlay", metavar="FILE", help="a file of dotted-key overrides, applied before --set")
     x.add_argument("--overwrite", action="store_true", help="replace an existing FMU at --out")
-    x.add_argument("--verbose", action="store_true", help="show cmake's output")
+    x.add_argument("--verbose", action="store_true", help="show the compiler's commands and output")
     x.add_argument("--quiet", action="store_true", help="no progress messages")
     _budget_argument(x)
     x.set_defaults(func=_cmd_export_controller)

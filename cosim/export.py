@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import json
 import shutil
+import sys
 import tempfile
 import uuid
 from pathlib import Path
@@ -42,10 +43,7 @@ HEADERS = {  # the standard's headers the glue includes; shipped in sources/ so 
 LICENSE_NAME = "LICENSE-FMI-headers.txt"
 MODEL_IDENTIFIER = "ScaraController"
 # the same arithmetic as the Python binding (controller.clib.FLAGS): the FMU and Python agree bit for bit
-CMAKE_OPTIONS = {
-    "CMAKE_C_FLAGS:STRING": "-O3 -ffp-contract=off -Werror -fvisibility=hidden",
-    "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm",
-}
+C_FLAGS = ["-O3", "-ffp-contract=off", "-Werror", "-fvisibility=hidden"]
 
 
 def _fmi_headers(fmi: int) -> list[Path]:
@@ -269,7 +267,8 @@ def _build_description_fmi3(sources: list[str]) -> str:
 def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True) -> Path:
     """Build the FMU of ``scn``'s controller at ``out`` (see the module docstring). Returns ``out``."""
     from controller.export_data import write_data
-    from fmu_plant.build import BuildError, _check_tools, _run_quietly, zip_fmu
+    from fmu_plant.build import BuildError, _check_tools, zip_fmu
+    from fmu_plant.compile import compile_binary
 
     from .runner import controller_for
     from .versions import versions
@@ -319,15 +318,11 @@ def export_controller(scn: Scenario, out: Path, fmi: int = 2, quiet: bool = True
             (root / "sources" / "buildDescription.xml").write_text(_build_description_fmi3(c_files))
         (root / "modelDescription.xml").write_text(md)
         _check_tools()
-        from fmpy.build import build_platform_binary
-
-        build = Path(tmp) / "build"
-        build.mkdir()
         log = Path(tmp) / "build.log"
         try:
             with open(log, "w") as fh:
-                _run_quietly(build_platform_binary, root, build, fh if quiet else None, CMAKE_OPTIONS)
-        except Exception as exc:  # noqa: BLE001 - cmake and the compiler report in the log
+                compile_binary(root, C_FLAGS, fh if quiet else sys.stdout)
+        except Exception as exc:  # noqa: BLE001 - the compiler reports in the log
             detail = log.read_text()[-2000:] if log.exists() else ""
             raise BuildError(f"building the controller FMU failed ({exc}):\n{detail}") from None
         part = zip_fmu(root, Path(tmp) / "out.fmu")

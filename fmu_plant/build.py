@@ -1,4 +1,4 @@
-"""Build the SCARA plant into an FMU with fmpy's own build tooling.
+"""Build the SCARA plant into an FMU: its sources, its model description, its binary compiled from them.
 
 The C sources and the generated files are hashed; the FMU is cached under
 that hash, so the built-in FMU is rebuilt only when something that goes into
@@ -12,12 +12,14 @@ import hashlib
 import os
 import shutil
 import subprocess
+import sys
 import tempfile
 import uuid
 import zipfile
 from pathlib import Path
 
 from . import codegen
+from .compile import compile_binary, compiler
 from .variables import VARIANT_DEFINES, variables
 
 __all__ = ["BuildError", "build_fmu", "builtin_fmu", "cache_dir"]
@@ -48,9 +50,7 @@ GLUE = {
         "fmi3Glue.h": HERE / "fmi3" / "fmi3Glue.h",
     },
 }
-C_FLAGS = "-Werror -fvisibility=hidden"
-# libm explicitly: the importer process may not have it loaded already.
-CMAKE_OPTIONS = {"CMAKE_C_FLAGS:STRING": C_FLAGS, "CMAKE_C_STANDARD_LIBRARIES:STRING": "-lm"}
+C_FLAGS = "-Werror -fvisibility=hidden"  # libm is linked explicitly: the importer may not have it loaded
 
 
 class BuildError(RuntimeError):
@@ -90,7 +90,7 @@ def _sources(fmi: int, variant: str, model: str = "scara") -> dict[str, bytes]:
             )
         ).encode()
     )
-    for tool in ("codegen.py", "variables.py", "build.py"):
+    for tool in ("codegen.py", "variables.py", "build.py", "compile.py"):
         h.update((HERE / tool).read_bytes())
     guid = "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
     name = codegen.IDENTITY[model][0]
@@ -101,10 +101,8 @@ def _sources(fmi: int, variant: str, model: str = "scara") -> dict[str, bytes]:
 
 
 def _check_tools() -> None:
-    if shutil.which("cmake") is None:
-        raise BuildError("cmake not found: install it (apt-get install cmake, or pip install cmake)")
-    if not any(shutil.which(cc) for cc in ("cc", "gcc", "clang")):
-        raise BuildError("no C compiler found: install one (apt-get install gcc)")
+    if compiler() is None:
+        raise BuildError("no C compiler found: install one (apt-get install gcc), or name it in $CC")
 
 
 def build_fmu(
@@ -129,7 +127,7 @@ def build_fmu(
     force : bool
         Rebuild even if the cache holds this FMU.
     quiet : bool
-        Hide cmake's output unless the build fails.
+        Hide the compiler's output unless the build fails.
     model : {"scara", "scara4"}
         The plant: the two-axis arm, or the four-axis machine with the lift and the wrist.
     notify : callable, optional
@@ -162,7 +160,6 @@ def _build_into(
     target: Path, files: dict[str, bytes], guid: str, fmi: int, variant: str, quiet: bool, model: str = "scara"
 ) -> None:
     _check_tools()
-    from fmpy.build import build_platform_binary
     from fmpy.validation import validate_fmu
 
     vs = variables(variant, model)
@@ -177,12 +174,10 @@ def _build_into(
             md = codegen.model_description_fmi3(vs, guid, model)
             (root / "sources" / "buildDescription.xml").write_text(codegen.build_description_fmi3(model))
         (root / "modelDescription.xml").write_text(md)
-        build_dir = Path(tmp) / "build"
-        build_dir.mkdir()
         log = Path(tmp) / "build.log"
         try:
             with open(log, "w") as fh:
-                _run_quietly(build_platform_binary, root, build_dir, fh if quiet else None)
+                compile_binary(root, C_FLAGS.split(), fh if quiet else sys.stdout)
         except (subprocess.CalledProcessError, OSError) as exc:
             detail = log.read_text()[-3000:] if log.exists() else ""
             raise BuildError(f"building the FMU failed ({exc}):\n{detail}") from None
@@ -206,26 +201,6 @@ def zip_fmu(root: Path, dest: Path) -> Path:
                 info.external_attr = 0o644 << 16
                 z.writestr(info, path.read_bytes())
     return dest
-
-
-def _run_quietly(build_platform_binary, root: Path, build_dir: Path, sink, cmake_options=None) -> None:
-    """Run fmpy's build with cmake's stdout/stderr sent to ``sink``."""
-    cmake_options = cmake_options or CMAKE_OPTIONS
-    if sink is None:
-        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=cmake_options)
-        return
-    real_check_call = subprocess.check_call
-
-    def check_call(cmd, **kw):
-        kw.setdefault("stdout", sink)
-        kw.setdefault("stderr", subprocess.STDOUT)
-        return real_check_call(cmd, **kw)
-
-    subprocess.check_call = check_call
-    try:
-        build_platform_binary(str(root), build_dir=str(build_dir), all_warnings=True, cmake_options=cmake_options)
-    finally:
-        subprocess.check_call = real_check_call
 
 
 def builtin_fmu(fmi: int = 2, model: str = "scara") -> Path:
