@@ -25,6 +25,9 @@ HERE = Path(__file__).resolve().parent / "csrc"
 DYNAMICS = Path(__file__).resolve().parents[1] / "fmu_plant" / "model"
 DYNAMICS_FILES = ("scara_dyn.c", "scara_dyn.h", "scara4_dyn.c", "scara4_dyn.h")
 FLAGS = ("-O3", "-std=c99", "-fPIC", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off")  # every object file
+# a drive's whole sample (ctrl_open, ctrl_step): only the exported controller FMU runs it, Python calls the parts
+# (a fifth of the library's compile time, on the path of a first run)
+FMU_ONLY = ("ctrl.c",)
 _LOCK = threading.Lock()
 
 
@@ -59,7 +62,7 @@ def source_hash() -> str:
 
 
 def _target(cc: str) -> Path:
-    h = hashlib.sha256(" ".join((cc, *FLAGS, source_hash())).encode())
+    h = hashlib.sha256(" ".join((cc, *FLAGS, *FMU_ONLY, source_hash())).encode())
     return _cache_root() / f"libscara_ctrl-{h.hexdigest()[:16]}.so"
 
 
@@ -90,7 +93,7 @@ def _build(cc: str, target: Path) -> None:
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
         jobs = []
-        for src in (p for p in sources() if p.suffix == ".c"):
+        for src in (p for p in sources() if p.suffix == ".c" and p.name not in FMU_ONLY):
             obj = Path(tmp) / (src.stem + ".o")
             cmd = [cc, *FLAGS, f"-I{DYNAMICS}", "-c", "-o", str(obj), str(src)]
             jobs.append((obj, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
