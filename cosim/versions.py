@@ -2,11 +2,20 @@
 
 from __future__ import annotations
 
+import functools
+
 __all__ = ["versions", "version_line"]
 
 
 def versions() -> dict[str, str]:
     """``{distribution: version}`` for Python, this package and the libraries a run's numbers depend on."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> tuple[tuple[str, str], ...]:
+    """Looked up once a process: each lookup walks the installed distributions (about 40 ms), and the
+    command line's help, its --version and every result written ask for them."""
     import importlib.metadata as md
     import platform
 
@@ -16,7 +25,7 @@ def versions() -> dict[str, str]:
             out[dist] = md.version(dist)
         except md.PackageNotFoundError:
             out[dist] = "not installed"
-    return out
+    return tuple(out.items())
 
 
 def version_line() -> str:
