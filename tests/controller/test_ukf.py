@@ -398,6 +398,21 @@ def test_friction_levels_converge_to_the_plants(tmp_path):
     assert np.all(np.abs(end - 0.02) < 0.25 * 0.02), end.mean(axis=0)
 
 
+@pytest.mark.parametrize("payload", [0.0, 0.3])
+def test_the_payload_estimate_converges_to_the_plants(tmp_path, payload):
+    """At 16 bits with the plant's payload at 0 or 0.3 kg (the model says 0.15), the estimated payload starts
+    at the model's and ends within 5 g of the plant's."""
+    out = tmp_path / "run"
+    sets = [f"plant.parameters.M_L={payload}", "controller.estimator.ukf.estimate_payload=true",
+            "controller.estimator.ukf.payload_walk_std=0.005", "controller.estimator.ukf.payload_init_std=0.15",
+            "duration=2.5"]  # fmt: skip
+    main(["run", str(SCENARIOS / "mpc_ukf_switched_16bit.yaml"), "--out", str(out), "--quiet",
+          *sum((["--set", s] for s in sets), [])])  # fmt: skip
+    c = pd.read_parquet(out / "controller.parquet")
+    assert abs(c["payload"].to_numpy()[-1] - payload) < 0.005, c["payload"].to_numpy()[-1]
+    assert abs(c["payload"].to_numpy()[0] - 0.15) < 0.05  # it started from the model's value
+
+
 def test_payload_state_acts_as_the_models_payload_moved():
     """The payload state changes every lumped inertia as ``M_L`` does (docs/model.md), alone and with the
     friction levels before it in the state."""

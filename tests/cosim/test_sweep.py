@@ -224,3 +224,12 @@ def test_the_longest_runs_start_first():
     assert point[0] == (15, 10) and point[-1] == (1, 0)
     lti = {"duration": 2.0, "controller": {"kind": "lti", "mpc": {"N": 10, "Ns": 3}}}
     assert expected_cost(lti) == 2.0 < expected_cost({"duration": 2.0, "controller": {"mpc": {"N": 1, "Ns": 0}}})
+
+
+def test_the_payload_estimate_example_validates(capsys):
+    """docs/examples/payload_estimate_16bit.yaml: the told and the estimating filter on the same 96 cases."""
+    from pathlib import Path
+
+    f = Path(__file__).resolve().parents[2] / "docs" / "examples" / "payload_estimate_16bit.yaml"
+    assert main(["validate", str(f)]) == 0
+    assert "a valid sweep of 192 runs" in capsys.readouterr().out
