@@ -11,7 +11,6 @@ import ctypes
 import functools
 import hashlib
 import os
-import shutil
 import subprocess
 import tempfile
 import threading
@@ -41,7 +40,9 @@ def _cache_root() -> Path:
 
 
 def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    from fmu_plant.compile import compiler
+
+    cc = compiler()
     if not cc:
         raise ClibError("no C compiler (install gcc, or set CC): the controller's C library is built at first use")
     return cc

@@ -28,11 +28,12 @@ STANDARDS = {"C89": "-std=gnu90", "C90": "-std=gnu90", "C99": "-std=gnu99", "C11
 
 
 def compiler() -> str | None:
-    """The C compiler: ``$CC``, else the first of cc, gcc, clang on the path (None: there is none)."""
+    """The C compiler: ``$CC`` as given (a wrong one fails when run, naming it), else the first of cc, gcc,
+    clang on the path (None: there is none). The controller's C library is built with the same one."""
     cc = os.environ.get("CC")
-    if cc and shutil.which(cc):
+    if cc:
         return cc
-    return next((c for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
+    return next((shutil.which(c) for c in ("cc", "gcc", "clang") if shutil.which(c)), None)
 
 
 def compile_commands(root: Path, c_flags: list[str], libs: tuple[str, ...] = ("-lm",)):
