@@ -32,6 +32,15 @@ class Solution:
     status: SolverStatus
 
 
+def shifted_hint(topology, last_row: int, depth: int) -> int:
+    """The previous optimum ``last_row`` shifted by one sample, as a row of the tree of ``depth`` free steps: its
+    steps after the first, then the successor of its last (-1 before the first optimum)."""
+    if last_row < 0:
+        return -1
+    t = topology
+    return (last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(last_row % t.n_pat)
+
+
 class FastBackend:
     """Exact solves in the controller's C library: enumeration with pruning over ``S``, or, for the
     full set (``Ns = N``), branch and bound warm-started from the previous plan shifted."""
@@ -49,14 +58,6 @@ class FastBackend:
         self.n_nodes = 0
         self._ptrs = None
 
-    def _shifted_hint(self, depth: int) -> int:
-        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
-        after the first, then the successor of its last (-1 before the first optimum)."""
-        if self.last_row < 0:
-            return -1
-        t = self.topology
-        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
-
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d, qp, lib = self.data, self.qp, self.qp.lib
         # the arrays' addresses once, the instance's by offset: numpy's .ctypes costs microseconds a call
@@ -71,7 +72,7 @@ class FastBackend:
         Hk, lbk, ubk, zp = H + 8 * n * n * k, lb + 8 * n * k, ub + 8 * n * k, zf + 8 * n * k
         r = qp.res
         if self.full:
-            hint = self._shifted_hint(d.N)
+            hint = shifted_hint(self.topology, self.last_row, d.N)
             lib.qp_solve_full(qp.work, Hk, fp, float(const), lbk, ubk, zp, hint, zo, qp._res)
             self.n_nodes = int(r.n_nodes)
             if r.status != 0 or r.index < 0:
@@ -80,7 +81,7 @@ class FastBackend:
             return Solution(self.z.copy(), int(r.index), float(r.cost), int(r.n_qp), SolverStatus.OPTIMAL)
         p, pp = qp.patterns_ptr(seqs)
         if self.set_depth:
-            hint = self._shifted_hint(self.set_depth)
+            hint = shifted_hint(self.topology, self.last_row, self.set_depth)
             lib.qp_solve_set(qp.work, Hk, fp, float(const), lbk, ubk, zp, pp, len(p), hint, zo, qp._res)
             self.n_nodes = int(r.n_nodes)
             if r.status == 0 and r.index >= 0:
@@ -158,14 +159,6 @@ class CvxpyEnumBackend:
         z[ia] = za
         return z, cost
 
-    def _shifted_hint(self, depth: int) -> int:
-        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
-        after the first, then the successor of its last (-1 before the first optimum)."""
-        if self.last_row < 0:
-            return -1
-        t = self.topology
-        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
-
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         plans = [self.solve_one(k, f, const, seq) for seq in seqs]
         costs = np.array([cost for _, cost in plans])
@@ -192,14 +185,6 @@ class CvxpyMiqpBackend:
         self.solver = (solver or "SCIP").upper()
         self.miqp = MiqpFormulation(opts.N, opts.Ns, opts.topology, self.solver)
         self.z = np.zeros(opts.topology.K * opts.N)
-
-    def _shifted_hint(self, depth: int) -> int:
-        """The previous optimum shifted by one sample, as a row of the tree of ``depth`` free steps: its steps
-        after the first, then the successor of its last (-1 before the first optimum)."""
-        if self.last_row < 0:
-            return -1
-        t = self.topology
-        return (self.last_row % t.n_pat ** (depth - 1)) * t.n_pat + t.successor(self.last_row % t.n_pat)
 
     def solve(self, k, f, const, c, u_prev, seqs, last_pattern) -> Solution:
         d = self.data

@@ -11,7 +11,6 @@ import ctypes
 import functools
 import hashlib
 import os
-import subprocess
 import tempfile
 import threading
 from pathlib import Path
@@ -91,28 +90,20 @@ def library() -> ctypes.CDLL:
 
 def _build(cc: str, target: Path) -> None:
     """One compiler process per source file, in parallel, then the link; renamed into place at the end."""
+    from fmu_plant.compile import run_parallel
+
     target.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=target.parent, prefix=".build-") as tmp:
-        jobs = []
-        for src in (p for p in sources() if p.suffix == ".c" and p.name not in FMU_ONLY):
-            obj = Path(tmp) / (src.stem + ".o")
-            cmd = [cc, *FLAGS, f"-I{DYNAMICS}", "-c", "-o", str(obj), str(src)]
-            jobs.append((obj, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)))
-        errors = []
-        for _obj, job in jobs:
-            _out, err = job.communicate()
-            if job.returncode != 0:
-                errors.append(err)
-        if errors:
-            first = (errors[0].strip().splitlines() or ["(no output)"])[0]
-            raise ClibError(f"building the controller's C library failed: {first}")
+        srcs = [p for p in sources() if p.suffix == ".c" and p.name not in FMU_ONLY]
+        objs = [Path(tmp) / (p.stem + ".o") for p in srcs]
         so = Path(tmp) / target.name
-        r = subprocess.run(
-            [cc, "-shared", "-o", str(so), *[str(o) for o, _ in jobs], "-lm"], capture_output=True, text=True
-        )
-        if r.returncode != 0:
-            first = (r.stderr.strip().splitlines() or ["(no output)"])[0]
-            raise ClibError(f"linking the controller's C library failed: {first}")
+        compiles = [[cc, *FLAGS, f"-I{DYNAMICS}", "-c", "-o", str(o), str(p)] for p, o in zip(srcs, objs, strict=True)]
+        link = [cc, "-shared", "-o", str(so), *map(str, objs), "-lm"]
+        for what, commands in (("building", compiles), ("linking", [link])):
+            failed = [out for _cmd, code, out in run_parallel(commands) if code != 0]
+            if failed:
+                first = (failed[0].strip().splitlines() or ["(no output)"])[0]
+                raise ClibError(f"{what} the controller's C library failed: {first}")
         os.replace(so, target)  # atomic: a concurrent first use finds a whole library or none
 
 

@@ -18,7 +18,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["compile_binary", "compile_commands", "compiler"]
+__all__ = ["compile_binary", "compile_commands", "compiler", "run_parallel"]
 
 # CMake's CMAKE_C_FLAGS_RELEASE for GCC and Clang, and what fmpy's CMakeLists adds with all warnings
 RELEASE = ("-O3", "-DNDEBUG")
@@ -76,18 +76,24 @@ def compile_binary(root: Path, c_flags: list[str], log, libs: tuple[str, ...] = 
     compiles, link, target = compile_commands(root, c_flags, libs)
     target.parent.mkdir(parents=True, exist_ok=True)
     compiles[0][1].parent.mkdir(parents=True, exist_ok=True)
+    for stage in ([cmd for _src, _obj, cmd in compiles], [link]):
+        failed = None
+        for cmd, code, out in run_parallel(stage):
+            log.write(" ".join(cmd) + "\n" + out)
+            if code != 0 and failed is None:
+                failed = subprocess.CalledProcessError(code, cmd)
+        if failed is not None:
+            raise failed
+    return target
+
+
+def run_parallel(commands: list[list[str]]) -> list[tuple[list[str], int, str]]:
+    """Every command in a process of its own, all at once (a compiler per source file); ``(command, return
+    code, output)`` of each, in order, standard error in the output."""
     jobs = [(cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
-            for _src, _obj, cmd in compiles]  # fmt: skip
-    failed = None
+            for cmd in commands]  # fmt: skip
+    done = []
     for cmd, job in jobs:
         out, _ = job.communicate()
-        log.write(" ".join(cmd) + "\n" + out)
-        if job.returncode != 0 and failed is None:
-            failed = subprocess.CalledProcessError(job.returncode, cmd)
-    if failed is not None:
-        raise failed
-    r = subprocess.run(link, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    log.write(" ".join(link) + "\n" + r.stdout)
-    if r.returncode != 0:
-        raise subprocess.CalledProcessError(r.returncode, link)
-    return target
+        done.append((cmd, job.returncode, out))
+    return done

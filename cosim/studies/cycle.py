@@ -66,7 +66,7 @@ class CycleSpec:
     cases: dict[str, list[dict]]  # per variant: the dotted overrides of each case
     scales: Any  # the CycleScales
     workers: int | None
-    amplifier: Any = None  # the CycleAmplifier: current per volt and price
+    amplifier: Any  # the CycleAmplifier: current per volt and price
 
 
 def load_cycle(path: str | Path) -> CycleSpec:
@@ -285,18 +285,15 @@ def _rating(s: CycleSearch, amp) -> dict[str, float]:
     rating one amplifier type for the wiring needs (the largest of them), and what the wiring saves against one
     amplifier per motor (in amplifiers, and at ``amp.price`` each if given)."""
     nan = float("nan")
-    g = amp.a_per_v if amp is not None else 1.0
-    price = amp.price if amp is not None else None
     out: dict[str, float] = {}
-    for volts, amps in (("u_peak_v", "i_peak_a"), ("u_rms_v", "i_rms_a")):
-        vals = [nan if v is None else g * v for v in s.amplifiers.get(volts) or []]
+    for volts, amps, rating in (("u_peak_v", "i_peak_a", "rating_peak_a"), ("u_rms_v", "i_rms_a", "rating_rms_a")):
+        vals = [nan if v is None else amp.a_per_v * v for v in s.amplifiers.get(volts) or []]
         for i, v in enumerate(vals, 1):
             out[f"amplifiers.{amps}.a{i}"] = v
-        known = [v for v in vals if v == v]
-        out[f"rating_{amps[2:]}"] = max(known) if known and len(known) == len(vals) else nan
+        out[rating] = max(vals) if vals and not any(np.isnan(vals)) else nan
     saved = sum(len(a) for a in s.wiring) - len(s.wiring)
     out["amplifiers_saved"] = saved
-    out["saved_cost"] = nan if price is None else price * saved
+    out["saved_cost"] = nan if amp.price is None else amp.price * saved
     return out
 
 

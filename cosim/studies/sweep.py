@@ -493,6 +493,8 @@ def execute_runs(todo: list[SweepRun], out: Path, workers: int, scheduler: str |
 
     ``executor``: a :class:`~cosim.studies.executor.RunExecutor` kept open by the caller, whose workers (or
     Dask cluster) serve batch after batch; without it the workers live for this call only."""
+    from contextlib import nullcontext
+
     from .executor import Job, RunExecutor
 
     if not todo:
@@ -503,11 +505,8 @@ def execute_runs(todo: list[SweepRun], out: Path, workers: int, scheduler: str |
     # the longest first: a long run started last keeps one worker busy alone at the end
     order = sorted(todo, key=lambda r: -expected_cost(r.data))
     jobs = [Job(str(r.index), r.data, r.base_dir, str(out / r.hash[:16]), figures) for r in order]
-    if executor is not None and not fresh:
-        for job, summary in executor.run(jobs):
-            yield by_key[job.key], summary
-        return
-    with RunExecutor(workers, scheduler, fresh_process=fresh) as ex:
+    shared = executor is not None and not fresh  # the caller's workers, kept open after this batch
+    with nullcontext(executor) if shared else RunExecutor(workers, scheduler, fresh_process=fresh) as ex:
         for job, summary in ex.run(jobs):
             yield by_key[job.key], summary
 
