@@ -18,16 +18,30 @@ from typing import TYPE_CHECKING, Any
 
 from . import API_NAMES
 from .errors import InputError
-from .results.run import Run
-from .scenario import Scenario
-from .scenario_files import overrides_tag
 
 if TYPE_CHECKING:  # pandas loads while the loop runs (cosim.runner), not before: a run starts 0.4 s sooner
     import pandas as pd
 
+    from .results.run import Run
+    from .scenario import Scenario
+
 __all__ = list(API_NAMES)  # the names cosim re-exports: one list, in cosim/__init__.py
 
 Overrides = dict[str, Any] | list[str] | None
+
+
+def __getattr__(name: str):
+    # the two classes load with their modules when first asked: a report or a comparison needs neither, and the
+    # scenario model (pydantic) was a fifth of `cosim report`'s time
+    if name == "Run":
+        from .results.run import Run
+
+        return Run
+    if name == "Scenario":
+        from .scenario import Scenario
+
+        return Scenario
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None, overlay=None) -> Scenario:  # noqa: A002
@@ -61,6 +75,8 @@ def load_scenario(source: str | Path | dict | Scenario, *, set: Overrides = None
     if isinstance(source, (str, Path)):
         scn, _ = load_file(source, set, overlay)
         return scn
+    from .scenario import Scenario
+
     if isinstance(source, Scenario):
         return derive(source.resolved(), source.source(), overlay, set)
     if isinstance(source, dict):
@@ -111,6 +127,8 @@ def default_out(scn: Scenario, root: str | Path = "results", suffix: str = "") -
     ``results/<name>+<8 hex digits>`` when the run has overrides, so it never lands on the file's own run.
     ``suffix`` follows the name (``cosim identify``: ``.identify``)."""
     overrides = scn.source().get("overrides") or {}
+    from .scenario_files import overrides_tag
+
     name = scn.name + suffix + (f"+{overrides_tag(overrides)}" if overrides else "")
     return Path(root) / name
 
@@ -199,6 +217,8 @@ def run(
 
 def load_run(path: str | Path) -> Run:
     """A results directory read back as a :class:`Run`."""
+    from .results.run import Run
+
     return Run.load(path)
 
 
@@ -215,6 +235,7 @@ def compare(new: str | Path | Run, baseline: str | Path | Run, *, rtol: float = 
     >>> c.regressed, [r["figure"] for r in c.rows if r["verdict"] == "REGRESSION"]  # doctest: +SKIP
     """
     from .results.compare import compare as _compare
+    from .results.run import Run
 
     def folder(x, key: str) -> Path:
         if isinstance(x, Run):
@@ -371,6 +392,7 @@ def check_fmu(fmu: str | Path, *, scenario: str | Path | Scenario | None = None,
     ``smoke`` adds a short run in a process of its own.
     """
     from .fmu.preflight import check_fmu_path, preflight
+    from .scenario import Scenario
 
     scn = load_scenario(scenario) if scenario is not None and not isinstance(scenario, Scenario) else scenario
     check_fmu_path(fmu)
@@ -434,6 +456,7 @@ def controller_from_scenario(scenario: str | Path | dict | Scenario):
     >>> cmd = ctrl.step(0, Measurement(t=0.0, y=ctrl.reference.theta_m[0]))  # doctest: +SKIP
     """
     from .runner import controller_for
+    from .scenario import Scenario
 
     scn = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     return controller_for(_commissioned(scn))

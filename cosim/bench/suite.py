@@ -363,9 +363,13 @@ def run_bench(
 def format_whole_run(w: dict, label: str) -> str:
     """One line: the whole process's median and spread, and each part's median."""
     parts = ("startup_imports_s", "precompute_s", "loop_s", "metrics_s", "files_s", "figures_s", "other_s")
-    return (f"{label}: {w['process_s']:.2f} s median of {w['repeat']} (min {w['process_min_s']:.2f}, max "
+    line = (f"{label}: {w['process_s']:.2f} s median of {w['repeat']} (min {w['process_min_s']:.2f}, max "
             f"{w['process_max_s']:.2f}); {w['outside_loop_s']:.2f} s outside the loop; "
             + ", ".join(f"{k.removesuffix('_s')} {w[k]:.2f}" for k in parts))  # fmt: skip
+    if "first_report_html_s" in w:
+        line += (f"; its first cosim report (figures drawn): HTML {w['first_report_html_s']:.2f} s, "
+                 f"Markdown {w['first_report_md_s']:.2f} s")  # fmt: skip
+    return line
 
 
 def format_bench(b: dict) -> str:

@@ -15,11 +15,16 @@ warm: one run first, not counted) and takes the median of each part over the rep
 ``other_s``
     What the run's clock saw outside those parts (validation, the plant FMU's check and instantiation, the
     controller's set-up).
+``first_report_html_s``, ``first_report_md_s``
+    Without ``--figures``: the first ``cosim report`` of the run's folder, as a page (``--out report.html``)
+    and as Markdown on stdout, each a fresh process that draws the seven figures (they are removed between
+    the two).
 """
 
 from __future__ import annotations
 
 import json
+import shutil
 import statistics
 import subprocess
 import sys
@@ -42,8 +47,24 @@ def _one(scenario: Path, out: Path, figures: bool) -> dict:
     timing = json.loads((out / "summary.json").read_text())["timing"]
     parts = {k: float(timing.get(k) or 0.0) for k in PARTS}
     wall = float(timing["wall_s"])
-    return {"process_s": process_s, "startup_imports_s": process_s - wall, **parts,
-            "other_s": max(0.0, wall - sum(parts.values()))}  # fmt: skip
+    row = {"process_s": process_s, "startup_imports_s": process_s - wall, **parts,
+           "other_s": max(0.0, wall - sum(parts.values()))}  # fmt: skip
+    if not figures:
+        row["first_report_html_s"] = _report(out, ["--out", str(out / "first_report.html")])
+        shutil.rmtree(out / "figures")
+        row["first_report_md_s"] = _report(out, [])
+    return row
+
+
+def _report(out: Path, args: list[str]) -> float:
+    """One first ``cosim report`` of ``out`` (its figures not drawn yet), in a fresh process: seconds."""
+    cmd = [sys.executable, "-m", "cosim", "report", str(out), *args]
+    t0 = time.perf_counter()
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if r.returncode != 0 or not (out / "figures").is_dir():
+        raise RuntimeError(f"cosim report exited {r.returncode}: {r.stderr.strip()[-500:]}")
+    return wall
 
 
 def bench_whole_run(scenario: Path, repeat: int = 5, figures: bool = False) -> dict:

@@ -17,11 +17,14 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
 
-__all__ = ["RunData", "draw", "render", "ALT", "plt_module", "to_png"]
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["RunData", "draw", "render", "ALT", "plt_module", "to_png", "n_rows"]
 
 UM = 1e6
 MM = 1e3
@@ -42,16 +45,42 @@ ALT = {
 
 @dataclass
 class RunData:
-    """One run as the figures see it: a label, its summary, its time series and controller table."""
+    """One run as the figures see it: a label, its summary, its time series and controller table.
+
+    Each table is a DataFrame or a mapping of column name to array (what
+    :func:`cosim.results.reading.read_columns` gives); the figures draw from the arrays either way.
+    """
 
     label: str
     summary: dict
-    ts: pd.DataFrame
-    ctrl: pd.DataFrame | None = None
+    ts: pd.DataFrame | dict
+    ctrl: pd.DataFrame | dict | None = None
+
+
+def _columns(table) -> dict | None:
+    """A table as its columns (name -> numpy array): a DataFrame's without copying, a mapping's as given."""
+    if table is None:
+        return None
+    if hasattr(table, "columns"):  # a DataFrame
+        return {c: table[c].to_numpy() for c in table.columns}
+    return {c: np.asarray(v) for c, v in table.items()}
+
+
+def n_rows(table) -> int:
+    """The rows of a table (a DataFrame or a mapping of columns)."""
+    if table is None:
+        return 0
+    if hasattr(table, "columns"):
+        return len(table)
+    return len(next(iter(table.values()))) if table else 0
 
 
 def _as_runs(runs) -> list[RunData]:
-    return [r if isinstance(r, RunData) else RunData(*r) for r in runs]
+    out = []
+    for r in runs:
+        r = r if isinstance(r, RunData) else RunData(*r)
+        out.append(RunData(r.label, r.summary, _columns(r.ts), _columns(r.ctrl)))
+    return out
 
 
 def plt_module():
@@ -251,7 +280,7 @@ def line_error_fig(runs: list[RunData]):
     for c, r in zip(_colours(len(runs)), runs, strict=True):
         ax.plot(*_env(r.ts["t"], r.ts["e_line"] * MM), color=c, lw=0.8, label=r.label)
     lims = [s["limit"] for s in runs[0].summary["specs"] if s["signal"] == "e_line"]
-    peak = max(float(np.nanmax(np.abs(r.ts["e_line"]))) if len(r.ts) else 0.0 for r in runs) * MM
+    peak = max(float(np.nanmax(np.abs(r.ts["e_line"]))) if n_rows(r.ts) else 0.0 for r in runs) * MM
     span = 1.2 * max(peak, 1e-6)
     for lim in lims:
         on_scale = lim * MM <= span
@@ -293,7 +322,7 @@ def commands_fig(runs: list[RunData]):
     fig, axes = plt.subplots(K + 1, 1, figsize=(10, 2.6 * K + 2.6), gridspec_kw={"height_ratios": [3] * K + [1.6]})
     fig.subplots_adjust(left=0.09, right=0.98, top=0.95, bottom=0.08, hspace=0.55)
     colours = _colours(len(runs))
-    peak = max(float(np.nanmax(np.abs(r.ts[inputs].to_numpy()))) if len(r.ts) else 0.0 for r in runs)
+    peak = max(float(np.nanmax(np.abs([r.ts[u] for u in inputs]))) if n_rows(r.ts) else 0.0 for r in runs)
     limits = _limits(runs[0])
     for k, u in enumerate(inputs):
         ax = axes[k]
@@ -315,7 +344,7 @@ def commands_fig(runs: list[RunData]):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=7)
     ax = axes[K]
-    t0 = float(runs[0].ts["t"].iloc[len(runs[0].ts) // 3]) if len(runs[0].ts) else 0.0
+    t0 = float(runs[0].ts["t"][n_rows(runs[0].ts) // 3]) if n_rows(runs[0].ts) else 0.0
     labels = _pattern_labels(runs[0])
     shown = False
     if labels is not None:
@@ -343,7 +372,7 @@ STATE_LABELS = ("theta1", "theta2", "theta_m1", "theta_m2", "dtheta1", "dtheta2"
 
 def _state_labels(r: RunData) -> tuple[str, ...]:
     """The estimated states' names, by how many the controller table holds (8: the two-axis arm; 16: four-axis)."""
-    n = sum(1 for c in r.ctrl.columns if c.startswith("xhat_"))
+    n = sum(1 for c in r.ctrl if c.startswith("xhat_"))
     if n == 16:
         from fmu_plant.model.scara4 import STATE_NAMES
 
@@ -352,7 +381,7 @@ def _state_labels(r: RunData) -> tuple[str, ...]:
 
 
 def _has_estimates(r: RunData) -> bool:
-    return r.ctrl is not None and "xhat_0" in r.ctrl.columns and len(r.ctrl) > 0
+    return r.ctrl is not None and "xhat_0" in r.ctrl and n_rows(r.ctrl) > 0
 
 
 def estimation_fig(runs: list[RunData]):
@@ -374,24 +403,24 @@ def estimation_fig(runs: list[RunData]):
     styles = ("-", ":", "--", "-.")
     for c, r in zip(_colours(len(runs)), runs, strict=True):
         labels = _state_labels(r)
-        rows = sample_rows(r.ts, r.ctrl["t"].to_numpy())
-        t = r.ctrl["t"].to_numpy()
+        t = r.ctrl["t"]
+        rows = sample_rows(r.ts, t)
         for ax, idx, scale, ylabel in panels:
             for s, i in zip(styles, idx, strict=False):
-                if f"xhat_{i}" not in r.ctrl.columns:
+                if f"xhat_{i}" not in r.ctrl:
                     continue
-                err = (r.ctrl[f"xhat_{i}"].to_numpy() - r.ts[labels[i]].to_numpy()[rows]) * scale
+                err = (r.ctrl[f"xhat_{i}"] - r.ts[labels[i]][rows]) * scale
                 ax.plot(*_env(t, err), color=c, ls=s, lw=0.7, label=f"{labels[i]} ({r.label})")
             ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             ax.legend(loc="upper right", fontsize=6)
         for s, i in zip(styles, range(K), strict=False):
-            if f"dist_{i}" in r.ctrl.columns:
+            if f"dist_{i}" in r.ctrl:
                 axes[2, 0].plot(t, r.ctrl[f"dist_{i}"] * 1e3, color=c, ls=s, lw=0.7, label=f"d{i + 1} ({r.label})")
-            if f"friction_{i}" in r.ctrl.columns:
+            if f"friction_{i}" in r.ctrl:
                 label = f"F_c{i + 1} ({r.label})"
                 axes[2, 1].plot(t, r.ctrl[f"friction_{i}"] * 1e3, color=c, ls=s, lw=0.7, label=label)
-        if "payload" in r.ctrl.columns:
+        if "payload" in r.ctrl:
             ax2 = axes[2, 1]
             ax2.plot(t, r.ctrl["payload"] * 1e3, color=c, ls="-.", lw=0.7, label=f"M_L [g] ({r.label})")
     axes[2, 0].set_ylabel("disturbance torque [mN m]")
@@ -409,7 +438,7 @@ def estimation_fig(runs: list[RunData]):
 
 
 def _has_steps(r: RunData) -> bool:
-    return r.ctrl is not None and "step_time_s" in r.ctrl.columns and len(r.ctrl) > 0
+    return r.ctrl is not None and "step_time_s" in r.ctrl and n_rows(r.ctrl) > 0
 
 
 def step_times_fig(runs: list[RunData]):
@@ -423,7 +452,7 @@ def step_times_fig(runs: list[RunData]):
     hi = max(top, period_us or 0.0) * 1.1
     bins = np.linspace(0.0, hi, 80)
     for c, r in zip(_colours(len(runs)), runs, strict=True):
-        us = r.ctrl["step_time_s"].to_numpy() * 1e6
+        us = r.ctrl["step_time_s"] * 1e6
         p99 = float(np.percentile(us, 99))
         ax.hist(us, bins=bins, histtype="step", color=c, lw=1.0, label=f"{r.label}: p99 {p99:.0f} us")
     if period_us:
@@ -448,10 +477,10 @@ DRAW = {
 def names_for(runs) -> list[str]:
     """The figures these runs have data for, in report order."""
     runs = _as_runs(runs)
-    if not runs or not any(len(r.ts) for r in runs):
+    if not runs or not any(n_rows(r.ts) for r in runs):
         return []
     out = ["path", "joints", "abs_error", "line_error", "commands"]
-    if all("e_z" in r.ts.columns for r in runs):
+    if all("e_z" in r.ts for r in runs):
         out.insert(2, "lift_hand")
     if any(_has_estimates(r) for r in runs):
         out.append("estimation")
@@ -465,27 +494,45 @@ def draw(name: str, runs):
     return DRAW[name](_as_runs(runs))
 
 
+# the relative drawing time of each figure (measured on a 3 s two-axis run), to share them out evenly
+COST = {"abs_error": 5.0, "estimation": 5.0, "joints": 3.0, "lift_hand": 3.0, "commands": 3.0, "path": 2.5,
+        "step_times": 2.0, "line_error": 1.2}  # fmt: skip
+
+
+def lanes(names: list[str], n: int) -> list[list[str]]:
+    """``names`` shared among ``n`` processes, the costliest first to the least loaded (report order within each)."""
+    groups: list[list[str]] = [[] for _ in range(max(1, min(n, len(names))))]
+    load = [0.0] * len(groups)
+    for name in sorted(names, key=lambda k: -COST.get(k, 3.0)):
+        i = load.index(min(load))
+        groups[i].append(name)
+        load[i] += COST.get(name, 3.0)
+    return [sorted(g, key=names.index) for g in groups]
+
+
 def render(runs, parallel: bool = True) -> dict[str, bytes]:
     """Every figure these runs have data for, as PNG bytes (name -> bytes), in report order.
 
-    ``parallel``: all but one figure are drawn in forked processes while this one draws the last
-    (matplotlib's drawing is single-threaded and took most of a run's reporting time); a child that
-    fails is drawn here instead, so the result is the same either way.
+    ``parallel``: the figures are shared among one process more than there are processors, this one and
+    forked children (matplotlib's drawing is single-threaded and took most of a run's reporting time; a
+    process per figure spent more on forking and contention than it gained); a child that fails has its
+    figures drawn here instead, so the result is the same either way.
     """
     runs = _as_runs(runs)
     names = names_for(runs)
     if not names:
         return {}
     plt_module()  # imported once here, inherited by every child: each importing it was most of their time
-    children = {n: _fork_render(n, runs) for n in names[1:]} if parallel else {}
-    out = {names[0]: to_png(draw(names[0], runs))}
-    for n, (pid, fd) in children.items():
-        out[n] = _collect_render(pid, fd)
+    groups = lanes(names, (os.cpu_count() or 1) + 1) if parallel else [names]
+    children = [_fork_render(g, runs) for g in groups[1:]]
+    out = {n: to_png(draw(n, runs)) for n in groups[0]}
+    for pid, fd in children:
+        out.update(_collect_render(pid, fd))
     return {n: out.get(n) or to_png(draw(n, runs)) for n in names}
 
 
-def _fork_render(name: str, runs) -> tuple[int, int]:
-    """Start drawing ``name`` in a forked child writing its PNG to a pipe; ``(0, -1)`` if that cannot be done."""
+def _fork_render(names: list[str], runs) -> tuple[int, int]:
+    """Start drawing ``names`` in a forked child writing their PNGs to a pipe; ``(0, -1)`` if that cannot be done."""
     if not hasattr(os, "fork"):
         return 0, -1
     try:
@@ -496,8 +543,10 @@ def _fork_render(name: str, runs) -> tuple[int, int]:
     if pid == 0:  # the child: draw, write, leave without running the parent's clean-up
         code = 1
         try:
+            import pickle
+
             os.close(r)
-            data = to_png(draw(name, runs))
+            data = pickle.dumps({n: to_png(draw(n, runs)) for n in names})
             with os.fdopen(w, "wb") as fh:
                 fh.write(data)
             code = 0
@@ -507,10 +556,15 @@ def _fork_render(name: str, runs) -> tuple[int, int]:
     return pid, r
 
 
-def _collect_render(pid: int, fd: int) -> bytes | None:
+def _collect_render(pid: int, fd: int) -> dict[str, bytes]:
     if pid <= 0:
-        return None
+        return {}
+    import pickle
+
     with os.fdopen(fd, "rb") as fh:
         data = fh.read()
     _, status = os.waitpid(pid, 0)
-    return data if status == 0 and data else None  # a failed child: drawn here instead
+    try:
+        return pickle.loads(data) if status == 0 and data else {}  # a failed child: drawn here instead
+    except Exception:  # a child killed mid-write leaves a truncated pickle
+        return {}

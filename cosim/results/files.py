@@ -218,28 +218,9 @@ def what_was_run(ctx) -> dict:
 def load_run(run_dir: str | Path) -> tuple[dict, pd.DataFrame]:
     """Read back a results directory: its summary and time series (a folder written before the service pattern
     was recorded is read as one: its ``sigma`` column becomes ``pattern``, its ``sharing`` the amplifiers)."""
-    from ..errors import InputError
-    from .reading import read_frame, read_json
+    from .reading import read_frame, read_json, run_folder, upgrade
 
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir():
-        raise InputError("no such results directory" if not run_dir.exists() else "a file, not a results directory",
-                         file=str(run_dir))  # fmt: skip
+    run_dir = run_folder(run_dir)
     summary = read_json(run_dir / "summary.json")
     ts = read_frame(run_dir / "timeseries.parquet")
     return upgrade(summary, ts)
-
-
-def upgrade(summary: dict, ts: pd.DataFrame) -> tuple[dict, pd.DataFrame]:
-    """An older run's summary and time series in today's form (see :func:`load_run`); today's unchanged."""
-    run = summary.get("run")
-    shared = None
-    if isinstance(run, dict) and "amplifiers" not in run and "sharing" in run:
-        shared = bool(run.get("sharing"))
-        run["amplifiers"] = [[1, 2]] if shared else [[1], [2]]
-    if "pattern" not in ts.columns and "sigma" in ts.columns:
-        sigma = ts["sigma"].to_numpy(dtype=float)
-        if shared is None:
-            shared = bool(np.isfinite(sigma).any())
-        ts = ts.assign(pattern=1.0 - sigma if shared else np.where(np.isfinite(ts["u1"].to_numpy()), 0.0, np.nan))
-    return summary, ts

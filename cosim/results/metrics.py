@@ -119,7 +119,7 @@ def evaluate_specs(specs, t: np.ndarray, signals: dict[str, np.ndarray], t_end: 
 def numbered(ts, prefix: str) -> list[str]:
     """The columns ``prefix1 .. prefixK`` of a time series, in motor order (``u`` gives ``u1 .. uK``)."""
     out, m = [], 1
-    while f"{prefix}{m}" in ts.columns:
+    while f"{prefix}{m}" in ts:  # a DataFrame's columns or a mapping's keys
         out.append(f"{prefix}{m}")
         m += 1
     return out
@@ -127,8 +127,9 @@ def numbered(ts, prefix: str) -> list[str]:
 
 def sample_rows(ts, t) -> np.ndarray:
     """The time series' rows (plant steps) at the times ``t`` [s], such as the controller's samples."""
-    dt = float(ts["t"].iloc[1] - ts["t"].iloc[0]) if len(ts) > 1 else 1.0
-    return np.clip(np.rint(np.asarray(t, dtype=float) / dt).astype(int), 0, len(ts) - 1)
+    tt = np.asarray(ts["t"], dtype=float)
+    dt = float(tt[1] - tt[0]) if len(tt) > 1 else 1.0
+    return np.clip(np.rint(np.asarray(t, dtype=float) / dt).astype(int), 0, len(tt) - 1)
 
 
 def input_columns(ts) -> list[str]:

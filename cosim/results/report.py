@@ -12,14 +12,15 @@ import base64
 import dataclasses
 import html
 from pathlib import Path
+from typing import TYPE_CHECKING
 from xml.sax.saxutils import quoteattr
-
-import pandas as pd
 
 from . import figures as figs_mod
 from .atomic import write_bytes, write_text
-from .files import load_run
-from .reading import read_frame
+from .reading import read_columns, read_json, run_folder, upgrade
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "write_report",
@@ -291,15 +292,17 @@ def _cls(cell: str) -> str:
 
 
 def _run_data(run_dir: Path, label: str | None = None) -> figs_mod.RunData:
-    summary, ts = load_run(run_dir)
-    f = Path(run_dir) / "controller.parquet"
-    ctrl = read_frame(f) if f.is_file() else None
+    # columns, not DataFrames: pandas' import was a third of a report's time, and the figures need none of it
+    run_dir = run_folder(run_dir)
+    summary, ts = upgrade(read_json(run_dir / "summary.json"), read_columns(run_dir / "timeseries.parquet"))
+    f = run_dir / "controller.parquet"
+    ctrl = read_columns(f) if f.is_file() else None
     return figs_mod.RunData(label or summary["name"], summary, ts, ctrl)
 
 
 def write_figures(out_dir: Path, summary: dict, ts: pd.DataFrame, ctrl: pd.DataFrame | None = None) -> dict[str, bytes]:
     """Render and write ``figures/*.png`` of one run; returns them for the HTML report."""
-    figs = figures([figs_mod.RunData(summary["name"], summary, ts, ctrl)]) if len(ts) else {}
+    figs = figures([figs_mod.RunData(summary["name"], summary, ts, ctrl)]) if figs_mod.n_rows(ts) else {}
     (out_dir / "figures").mkdir(exist_ok=True)
     for name, png in figs.items():
         write_bytes(out_dir / "figures" / f"{name}.png", png)
@@ -321,7 +324,7 @@ def write_report(out_dir: Path, summary: dict, ts: pd.DataFrame, figs: dict[str,
         figs = write_figures(out_dir, summary, ts)
     links = {k: f"figures/{k}.png" for k in figs}
     md = markdown([summary], links)
-    if not figs and len(ts):
+    if not figs and figs_mod.n_rows(ts):
         md += f"\nThe figures are not drawn yet: `cosim report {out_dir}` draws them.\n"
     write_text(out_dir / "report.md", md)
     write_text(out_dir / "report.html", html_page([summary], figs))
@@ -360,7 +363,7 @@ def compare_runs(run_dirs: list[Path], fmt: str = "md", figures_dir: Path | None
     ``draw_missing``: one run whose figures were not drawn yet gets them (and its reports with them).
     """
     runs = [_run_data(d) for d in run_dirs]  # each folder read once
-    if draw_missing and len(runs) == 1 and len(runs[0].ts) and _figures_on_disk(run_dirs[0], runs) is None:
+    if draw_missing and len(runs) == 1 and figs_mod.n_rows(runs[0].ts) and _figures_on_disk(run_dirs[0], runs) is None:
         r = runs[0]
         write_report(Path(run_dirs[0]), r.summary, r.ts, write_figures(Path(run_dirs[0]), r.summary, r.ts, r.ctrl))
     summaries = [r.summary for r in runs]

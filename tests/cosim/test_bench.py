@@ -29,6 +29,7 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
         assert all(x[k] >= 0 for k in parts) and x["loop_s"] > 0
         assert sum(x[k] for k in parts) <= x["process_s"] * 1.25  # the parts lie inside the whole (medians of each)
     assert w["figures_s"] == 0 and wf["figures_s"] > 0  # drawn only when asked
+    assert w["first_report_html_s"] > 0 and w["first_report_md_s"] > 0 and "first_report_md_s" not in wf
     if b["daqp_ns3"].get("installed", True):  # the DAQP peer, where daqp is installed
         assert b["daqp_ns3_agrees"] > 0.95 and b["daqp_ns3"]["n"] == b["mpc_ns3"]["n"]
     assert "fast / CVXPY reference" in capsys.readouterr().out

@@ -194,3 +194,24 @@ def test_the_estimation_figure_of_the_four_axis_machine_compares_like_with_like(
         assert np.nanmax(np.abs(labels["z"].get_ydata())) < 100.0  # um
     finally:
         figures.plt_module().close(fig)
+
+
+def test_a_runs_report_loads_neither_pandas_nor_the_scenario_model(two_runs, tmp_path):
+    """The first report of a run draws its figures from columns read with pyarrow alone: pandas and the
+    scenario model (pydantic) were half of that command's time before its figures."""
+    import shutil
+    import subprocess
+    import sys
+
+    a = tmp_path / "run"
+    shutil.copytree(two_runs[0], a)
+    shutil.rmtree(a / "figures")  # drawn by this report
+    code = (
+        "import sys; from cosim.cli import main; "
+        f"rc = main(['report', {str(a)!r}, '--out', {str(tmp_path / 'r.html')!r}]); "
+        "print(rc, 'pandas' in sys.modules, 'pydantic' in sys.modules, 'cosim.scenario' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out[-4:] == ["0", "False", "False", "False"]
+    assert (tmp_path / "r.html").stat().st_size > 100_000  # the figures are in it
+    assert len(list((a / "figures").glob("*.png"))) == 7

@@ -220,6 +220,11 @@ def test_figures_drawn_in_parallel_equal_the_serial_ones(tmp_path, monkeypatch):
     runs = [(summary["name"], summary, ts)]
     serial = report.figures(runs, parallel=False)
     assert report.figures(runs, parallel=True) == serial
+    # the report draws from columns read without pandas: the same PNGs, byte for byte
+    from cosim.results.reading import read_columns
+
+    assert report.figures([(summary["name"], summary, read_columns(out / "timeseries.parquet"))],
+                          parallel=False) == serial  # fmt: skip
     parent = os.getpid()
     draw = figures.DRAW["abs_error"]
 
