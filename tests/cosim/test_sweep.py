@@ -233,3 +233,19 @@ def test_the_payload_estimate_example_validates(capsys):
     f = Path(__file__).resolve().parents[2] / "docs" / "examples" / "payload_estimate_16bit.yaml"
     assert main(["validate", str(f)]) == 0
     assert "a valid sweep of 192 runs" in capsys.readouterr().out
+
+
+def test_the_mpc_against_lti_examples_validate_and_run_the_tuned_overlay(capsys):
+    """docs/examples/mpc_vs_lti_12bit: the offsets the tuning did not score (48 runs) and 16 more offsets x three
+    payloads (144); the tuned variant of each is exactly the overlay users run (``tuned.yaml``)."""
+    from pathlib import Path
+
+    import yaml
+
+    d = Path(__file__).resolve().parents[2] / "docs" / "examples" / "mpc_vs_lti_12bit"
+    overlay = yaml.safe_load((d / "tuned.yaml").read_text())
+    for name, n in (("offsets.yaml", 48), ("held_out.yaml", 144)):
+        assert main(["validate", str(d / name)]) == 0
+        assert f"a valid sweep of {n} runs" in capsys.readouterr().out
+        tuned = yaml.safe_load((d / name).read_text())["variants"]["tuned"]
+        assert {k: v for k, v in tuned.items() if k != "base"} == overlay, name
