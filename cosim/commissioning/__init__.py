@@ -83,7 +83,15 @@ def commissioned(scn: Scenario, say=None) -> Scenario:
 
 
 def _told(scn: Scenario, values: dict) -> Scenario:
-    """A copy of ``scn`` whose controller's model has ``values`` over its own ``controller.model.parameters``."""
+    """A copy of ``scn`` whose controller's model has ``values`` over its own ``controller.model.parameters``.
+
+    The copy is told, not asked to identify again: its resolved form (a run's ``scenario.resolved.yaml``)
+    then reruns that very model. With ``identify`` still set, a rerun identified the plant anew from the
+    identified values as its start, and found a model a few parts in 1e5 away, which a 12-bit loop can turn
+    into another window error. What was identified stays in the run's summary (``source.identified``).
+    """
     out = scn.model_copy(deep=True)
     out.controller.model.parameters = {**scn.controller.model.parameters, **values}
+    out.controller.model.identify = False
+    out.controller.model.from_plant = False
     return out

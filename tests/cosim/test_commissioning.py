@@ -265,6 +265,23 @@ def test_studies_identify_once_per_plant(monkeypatch):
     assert "stiction_ratio" not in a.controller.model.parameters  # no breakaway experiment: the model's own
     told = comm.commissioned(cosim.load_scenario(BASE, set={**_set(DRAWS[1]), "controller.model.from_plant": True}))
     assert told.controller.model.parameters["k1"] == DRAWS[1]["k1"]
+    # the commissioned scenario is told what was found: run again from its resolved form, it identifies nothing
+    calls.clear()
+    again = comm.commissioned(cosim.load_scenario(a.resolved()))
+    assert not calls and again.controller.model.parameters == a.controller.model.parameters
+    assert not (a.controller.model.identify or told.controller.model.from_plant)
+
+
+def test_a_commissioned_runs_resolved_scenario_reruns_it(tmp_path):
+    """cosim run of an identified run's scenario.resolved.yaml is that run again, number for number (it
+    re-identified from the identified values before, and a 12-bit loop made another run of the nearby model)."""
+    sets = {**_set(DRAWS[1]), "duration": 0.4, "controller.model.identify": True, "identify.experiments": _short(),
+            "identify.breakaway": None}  # fmt: skip
+    first = cosim.run(BASE, set=sets, out=tmp_path / "a")
+    assert "identified" in first.summary["source"]
+    again = cosim.run(tmp_path / "a" / "scenario.resolved.yaml", out=tmp_path / "b")
+    assert [s["value"] for s in again.summary["specs"]] == [s["value"] for s in first.summary["specs"]]
+    assert again.timeseries["e_abs"].equals(first.timeseries["e_abs"])
 
 
 def _short() -> list[dict]:
