@@ -12,6 +12,11 @@ variants:
     base: mpc_ukf_switched_12bit.yaml
     controller: {model: {identify: true},
                  estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5}}}
+  mpc_ukf_identified_friction_tuned:   # the same, with the weights tuned against the LTI (docs/examples/mpc_vs_lti_12bit)
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {model: {identify: true}, mpc: {R: [1.75e-4, 1.70e-4], Q_arm: [15.1, 22.1]},
+                 estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5,
+                                   arm_process_std: 2.51e-3, process_std: 0.145}}}
   mpc_ukf_before:
     base: mpc_ukf_switched_12bit.yaml
     controller: {mpc: {Q_arm: [0, 0]}, estimator: {ukf: {update_rate: controller, measurement: point, friction: sigmoid}}}
