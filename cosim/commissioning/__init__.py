@@ -8,6 +8,7 @@ cached by the plant's FMU, parameters, encoders and the identification's setting
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from pathlib import Path
@@ -20,9 +21,18 @@ from .run import Identification, identify_scenario
 __all__ = ["Identification", "identify_scenario", "commissioned"]
 
 
+@functools.lru_cache(maxsize=1)
 def _code_version() -> str:
+    """A hash of every module of ``cosim``: the experiments run through the runner and the master, and take
+    the scenario's defaults, so any of them can change what is identified (the controller's own code is in the
+    precompute cache's key already). Hashing only this folder kept identifications made by an older master."""
+    return _tree_hash(Path(__file__).resolve().parents[1])
+
+
+def _tree_hash(root: Path) -> str:
     h = hashlib.sha256()
-    for p in sorted(Path(__file__).parent.glob("*.py")):
+    for p in sorted(root.rglob("*.py")):
+        h.update(p.relative_to(root).as_posix().encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]
 

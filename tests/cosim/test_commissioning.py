@@ -308,3 +308,18 @@ def test_the_identified_model_holds_the_window_the_nominal_one_misses(first):
     e_told = next(s["value"] for s in told.summary["specs"] if s["name"] == "abs_error_extended")
     e_blind = next(s["value"] for s in blind.summary["specs"] if s["name"] == "abs_error_extended")
     assert e_blind > 1e-5 and e_told < 1e-5, (e_blind, e_told)
+
+
+def test_the_identification_cache_key_covers_the_master_and_the_runner(tmp_path):
+    """An identification runs through the whole package (runner, master, scenario defaults): a change to any
+    module of it is a new cache key, not an identification made by older code."""
+    from cosim.commissioning import _tree_hash
+
+    (tmp_path / "commissioning").mkdir()
+    (tmp_path / "commissioning" / "fit.py").write_text("x = 1\n")
+    (tmp_path / "master.py").write_text("STEP = 1\n")
+    before = _tree_hash(tmp_path)
+    (tmp_path / "master.py").write_text("STEP = 2\n")
+    assert _tree_hash(tmp_path) != before
+    (tmp_path / "master.py").write_text("STEP = 1\n")
+    assert _tree_hash(tmp_path) == before
