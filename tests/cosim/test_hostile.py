@@ -269,7 +269,10 @@ def test_export_of_garbage_is_refused_before_any_building(tmp_path, capsys):
 
 # -- interruptions ----------------------------------------------------------------------------------------------
 def _cosim(*args, **kw):
-    code = "import sys; from cosim.cli import entry; sys.argv = ['cosim', *sys.argv[1:]]; entry()"
+    # Ctrl-C as in a terminal even when the tests run in the background (a shell's background job inherits
+    # SIGINT ignored, and Python then keeps it ignored)
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from cosim.cli import entry; sys.argv = ['cosim', *sys.argv[1:]]; entry()")
     return subprocess.Popen([sys.executable, "-c", code, *args], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, start_new_session=True, **kw)  # fmt: skip
 

@@ -249,3 +249,32 @@ def test_the_mpc_against_lti_examples_validate_and_run_the_tuned_overlay(capsys)
         assert f"a valid sweep of {n} runs" in capsys.readouterr().out
         tuned = yaml.safe_load((d / name).read_text())["variants"]["tuned"]
         assert {k: v for k, v in tuned.items() if k != "base"} == overlay, name
+
+
+def test_the_held_out_robustness_seeds_are_the_bundled_distribution_at_another_seed(capsys):
+    """docs/examples/robustness_held_out: seeds 2-4 of the robustness sweep's own distribution, each crossed with
+    0, 1/3 and 2/3 of a 12-bit code; their two variants are the bundled sweep's commissioned, friction-tracking
+    variants exactly, so what they measure is the seed and the offset, not another controller."""
+    from pathlib import Path
+
+    import numpy as np
+    import yaml
+
+    root = Path(__file__).resolve().parents[2]
+    bundled = yaml.safe_load((root / "scenarios" / "robustness_sweep.yaml").read_text())
+    code = 2 * np.pi / 2**12  # a 12-bit code
+    for seed in (2, 3, 4):
+        f = root / "docs" / "examples" / "robustness_held_out" / f"seed{seed}.yaml"
+        assert main(["validate", str(f)]) == 0
+        assert "a valid sweep of 120 runs" in capsys.readouterr().out
+        held = yaml.safe_load(f.read_text())
+        assert held["montecarlo"]["seed"] == seed != bundled["montecarlo"]["seed"]
+        assert held["montecarlo"]["vary"] == bundled["montecarlo"]["vary"]
+        assert held["montecarlo"]["draws"] == bundled["montecarlo"]["draws"]
+        for mine, theirs in (
+            ("identified_friction", "mpc_ukf_identified_friction"),
+            ("identified_friction_tuned", "mpc_ukf_identified_friction_tuned"),
+        ):
+            assert held["variants"][mine]["controller"] == bundled["variants"][theirs]["controller"], (f, mine)
+        offsets = held["grid"]["sensors.zero_offset_rad"]
+        np.testing.assert_allclose(offsets, [0.0, code / 3, 2 * code / 3], rtol=1e-6)
