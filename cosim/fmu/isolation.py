@@ -34,7 +34,7 @@ import numpy as np
 
 from ..master import Recording, new_recording, recording_shapes, simulate
 from .plant import CALL_NONE
-from .supervise import emit_to, messages, quiet_faults, signame
+from .supervise import emit_to, fork, messages, quiet_faults, signame
 
 __all__ = ["execute_isolated", "CtrlTable"]
 
@@ -205,12 +205,14 @@ def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, wh
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
-    pid = os.fork()
+    pid, caught = fork()
     if pid == 0:  # the supervised child
         code = 0
         try:
             os.close(alive_r)
             quiet_faults(parent)
+            if caught is not None:  # the parent records the run as interrupted (below)
+                os._exit(128 + caught)
             _child(ctx, sh, emit_to(log.fileno()), instantiate, options)
         except BaseException as exc:  # noqa: B036 - nothing may escape into the parent's code
             try:
@@ -222,12 +224,21 @@ def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, wh
             os._exit(code)
     os.close(alive_w)
     try:
-        if while_waiting is not None:
+        if caught is None and while_waiting is not None:
             try:
                 while_waiting()
+            except KeyboardInterrupt as exc:
+                from ..errors import signal_of
+
+                caught = signal_of(exc)
             except Exception:  # noqa: S110 - best effort: a failure here shows when the results are written
                 pass
-        status, killed = _supervise(pid, alive_r, sh, scn, progress)
+        if caught is not None:  # SIGINT or SIGTERM as the child was forked or began: it stops, as in the loop
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            status, killed = 0, f"interrupted:{caught}"
+        else:
+            status, killed = _supervise(pid, alive_r, sh, scn, progress)
         return _collect(ctx, sh, messages(log.fileno()), status, killed)
     finally:
         os.close(alive_r)

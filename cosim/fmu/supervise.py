@@ -20,7 +20,34 @@ import numpy as np
 
 from .plant import CALL_NONE
 
-__all__ = ["call_isolated", "emit_to", "messages", "quiet_faults", "signame"]
+__all__ = ["call_isolated", "emit_to", "fork", "messages", "quiet_faults", "signame"]
+
+
+def fork() -> tuple[int, int | None]:
+    """``os.fork()`` with SIGINT and SIGTERM held: returns ``(pid, signal)``, the signal that arrived meanwhile or
+    None.
+
+    The fork runs the interpreter's at-fork hooks (logging's lock among them); a ``KeyboardInterrupt`` raised
+    inside one is printed as "Exception ignored" and lost, so a Ctrl-C just as a run started its child let the run
+    and the sweep go on. While the fork runs, the two signals are recorded instead of raised; the caller
+    acts on the one returned where it can stop cleanly. Outside the main thread Python runs no signal handler
+    in this thread, so there is nothing to hold."""
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return os.fork(), None
+    caught: list[int] = []
+    held = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    held = {s: h for s, h in held.items() if callable(h)}  # an ignored or default signal stays as it is
+    for s in held:
+        signal.signal(s, lambda signum, frame: caught.append(signum))
+    pid = -1
+    try:
+        pid = os.fork()
+    finally:
+        for s, h in held.items():  # the child: Ctrl-C ends it (its parent keeps what it reported)
+            signal.signal(s, signal.SIG_DFL if pid == 0 else h)
+    return pid, (caught[0] if caught else None)
 
 
 def emit_to(fd: int):
@@ -94,11 +121,13 @@ def call_isolated(fn, timeout_s: float = 60.0):
     sys.stdout.flush()
     sys.stderr.flush()
     parent = os.getpid()
-    pid = os.fork()
+    pid, caught = fork()
     if pid == 0:
         code = 0
         try:
             quiet_faults(parent)
+            if caught is not None:  # the parent stops too (below)
+                os._exit(128 + caught)
             emit = emit_to(out.fileno())
             try:
                 emit(("ok", fn(trace)))
@@ -113,6 +142,13 @@ def call_isolated(fn, timeout_s: float = 60.0):
             code = 70
         finally:
             os._exit(code)
+    if caught is not None:
+        from ..errors import Interrupted
+
+        os.kill(pid, signal.SIGKILL)
+        os.waitpid(pid, 0)
+        out.close()
+        raise Interrupted(caught)
     deadline = time.monotonic() + timeout_s
     status = None
     while time.monotonic() < deadline:

@@ -133,3 +133,49 @@ def test_bad_options_and_a_run_too_large_for_memory(tmp_path, capsys, sets, matc
     assert code == 2
     err = capsys.readouterr().err.strip()
     assert match in err and "\n" not in err
+
+
+def test_a_signal_during_the_fork_is_kept_not_lost(monkeypatch):
+    """The fork runs the interpreter's at-fork hooks; a KeyboardInterrupt raised in one is printed and lost. The
+    signal is held while the fork runs and returned, and the handler of before is back afterwards."""
+    import os
+    import signal
+
+    from cosim.fmu import supervise
+
+    real_fork = os.fork
+
+    def fork_with_ctrl_c():
+        os.kill(os.getpid(), signal.SIGINT)  # as if Ctrl-C came while forking
+        return real_fork()
+
+    monkeypatch.setattr(os, "fork", fork_with_ctrl_c)
+    before = signal.getsignal(signal.SIGINT)
+    pid, caught = supervise.fork()  # a plain os.fork would raise KeyboardInterrupt here, in both processes
+    if pid == 0:
+        os._exit(7 if signal.getsignal(signal.SIGINT) is signal.SIG_DFL else 8)
+    _, status = os.waitpid(pid, 0)
+    assert caught == signal.SIGINT
+    assert os.WEXITSTATUS(status) == 7  # the child: Ctrl-C ends it
+    assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_a_run_interrupted_as_its_plant_process_starts_is_recorded_interrupted(tmp_path, monkeypatch, capsys):
+    """SIGTERM while the run forks its plant process: the run stops there, recorded as interrupted (exit 143),
+    not a run that goes on or a folder without its summary."""
+    import signal
+
+    from cosim.fmu import isolation
+
+    real = isolation.fork
+
+    def fork_with_sigterm():
+        pid, _ = real()
+        return pid, signal.SIGTERM
+
+    monkeypatch.setattr(isolation, "fork", fork_with_sigterm)
+    code, out = run(tmp_path, "duration=1.0")
+    assert code == 143
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["interrupted_by"] == signal.SIGTERM
+    assert "interrupted by SIGTERM at t = 0 s" in summary["error"]
