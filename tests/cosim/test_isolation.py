@@ -150,14 +150,20 @@ def test_a_signal_during_the_fork_is_kept_not_lost(monkeypatch):
         return real_fork()
 
     monkeypatch.setattr(os, "fork", fork_with_ctrl_c)
-    before = signal.getsignal(signal.SIGINT)
-    pid, caught = supervise.fork()  # a plain os.fork would raise KeyboardInterrupt here, in both processes
-    if pid == 0:
-        os._exit(7 if signal.getsignal(signal.SIGINT) is signal.SIG_DFL else 8)
+    # Ctrl-C raising KeyboardInterrupt, as in a terminal (a background job inherits SIGINT ignored)
+    outer = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        before = signal.getsignal(signal.SIGINT)
+        pid, caught = supervise.fork()  # a plain os.fork would raise KeyboardInterrupt here, in both processes
+        if pid == 0:
+            os._exit(7 if signal.getsignal(signal.SIGINT) is signal.SIG_DFL else 8)
+        after = signal.getsignal(signal.SIGINT)
+    finally:
+        signal.signal(signal.SIGINT, outer)
     _, status = os.waitpid(pid, 0)
     assert caught == signal.SIGINT
     assert os.WEXITSTATUS(status) == 7  # the child: Ctrl-C ends it
-    assert signal.getsignal(signal.SIGINT) is before
+    assert after is before
 
 
 def test_a_run_interrupted_as_its_plant_process_starts_is_recorded_interrupted(tmp_path, monkeypatch, capsys):
