@@ -44,7 +44,10 @@ class MonteCarlo(Strict):
 
     draws: Annotated[int, Field(ge=1, le=100_000)] = Field(1, description="draws per variant and grid point")
     seed: Annotated[int, Field(ge=0)] = Field(0, description="draw d uses the generator seeded with [seed, d]")
-    vary: dict[str, VaryDist] = Field({}, description="dotted scenario key: its distribution")
+    vary: dict[str, VaryDist] = Field(
+        {}, description="dotted scenario key: its distribution; the keys draw in the order listed, from one "
+        "random stream per draw, so listing them in another order draws other plants (from the same distribution)"
+    )
 
 
 class Pivot(Strict):
