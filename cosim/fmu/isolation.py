@@ -34,7 +34,7 @@ import numpy as np
 
 from ..master import Recording, new_recording, recording_shapes, simulate
 from .plant import CALL_NONE
-from .supervise import emit_to, fork, messages, quiet_faults, signame
+from .supervise import emit_to, fork, kill, messages, quiet_faults, signame
 
 __all__ = ["execute_isolated", "CtrlTable"]
 
@@ -224,19 +224,18 @@ def execute_isolated(ctx, instantiate, options: dict, progress: bool = False, wh
             os._exit(code)
     os.close(alive_w)
     try:
-        if caught is None and while_waiting is not None:
-            try:
-                while_waiting()
-            except KeyboardInterrupt as exc:
-                from ..errors import signal_of
+        try:
+            if caught is not None:  # SIGINT or SIGTERM while the child was forked
+                from ..errors import Interrupted
 
-                caught = signal_of(exc)
-            except Exception:  # noqa: S110 - best effort: a failure here shows when the results are written
-                pass
-        if caught is not None:  # SIGINT or SIGTERM as the child was forked or began: it stops, as in the loop
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            status, killed = 0, f"interrupted:{caught}"
+                raise Interrupted(caught)
+            if while_waiting is not None:
+                try:
+                    while_waiting()
+                except Exception:  # noqa: S110 - best effort: a failure here shows when the results are written
+                    pass
+        except KeyboardInterrupt as exc:  # before the loop: the child stops, as it would in it
+            status, killed = _interrupted(pid, exc)
         else:
             status, killed = _supervise(pid, alive_r, sh, scn, progress)
         return _collect(ctx, sh, messages(log.fileno()), status, killed)
@@ -275,21 +274,24 @@ def _supervise(pid: int, alive_r: int, sh: _Shared, scn, progress: bool) -> tupl
                 killed = f"watchdog: no plant or controller step completed for {watchdog:g} s"
                 os.kill(pid, signal.SIGKILL)
                 break
-    except KeyboardInterrupt as exc:  # SIGINT or SIGTERM: the child stops, what it recorded is kept
-        from ..errors import signal_of
-
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
-        return 0, f"interrupted:{signal_of(exc)}"
+    except KeyboardInterrupt as exc:
+        return _interrupted(pid, exc)
     except BaseException:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+        kill(pid)
         raise
     finally:
         if bar is not None:
             bar.close()
     _, status = os.waitpid(pid, 0)
     return status, killed
+
+
+def _interrupted(pid: int, exc: KeyboardInterrupt) -> tuple[int, str]:
+    """SIGINT or SIGTERM: the child stops, what it recorded is kept (``_collect`` reads the status)."""
+    from ..errors import signal_of
+
+    kill(pid)
+    return 0, f"interrupted:{signal_of(exc)}"
 
 
 def _collect(ctx, sh: _Shared, msgs: list, status: int, killed: str | None) -> Recording:

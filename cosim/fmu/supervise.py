@@ -20,7 +20,7 @@ import numpy as np
 
 from .plant import CALL_NONE
 
-__all__ = ["call_isolated", "emit_to", "fork", "messages", "quiet_faults", "signame"]
+__all__ = ["call_isolated", "emit_to", "fork", "kill", "messages", "quiet_faults", "signame"]
 
 
 def fork() -> tuple[int, int | None]:
@@ -37,8 +37,8 @@ def fork() -> tuple[int, int | None]:
     if threading.current_thread() is not threading.main_thread():
         return os.fork(), None
     caught: list[int] = []
-    held = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    held = {s: h for s, h in held.items() if callable(h)}  # an ignored or default signal stays as it is
+    # an ignored or default signal stays as it is
+    held = {s: h for s in (signal.SIGINT, signal.SIGTERM) if callable(h := signal.getsignal(s))}
     for s in held:
         signal.signal(s, lambda signum, frame: caught.append(signum))
     pid = -1
@@ -48,6 +48,12 @@ def fork() -> tuple[int, int | None]:
         for s, h in held.items():  # the child: Ctrl-C ends it (its parent keeps what it reported)
             signal.signal(s, signal.SIG_DFL if pid == 0 else h)
     return pid, (caught[0] if caught else None)
+
+
+def kill(pid: int) -> None:
+    """End a forked child now and reap it."""
+    os.kill(pid, signal.SIGKILL)
+    os.waitpid(pid, 0)
 
 
 def emit_to(fd: int):
@@ -145,8 +151,7 @@ def call_isolated(fn, timeout_s: float = 60.0):
     if caught is not None:
         from ..errors import Interrupted
 
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+        kill(pid)
         out.close()
         raise Interrupted(caught)
     deadline = time.monotonic() + timeout_s
@@ -157,8 +162,7 @@ def call_isolated(fn, timeout_s: float = 60.0):
             break
         time.sleep(0.01)
     else:
-        os.kill(pid, signal.SIGKILL)
-        os.waitpid(pid, 0)
+        kill(pid)
         status = None
     code = int(trace[0])
     msgs = messages(out.fileno())
