@@ -154,8 +154,9 @@ def resolutions(opts: UkfOptions, K: int) -> np.ndarray:
 
 def noise_matrices4(opts: UkfOptions, params, Ts: float):
     """``(Q, R, P0)`` of the four-axis filter: the two-axis arm's construction on every axis (the lift's joint
-    in metres: its densities and prior times ``p / n3`` of the motor's), four disturbance torques."""
-    K, nz = 4, NZ4
+    in metres: its densities and prior times ``p / n3`` of the motor's), four disturbance torques, and the
+    payload's random walk and prior when estimated (``payload_walk_std``, ``payload_init_std``)."""
+    K, nz = 4, NZ4 + opts.estimate_payload
     q = resolutions(opts, K)
     n = params.n
     side = np.array([1.0, 1.0, params.screw, 1.0])  # the joint per joint-side radian: the lift's is z = p theta
@@ -169,8 +170,11 @@ def noise_matrices4(opts: UkfOptions, params, Ts: float):
         Q[4 * K + i, 4 * K + i] = opts.disturbance_std**2 * T
     R = np.diag(opts.r_scale * q**2 / 12.0)
     F_c = np.array([params.F_c1, params.F_c2, params.F_c3, params.F_c4])
+    extra = [opts.payload_init_std**2] if opts.estimate_payload else []
     P0 = np.diag(np.concatenate([(q / n * side) ** 2, q**2 / 12, (0.01 / n * side) ** 2, np.full(K, 1e-4),
-                                 (0.5 * F_c) ** 2]))  # fmt: skip
+                                 (0.5 * F_c) ** 2, extra]))  # fmt: skip
+    if opts.estimate_payload:
+        Q[NZ4, NZ4] = opts.payload_walk_std**2 * T
     return Q, R, P0
 
 
@@ -258,15 +262,16 @@ class UkfEstimator:
         self.K = len(params.n)
         self.four = four_axis(params)
         self.nx, self.nz = 4 * self.K, opts.nz
+        self.payload_index = opts.payload_index
         if self.four:
-            unsupported = {"estimate_friction": opts.estimate_friction, "estimate_payload": opts.estimate_payload,
-                           "update_rate": opts.update_rate != "controller"}
+            unsupported = {"estimate_friction": opts.estimate_friction, "update_rate": opts.update_rate != "controller"}
             bad = [k for k, v in unsupported.items() if v]  # fmt: skip
             if bad:
-                raise ValueError(f"{bad[0]}: the four-axis filter runs update_rate: controller and estimates neither "
-                                 "friction nor payload")  # fmt: skip
-            self.nz = NZ4
-            self.p = process_model4(params, opts.friction)
+                raise ValueError(f"{bad[0]}: the four-axis filter runs update_rate: controller and does not "
+                                 "estimate friction")  # fmt: skip
+            self.nz = NZ4 + opts.estimate_payload
+            self.payload_index = NZ4 if opts.estimate_payload else -1
+            self.p = process_model4(params, opts.friction, self.payload_index)
             self.Q, self.R, self.P0 = noise_matrices4(opts, params, self.Ts)
         else:
             self.p = process_model(params, opts.friction, opts.friction_index, opts.payload_index)
@@ -396,5 +401,5 @@ class UkfEstimator:
             i = o.friction_index
             info["friction"] = np.maximum(np.array(self.p.F_c[:]) + self.kf.x[i : i + 2], 0.0)
         if o.estimate_payload:  # [kg]
-            info["payload"] = max(self.params.M_L + self.kf.x[o.payload_index], 0.0)
+            info["payload"] = max(self.params.M_L + self.kf.x[self.payload_index], 0.0)
         return info

@@ -307,7 +307,8 @@ class EstimatorCfg(Strict):
         if self.kind == "ukf":
             self.ukf = self.ukf or UkfCfg()
         elif self.ukf is not None:
-            raise KeyedError("ukf", "only allowed with kind: ukf")
+            raise KeyedError("ukf", "only allowed with kind: ukf (to run a UKF scenario on the plant's state, set "
+                                    "controller.estimator.ukf to null with the kind)")
         return self
 
 
@@ -589,7 +590,7 @@ class Scenario(Strict):
         c = self.controller
         if self.plant.model != "scara":
             u = c.estimator.ukf if c.kind == "mpc" and c.estimator.kind == "ukf" else None
-            four_axis_ukf = {"update_rate": "controller", "estimate_friction": False, "estimate_payload": False}
+            four_axis_ukf = {"update_rate": "controller", "estimate_friction": False}
             for key, allowed in four_axis_ukf.items() if u is not None else ():
                 if getattr(u, key) != allowed:
                     raise KeyedError(f"controller.estimator.ukf.{key}", f"the {self.plant.model} plant's UKF runs "

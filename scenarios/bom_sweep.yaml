@@ -8,9 +8,9 @@
 base: scara4_pick_place.yaml
 variants:
   mpc_ukf: {}
-  mpc_full_state: {controller: {estimator: {kind: full_state}}}
+  mpc_full_state: {controller: {estimator: {kind: full_state, ukf: null}}}
   # the same behind a 2 kHz current loop (tau_amp = 1 / (2 pi 2 kHz) = 80 us) instead of the ideal amplifier
-  mpc_full_state_2khz: {controller: {estimator: {kind: full_state}}, plant: {parameters: {tau_amp: 8.0e-5}}}
+  mpc_full_state_2khz: {controller: {estimator: {kind: full_state, ukf: null}}, plant: {parameters: {tau_amp: 8.0e-5}}}
   lti: {controller: {kind: lti, rate_hz: 5000}}
   # the MPC + UKF and the LTI behind the same current loop
   mpc_ukf_2khz: {plant: {parameters: {tau_amp: 8.0e-5}}}

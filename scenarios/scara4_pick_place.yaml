@@ -2,7 +2,8 @@ name: scara4_pick_place
 description: >-
   Pick and place on the four-axis SCARA with two amplifiers: the arm motors share one, the lift and the wrist the
   other. The paper's extend and retract, the hand turning 90 degrees and back during them; in each dwell the lift
-  descends 20 mm, holds and rises. Offset-free LTV MPC with the UKF on the four encoders.
+  descends 20 mm, holds and rises. Offset-free LTV MPC with the UKF on the four encoders, the payload one of
+  the filter's states.
 duration: 3.2
 plant:
   model: scara4
@@ -32,7 +33,11 @@ controller:
     Q: [100, 80, 5, 100]
     R: [7.0e-5, 8.0e-5, 1.0e-4, 1.0e-3]   # the wrist's increments dearer: its kicks ring the hand at 28 Hz
     Q_arm: [50, 50, 20, 200]              # the joints in the cost: the arms, the carriage behind the belt, the hand
-  estimator: {kind: ukf}                 # output feedback from the four encoders
+  estimator:                             # output feedback from the four encoders
+    kind: ukf
+    ukf:
+      estimate_payload: true               # the hand's inertia follows the payload: its modes move with it
+      payload_walk_std: 0.015              # kg per sqrt(s): the payload changes only between picks
 specs:
   - {name: extend_line, signal: e_line, window: {segment: extend}, abs_max: 1.0e-3}
   - {name: retract_line, signal: e_line, window: {segment: retract}, abs_max: 1.0e-3}

@@ -149,19 +149,20 @@ static int read_doubles(const Ctrl *c, const char *name, double *dst, int count,
 #define READ_DOUBLES(f, count)                                                                   \
     if (read_doubles(c, MODEL_RECORD #f, (double *)(void *)&m->f, count, err, n) != 0) return -1;
 
-/* The process model's fields, each from its record est.model.<field> (ukf_model.h's list of them). */
-static int read_model(const Ctrl *c, UkfModel *m, char *err, size_t n) {
-    memset(m, 0, sizeof(*m));
-#define MODEL_RECORD "est.model."
+/* An int field f of the model m from its record MODEL_RECORD "f". */
 #define READ_INT(f)                                                                              \
     {                                                                                            \
         const int32_t *v = i32(c, MODEL_RECORD #f, 1, err, n);                                   \
         if (!v) return -1;                                                                       \
         m->f = v[0];                                                                             \
     }
+
+/* The process model's fields, each from its record est.model.<field> (ukf_model.h's list of them). */
+static int read_model(const Ctrl *c, UkfModel *m, char *err, size_t n) {
+    memset(m, 0, sizeof(*m));
+#define MODEL_RECORD "est.model."
     UKF_MODEL_DOUBLES(READ_DOUBLES)
     UKF_MODEL_INTS(READ_INT)
-#undef READ_INT
 #undef MODEL_RECORD
     return 0;
 }
@@ -171,9 +172,11 @@ static int read_model4(const Ctrl *c, Ukf4Model *m, char *err, size_t n) {
     memset(m, 0, sizeof(*m));
 #define MODEL_RECORD "est.model4."
     UKF4_MODEL_DOUBLES(READ_DOUBLES)
+    UKF4_MODEL_INTS(READ_INT)
 #undef MODEL_RECORD
     return 0;
 }
+#undef READ_INT
 #undef READ_DOUBLES
 
 static int setup_mpc(Ctrl *c, char *err, size_t n) {

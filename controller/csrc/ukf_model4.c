@@ -76,14 +76,31 @@ static void rk4_karnopp(const Ukf4Model *m, double *x, const double *u, const do
     }
 }
 
+/* The model with the point's payload (kept >= 0): every lumped inertia and the lifted mass are affine in M_L
+ * (scara4_inertia; the payload's own inertia J_L is not estimated). */
+static const Ukf4Model *with_payload(const Ukf4Model *m, double dm, Ukf4Model *own) {
+    const double L2 = m->L * m->L;
+    if (dm < -m->M_L) dm = -m->M_L;
+    *own = *m;
+    own->dyn.a1 += dm * L2;
+    own->dyn.a2 += dm * L2;
+    own->dyn.b += dm * L2;
+    own->dyn.sh += dm * m->E * m->L;
+    own->dyn.JhT += dm * m->E * m->E;
+    own->dyn.m_z += dm;
+    return own;
+}
+
 void ukf4_propagate_batch(const void *model, const double *Z, int rows, int nz, const double *xs0, const double *xs1,
                           const double *u, double h, int n_sub, double *out) {
-    const Ukf4Model *m = (const Ukf4Model *)model;
+    const Ukf4Model *m0 = (const Ukf4Model *)model;
+    Ukf4Model own;
     double x[UKF4_NX];
     int r, i, s;
     for (r = 0; r < rows; r++) {
         const double *z = Z + r * nz;
         double *o = out + r * nz;
+        const Ukf4Model *m = m0->payload_index >= 0 ? with_payload(m0, z[m0->payload_index], &own) : m0;
         for (i = 0; i < UKF4_NX; i++) x[i] = xs0[i] + z[i];
         for (s = 0; s < n_sub; s++) {
             if (m->karnopp != 0.0)

@@ -1,4 +1,5 @@
-/* The UKF's process model on the four-axis SCARA: its 16 states plus the four motors' disturbance torques.
+/* The UKF's process model on the four-axis SCARA: its 16 states plus the four motors' disturbance torques, and
+ * optionally the payload's deviation from the model.
  *
  * As ukf_model.h for the two-axis arm: states are deviations from the reference, z = [x - x*, d]; propagation
  * from sample k to k + 1 is RK4 on x*_k + z with the input held, then x*_{k+1} subtracted. The dynamics are the
@@ -23,13 +24,17 @@ typedef struct {
     double v_s;     /* the sigmoid's velocity scale at the motors [rad/s] */
     double stiction_ratio; /* F_s / F_c (Karnopp) */
     double karnopp; /* 1: the plant's stick-slip on the motors and the carriage (UKF_FRICTION_KARNOPP), 0: sigmoid */
+    double L, E;    /* link length and wrist axis to load centre [m]: the payload state moves the inertias */
+    double M_L;     /* the model's payload [kg] */
+    int payload_index; /* where the state holds the payload's deviation (-1: not estimated) */
 } Ukf4Model;
 
 /* Every field of Ukf4Model as X(name, count), so that a reader of the exported data file can fill it by name. */
 #define UKF4_MODEL_DOUBLES(X)                                                                                    \
     X(dyn.a1, 1) X(dyn.a2, 1) X(dyn.b, 1) X(dyn.sh, 1) X(dyn.JhT, 1) X(dyn.Jw, 1) X(dyn.n, 4) X(dyn.k, 4)          \
     X(dyn.d, 4) X(dyn.Jm, 4) X(dyn.bm, 4) X(dyn.K, 4) X(dyn.m_z, 1) X(dyn.J_s, 1) X(dyn.p, 1) X(dyn.g, 1)         \
-    X(F_c, 4) X(F_cz, 1) X(eta_s, 1) X(v_s, 1) X(stiction_ratio, 1) X(karnopp, 1)
+    X(F_c, 4) X(F_cz, 1) X(eta_s, 1) X(v_s, 1) X(stiction_ratio, 1) X(karnopp, 1) X(L, 1) X(E, 1) X(M_L, 1)
+#define UKF4_MODEL_INTS(X) X(payload_index)
 
 /* Every row of Z (rows x nz, the sigma points) into the rows of out, with n_sub sub-steps of h [s]. model: a
  * Ukf4Model (void, for the UKF's propagation hook). */

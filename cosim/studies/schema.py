@@ -141,7 +141,9 @@ class SearchDist(Strict):
 class MetricObjective(Strict):
     """Minimise one summary metric (or spec value), reduced over the evaluation runs."""
 
-    metric: str
+    metric: str = Field(
+        description="a summary metric, a spec's name (its value), or worst_margin (each run's largest value / limit)"
+    )
     reduce: Literal["mean", "max"] = "mean"
 
 

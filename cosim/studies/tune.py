@@ -201,7 +201,8 @@ def trial_objective(spec: TuneSpec, summaries: list[dict]) -> tuple[float, bool,
     """``(objective, passed, per_run)`` of one trial's run summaries (all completed).
 
     ``worst_margin``: the largest ``value / limit`` over runs and evaluated specs (< 1: all pass;
-    skipped specs are left out). ``metric``: the mean or max over runs of a summary metric or spec value.
+    skipped specs are left out). ``metric``: the mean or max over runs of a summary metric, a spec value
+    or (``worst_margin``) each run's own worst margin.
     """
     per_run, margins, values = [], [], []
     passed = True
@@ -215,7 +216,9 @@ def trial_objective(spec: TuneSpec, summaries: list[dict]) -> tuple[float, bool,
             margins.append(margin)
         if spec.objective["kind"] == "metric":
             name = spec.objective["metric"]
-            v = (s.get("metrics") or {}).get(name)
+            # A run's own worst margin, averaged over runs, scores a configuration whose verdicts move
+            # between near-equal cases (a 12-bit loop's do) by how close it keeps them all, not by its unluckiest.
+            v = margin if name == "worst_margin" else (s.get("metrics") or {}).get(name)
             if v is None:
                 v = next((x["value"] for x in s.get("specs") or [] if x["name"] == name and not x["skipped"]), None)
             if v is None:

@@ -51,3 +51,4 @@ set:
   - - 3
   controller.estimator:
     kind: full_state
+    ukf: null

@@ -90,9 +90,53 @@ def test_compiled_equals_filterpy(ref, measurement, friction):
     assert np.all(dev > 0) and np.all(diff <= 1e-9 * dev)  # each state, to 1e-9 of its estimate's excursion
 
 
-@pytest.mark.parametrize(
-    "change", [{"estimate_friction": True}, {"estimate_payload": True}, {"update_rate": "encoder"}],
-)
+@pytest.mark.parametrize("friction", ["sigmoid", "karnopp"])
+def test_payload_state_acts_as_the_models_payload_moved(ref, friction):
+    """The payload state moves every lumped inertia and the lifted mass as ``M_L`` does (``scara4_inertia``): a
+    point with payload deviation ``dm`` propagates as the model built at ``M_L + dm`` without it, mid-move (every
+    axis accelerating) and at rest under gravity; below zero payload the point is held at zero."""
+    p = Scara4Params()
+    rng = np.random.default_rng(7)
+    for k in (200, len(ref.t) - 5):
+        for dm in (-0.15, -0.05, 0.12, -0.4):
+            z = np.zeros(NZ4 + 1)
+            z[:16] = rng.normal(0.0, 1e-5, 16)
+            z[16:20] = rng.normal(0.0, 1e-3, 4)
+            z[NZ4] = dm
+            out, want = np.empty((1, NZ4 + 1)), np.empty((1, NZ4))
+            args = (ref.x_star[k], ref.x_star[k + 1], ref.u_star[k], 2e-4, 5)
+            propagate4_batch(process_model4(p, friction, NZ4), z[None, :], *args, out)
+            moved = dataclasses.replace(p, M_L=max(p.M_L + dm, 0.0))
+            propagate4_batch(process_model4(moved, friction), z[None, :NZ4].copy(), *args, want)
+            np.testing.assert_allclose(out[0, :NZ4], want[0], rtol=1e-11, atol=1e-14)
+            assert out[0, NZ4] == dm  # the state itself passes through
+            base = np.empty((1, NZ4))
+            propagate4_batch(process_model4(p, friction), z[None, :NZ4].copy(), *args, base)
+            assert np.max(np.abs(base[0] - want[0])) > 1e-9  # the payload does move the propagation
+
+
+def test_the_payload_estimating_filter_equals_filterpy_and_finds_the_payload(ref):
+    """With the payload as a state (the model told 0.2 kg, the measurements from the reference: no payload
+    change seen), the compiled filter and filterpy's equations agree to round-off at every sample."""
+    q = np.array(Q)
+    opts = UkfOptions(resolution_rad=Q, estimate_payload=True, payload_init_std=0.1)
+    est = {impl: UkfEstimator(ref, Scara4Params(M_L=0.2), dataclasses.replace(opts, impl=impl))
+           for impl in ("compiled", "filterpy")}  # fmt: skip
+    c, f = est["compiled"], est["filterpy"]
+    assert c.nz == NZ4 + 1 and c.P0[NZ4, NZ4] == pytest.approx(0.01)
+    rng = np.random.default_rng(3)
+    offset = rng.uniform(0, 1, 4) * q
+    for j in range(200):
+        y = q * np.round((ref.theta_m[j] + offset) / q)
+        u = ref.u_star[max(j - 1, 0)]
+        if j > 0:
+            c.kf.x, c.kf.P = f.kf.x.copy(), f.kf.P.copy()
+        a, b = c.update(j, Measurement(j * 1e-3, y), u), f.update(j, Measurement(j * 1e-3, y), u)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-13)
+        assert c.info()["payload"] == pytest.approx(f.info()["payload"], rel=1e-9, abs=1e-12)
+
+
+@pytest.mark.parametrize("change", [{"estimate_friction": True}, {"update_rate": "encoder"}])
 def test_options_of_the_two_axis_filter_are_refused(ref, change):
     with pytest.raises(ValueError, match="four-axis filter"):
         UkfEstimator(ref, Scara4Params(), UkfOptions(resolution_rad=Q, **change), ref_fine=ref)

@@ -55,20 +55,28 @@ def test_the_fmu_in_cosim_run_equals_the_python_controller_bit_for_bit(exported,
     assert a.passed == b.passed
 
 
-@pytest.mark.parametrize("fmi", [2, 3])
-def test_the_four_axis_controller_fmu_equals_the_python_controller_bit_for_bit(tmp_path, fmi):
+@pytest.mark.parametrize(("fmi", "payload"), [(2, False), (3, False), (2, True)])
+def test_the_four_axis_controller_fmu_equals_the_python_controller_bit_for_bit(tmp_path, fmi, payload):
     """The four-axis pick and place (the UKF on 12/12/16/16-bit encoders, two amplifiers) beside the four-axis
-    plant FMU, through the lift's first stroke and into the extend."""
+    plant FMU, through the lift's first stroke and into the extend; also with the payload as a filter state, on
+    a plant whose payload is not the model's."""
     name = "scara4_pick_place"
-    fmu = export_controller(SCENARIOS / f"{name}.yaml", tmp_path / "c4.fmu", fmi=fmi, set={"duration": DURATION})
-    a = run(_fmu_scenario(name, fmu, tmp_path))
-    b = run(SCENARIOS / f"{name}.yaml", set={"duration": DURATION})
+    sets = {"duration": DURATION}
+    plant = {}
+    if payload:
+        sets["controller.estimator.ukf.estimate_payload"] = True
+        plant = {"plant.parameters.M_L": 0.0}
+    fmu = export_controller(SCENARIOS / f"{name}.yaml", tmp_path / "c4.fmu", fmi=fmi, set=sets)
+    a = run(_fmu_scenario(name, fmu, tmp_path), set=plant)
+    b = run(SCENARIOS / f"{name}.yaml", set={**sets, **plant})
     assert a.status == b.status == "completed"
     ta, tb = a.timeseries, b.timeseries
     cols = [f"{s}{m}" for s in ("theta_m", "u", "y") for m in range(1, 5)] + ["theta1", "theta2", "z", "psi"]
     for col in cols:
         assert np.array_equal(ta[col].to_numpy(), tb[col].to_numpy()), col
     assert np.ptp(tb["u3"]) > 0.1 and np.ptp(tb["u4"]) > 0.01  # the lift and the wrist were driven
+    if payload:  # the filter did move its payload from the model's 0.15 kg towards the plant's 0
+        assert b.controller["payload"].to_numpy()[-1] < 0.1
 
 
 def test_a_scenario_that_differs_from_the_embedded_one_is_refused(exported, tmp_path):

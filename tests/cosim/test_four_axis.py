@@ -43,8 +43,8 @@ def with_(base, **changes):
     [
         ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"update_rate": "encoder"}}},
          "controller.estimator.ukf.update_rate", "controller"),
-        ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"estimate_payload": True}}},
-         "controller.estimator.ukf.estimate_payload", "false"),
+        ({"controller__kind": "mpc", "controller__estimator": {"kind": "ukf", "ukf": {"estimate_friction": True}}},
+         "controller.estimator.ukf.estimate_friction", "false"),
         ({"controller__kind": "lti", "controller__lti": {"kp": [1.0, 1.0]}}, "controller.lti.kp", "2 gains for 4"),
         ({"controller__kind": "lti", "controller__lti": {"notch_hz": [40.0] * 3}}, "controller.lti.notch_hz",
          "3 values for 4 motors"),

@@ -17,7 +17,7 @@ from cosim.bench.suite import _record_instances
 from cosim.scenario import parse_scenario
 
 PICK_PLACE = Path(__file__).resolve().parents[2] / "scenarios" / "scara4_pick_place.yaml"
-FULL = "controller.estimator.kind=full_state"
+FULL = "controller.estimator={kind: full_state}"  # the whole block: the scenario's has UKF options
 TIGHT = [f"{where}.parameters.{k}={v}" for where in ("plant", "controller.model") for k, v in
          (("u_m", -1.5), ("u_M", 1.5))]  # fmt: skip
 

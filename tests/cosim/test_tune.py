@@ -276,3 +276,21 @@ seed: 0
     for run in runs:
         s = yaml.safe_load((run / "scenario.resolved.yaml").read_text())
         assert s["controller"]["amplifiers"] in ([[1, 2]], [[1], [2]])
+
+
+def test_mean_of_each_runs_worst_margin_as_the_objective():
+    from types import SimpleNamespace
+
+    from cosim.studies.tune import trial_objective
+
+    def summary(values, passed):
+        specs = [{"name": f"s{i}", "value": v, "limit": 2.0, "skipped": False} for i, v in enumerate(values)]
+        return {"passed": passed, "specs": specs + [{"name": "off", "value": 99.0, "limit": 1.0, "skipped": True}]}
+
+    runs = [summary([1.0, 3.0], False), summary([0.5, 1.0], True)]  # worst margins 1.5 and 0.5
+    mean = SimpleNamespace(objective={"kind": "metric", "metric": "worst_margin", "reduce": "mean"})
+    worst = SimpleNamespace(objective={"kind": "worst_margin"})
+    assert trial_objective(mean, runs)[:2] == (pytest.approx(1.0), False)
+    assert trial_objective(worst, runs)[0] == pytest.approx(1.5)
+    most = SimpleNamespace(objective={"kind": "metric", "metric": "worst_margin", "reduce": "max"})
+    assert trial_objective(most, runs)[0] == trial_objective(worst, runs)[0]

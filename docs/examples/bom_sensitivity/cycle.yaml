@@ -2,7 +2,7 @@
 # only controller of the study that holds the specs) on five wirings, the range extended to scale 0.4.
 #   cosim cycle docs/examples/bom_sensitivity/cycle.yaml --out results/bom_sensitivity --workers 2
 base: ../../../scenarios/scara4_pick_place.yaml
-set: {controller.estimator.kind: full_state}
+set: {controller.estimator: {kind: full_state, ukf: null}}
 variants:
   nominal: {}
   # a finer and a coarser ball screw, the controller's model told (a machine builder picks the screw)
