@@ -76,7 +76,7 @@ def figure(run_dir: Path, out: Path) -> None:
     ts, ctrl, summary = run.timeseries, run.controller, run.summary
     xy = [s for s in summary["specs"] if s["name"].endswith("_xy") and not s["skipped"]]
     spec = max(xy, key=lambda s: s["value"])
-    t0, t1 = spec["window"][0] - 0.1, spec["window"][0] + 0.15
+    t0, t1 = spec["window"][0] - 0.1, spec["window"][1]
     E = _lever(run)
     t = ts["t"].to_numpy()
     w = (t >= t0) & (t <= t1)
@@ -104,7 +104,12 @@ def figure(run_dir: Path, out: Path) -> None:
         a.axvspan(spec["window"][0], t1, color="0.9", zorder=0)
         a.grid(True, alpha=0.3)
         a.legend(loc="upper right", fontsize=7)
-    ax[0].set_title(f"{run_dir.name}: {spec['name']} {spec['value'] * 1e6:.1f} um (its window shaded)", fontsize=9)
+    scn = cosim.load_scenario(run.scenario)
+    M_L = scn.plant.parameters.get("M_L", Scara4Params().M_L)
+    codes = np.asarray(scn.sensors.zero_offset_rad, float) / np.asarray(scn.sensors.resolutions(4))
+    where = ", ".join(f"{c:.2f}" for c in np.broadcast_to(codes, (4,)))
+    ax[0].set_title(f"payload {M_L:g} kg, encoder offsets [{where}] of a code: {spec['name']} "
+                    f"{spec['value'] * 1e6:.1f} um (its window shaded)", fontsize=9)  # fmt: skip
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=90)
 
