@@ -262,7 +262,8 @@ class UkfEstimator:
         self.K = len(params.n)
         self.four = four_axis(params)
         self.nx, self.nz = 4 * self.K, opts.nz
-        self.payload_index = opts.payload_index
+        # where the payload sits: after the four-axis filter's 20 states, or by the two-axis layout of the options
+        self.payload_index = (NZ4 if opts.estimate_payload else -1) if self.four else opts.payload_index
         if self.four:
             unsupported = {"estimate_friction": opts.estimate_friction, "update_rate": opts.update_rate != "controller"}
             bad = [k for k, v in unsupported.items() if v]  # fmt: skip
@@ -270,7 +271,6 @@ class UkfEstimator:
                 raise ValueError(f"{bad[0]}: the four-axis filter runs update_rate: controller and does not "
                                  "estimate friction")  # fmt: skip
             self.nz = NZ4 + opts.estimate_payload
-            self.payload_index = NZ4 if opts.estimate_payload else -1
             self.p = process_model4(params, opts.friction, self.payload_index)
             self.Q, self.R, self.P0 = noise_matrices4(opts, params, self.Ts)
         else:
