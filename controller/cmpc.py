@@ -42,6 +42,8 @@ class MpcSetup(ctypes.Structure):
         ("x_star", _dp),
         ("u_star", _dp),
         ("quiet", _dp),
+        ("dither", _dp),
+        ("still", _dp),
     ]
 
 
@@ -69,9 +71,12 @@ class CompiledMpc:
         The precomputed data (kept alive here).
     quiet : numpy.ndarray
         Per controller sample, whether it is a standstill sample (the feed-forward alone).
+    still : numpy.ndarray, optional
+        Per controller sample, whether the reference is still over the horizon: where the options'
+        ``dither_V`` acts (needed with it).
     """
 
-    def __init__(self, data: MpcData, quiet: np.ndarray) -> None:
+    def __init__(self, data: MpcData, quiet: np.ndarray, still: np.ndarray | None = None) -> None:
         self.lib = library()
         o, p = data.opts, data.params
         f64 = lambda a: np.ascontiguousarray(a, dtype=np.float64)  # noqa: E731
@@ -81,6 +86,12 @@ class CompiledMpc:
             "u_star_stack": f64(data.u_star_stack), "x_star": f64(data.x_star), "u_star": f64(data.u_star),
         }  # fmt: skip
         self.quiet = np.ascontiguousarray(quiet, dtype=np.uint8)
+        self.dither = self.still = None
+        if o.dither_V is not None:
+            if still is None:
+                raise ValueError("MPC: the dither needs the samples where the reference is still")
+            self.dither = np.ascontiguousarray(o.dither_V, dtype=np.float64)
+            self.still = np.ascontiguousarray(still, dtype=np.uint8)
         self.topology = t = o.topology
         n_samples = data.H.shape[0]
         s = MpcSetup()
@@ -94,6 +105,8 @@ class CompiledMpc:
         for name, a in self.arrays.items():
             setattr(s, name, a.ctypes.data)
         s.quiet = self.quiet.ctypes.data
+        if self.dither is not None:
+            s.dither, s.still = self.dither.ctypes.data, self.still.ctypes.data
         if len(self.arrays["x_star"]) < n_samples or len(self.arrays["u_star"]) < n_samples:
             raise ValueError("MPC: the reference is shorter than the run")
         self.setup = s

@@ -47,6 +47,9 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
         for name, a in cm.arrays.items():
             rec[f"mpc.{name}"] = a
         rec["mpc.quiet"] = cm.quiet.astype(np.uint8)
+        if cm.dither is not None:
+            rec["mpc.dither"] = cm.dither
+            rec["mpc.still"] = cm.still.astype(np.uint8)
         rec["est.dims"] = np.array([e.nz, e.n_sub, e.encoder_rate, e.interval], np.int32)
         rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
         for name, a in est.arrays.items():

@@ -6,7 +6,8 @@ state or UKF), forms ``x~_k = x_k - x*_k``, the velocity-form features
 standard form), solves the MIQP over the switching set ``S(N, Ns)`` of its
 service topology with the configured backend, and applies the first input
 and its pattern (receding horizon, eq. 29) with every unserved input
-exactly 0 V.
+exactly 0 V. At standstill an optional dither rides on the served motors'
+commands (``dither_V``), outside the MPC's own bookkeeping.
 
 A solver failure never crashes a run: the step falls back to the previous
 plan shifted by one sample, or else to the feed-forward on the first
@@ -83,12 +84,14 @@ class MpcController:
             raise ValueError(f"compiled: only backend fast runs in the C library, not {opts.backend!r}")
         t0 = time.perf_counter()
         self.data = data if data is not None else MpcData(ref, params, opts, n_samples)
-        self.quiet = self._quiet_samples(ref, opts, n_samples)
+        self.still = self._still_samples(ref, opts.N, n_samples)
+        self.quiet = self._quiet_samples(ref, opts, n_samples, self.still)
+        self.dither = None if opts.dither_V is None else np.array(opts.dither_V)
         self.compiled = self.backend = None
         if compiled:  # the whole sample in the C library, as the exported FMU runs it (the library loads here)
             from .cmpc import CompiledMpc
 
-            self.compiled = CompiledMpc(self.data, self.quiet)
+            self.compiled = CompiledMpc(self.data, self.quiet, self.still)
         else:  # the numpy bookkeeping around a backend's solve
             self.backend = make_backend(self.data)
         self.precompute_s = time.perf_counter() - t0
@@ -106,22 +109,27 @@ class MpcController:
         return self._sets
 
     @staticmethod
-    def _quiet_samples(ref: ReferenceTable, opts: MpcOptions, n_samples: int) -> np.ndarray:
+    def _still_samples(ref: ReferenceTable, N: int, n_samples: int) -> np.ndarray:
+        """Samples at which the reference is still (no rate, no acceleration) from there over the horizon."""
+        still = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)
+        ahead = np.zeros(n_samples, bool)
+        for k in range(n_samples):
+            ahead[k] = bool(still[k : min(k + N + 1, len(still))].all())
+        return ahead
+
+    @staticmethod
+    def _quiet_samples(ref: ReferenceTable, opts: MpcOptions, n_samples: int, ahead: np.ndarray) -> np.ndarray:
         """Samples at which the controller goes quiet (``quiet_after_s``): the reference has been still
-        for that long and stays still over the whole horizon, so nothing is to be gained by moving."""
+        for that long and stays still over the whole horizon (``ahead``), so nothing is to be gained by moving."""
         quiet = np.zeros(n_samples, bool)
         if opts.quiet_after_s is None:
             return quiet
         still = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)
         need = int(round(opts.quiet_after_s / ref.dt))
         run = 0
-        since = np.zeros(len(still), np.int64)
-        for i, s in enumerate(still):
-            run = run + 1 if s else 0
-            since[i] = run
         for k in range(n_samples):
-            end = min(k + opts.N + 1, len(still))
-            quiet[k] = since[k] > need and bool(still[k:end].all())
+            run = run + 1 if still[k] else 0
+            quiet[k] = run > need and ahead[k]
         return quiet
 
     @property
@@ -143,6 +151,7 @@ class MpcController:
         self.last_pattern = self.topology.first_pattern  # so that Ns = 0 starts with pattern 0
         self.plan = None
         self.plan_seq = None
+        self.dither_sign = np.ones(K)
         self.estimator.reset()
 
     def step(self, j: int, meas: Measurement) -> Command:
@@ -184,6 +193,7 @@ class MpcController:
         self.plan, self.plan_seq = sol.z, seq
         self.xt_prev = xt
         self.ut_prev = u - d.u_star[k]
+        u = self._dithered(k, pattern, u)
         self.u_prev = u
         self.last_pattern = pattern
         info = {
@@ -225,6 +235,7 @@ class MpcController:
         self.plan, self.plan_seq = None, None
         self.xt_prev = xt
         self.ut_prev = u - d.u_star[k]
+        u = self._dithered(k, pattern, u)
         self.u_prev = u
         info = {
             "solve_time_s": time.perf_counter() - t0,
@@ -237,6 +248,21 @@ class MpcController:
         }
         info.update(self.estimator.info())
         return Command(u=u, pattern=pattern, info=info)
+
+    def _dithered(self, k: int, pattern: int, u: np.ndarray) -> np.ndarray:
+        """The standstill dither (``dither_V``) on sample ``k``'s command, after the MPC's own bookkeeping:
+        while the reference is still, each served motor gets +-a, the sign turning each time it is served.
+        A motor held by stiction is kept at its breakaway, so it slides in small steps and its encoder crosses
+        code edges, instead of standing off target until the offset-free action frees it."""
+        if self.dither is None or not self.still[k]:
+            return u
+        u = u.copy()
+        d = self.data
+        for m in np.flatnonzero(~self.topology.unserved_masks[pattern]):
+            if self.dither[m] > 0.0:
+                u[m] = min(max(u[m] + self.dither_sign[m] * self.dither[m], d.params.u_m), d.params.u_M)
+                self.dither_sign[m] = -self.dither_sign[m]
+        return u
 
     def _fallback(self, k: int, seqs: np.ndarray) -> Solution:
         d = self.data

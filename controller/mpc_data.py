@@ -63,6 +63,7 @@ class MpcOptions:
     Q_arm: tuple[float, float] = (0.0, 0.0)  # on n_i (theta_i - theta_i*), stage and terminal: damps the arms
     topology: Topology = Topology.from_sharing(True)  # who is served: the switching sets are its S(N, Ns)
     quiet_after_s: float | None = None  # standstill handling: see MpcController
+    dither_V: tuple[float, ...] | None = None  # standstill dither, per motor [V]: see MpcController
 
     def __post_init__(self):
         if not (isinstance(self.N, int) and 1 <= self.N <= 30):
@@ -78,6 +79,14 @@ class MpcOptions:
         if not isinstance(self.topology, Topology):
             raise ValueError(f"topology: expected a controller.topology.Topology, got {self.topology!r}")
         K = self.topology.K
+        if self.dither_V is not None:
+            if isinstance(self.dither_V, (int, float)):
+                object.__setattr__(self, "dither_V", (float(self.dither_V),) * K)
+            d = self.dither_V
+            if len(d) != K or not all(np.isfinite(x) and x >= 0 for x in d):
+                raise ValueError(f"dither_V: expected {K} amplitudes >= 0 [V] (one per motor) "
+                                 f"or one for all, got {d!r}")
+            object.__setattr__(self, "dither_V", tuple(float(x) for x in d))
         for name in ("Q", "P", "R"):
             v = getattr(self, name)
             if len(v) != K or not all(x > 0 for x in v):

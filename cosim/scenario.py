@@ -228,6 +228,11 @@ class MpcCfg(Strict):
     quiet_after_s: PosFloat | None = Field(
         None, description="at standstill: apply u = u* once the reference has been still this long (none: never)"
     )
+    dither_V: NonNegFloat | list[NonNegFloat] | None = Field(
+        None, description="at standstill (the reference still over the horizon): a square wave of this amplitude "
+        "[V] on each served motor's command, its sign turning each time the motor is served; one for all motors "
+        "or one per motor (none: no dither)"
+    )
 
     @model_validator(mode="after")
     def _ns_le_n(self):

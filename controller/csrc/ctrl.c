@@ -184,7 +184,7 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     EstSetup *e = &c->es;
     const int32_t *d = i32(c, "mpc.dims", 8, err, n), *ed = i32(c, "est.dims", 4, err, n);
     const double *sc = f64(c, "est.scalars", 4, err, n), *ur = f64(c, "mpc.u_range", 2, err, n);
-    Rec quiet = find(c, "mpc.quiet");
+    Rec quiet = find(c, "mpc.quiet"), still = find(c, "mpc.still");
     size_t bytes;
     if (!d || !ed || !sc || !ur) return -1;
     memset(s, 0, sizeof(*s));
@@ -218,6 +218,11 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     s->x_star = f64(c, "mpc.x_star", -1, err, n);
     s->u_star = f64(c, "mpc.u_star", -1, err, n);
     s->quiet = quiet.data ? (const unsigned char *)quiet.data : NULL;
+    if (still.data) { /* the standstill dither: its amplitudes and where it acts, or neither */
+        s->dither = f64(c, "mpc.dither", s->nu, err, n);
+        s->still = (const unsigned char *)still.data;
+        if (still.count < s->n_samples && !err[0]) snprintf(err, n, "controller data: mpc.still too short");
+    }
     if (err[0]) return -1;
     memset(e, 0, sizeof(*e));
     e->nz = ed[0];

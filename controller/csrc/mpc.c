@@ -28,6 +28,7 @@ typedef struct {
     long inst_k;                /* the last solved instance */
     double inst_c;
     int inst_prev;
+    double dither_sign[MPC_MAX_NU]; /* the sign of each motor's next dither step */
 } MpcWork;
 
 /* Rows of S(N, Ns), and how many sets there are: one per previous pattern at Ns = 0, else one. */
@@ -125,6 +126,10 @@ void mpc_reset(void *work) {
     w->inst_k = -1;
     memset(w->ut_prev, 0, sizeof(double) * (size_t)w->s.nu);
     memset(w->plan, 0, sizeof(double) * (size_t)w->n);
+    {
+        int m;
+        for (m = 0; m < w->s.nu; m++) w->dither_sign[m] = 1.0;
+    }
 }
 
 /* The previous branch-and-bound optimum shifted by one sample, as a row of the tree of depth D: its free steps
@@ -185,10 +190,23 @@ static void command(MpcWork *w, long k, const double *z, int p, double *u) {
     }
 }
 
-static void finish(MpcWork *w, long k, const double *u) {
+/* The MPC's own bookkeeping of sample k's command u, then the standstill dither on it: while the reference is
+ * still, each served motor's command gets +-a, the sign turning each time its amplifier serves it (a square
+ * wave at up to half the sample rate, far above the arm's modes). A motor held by stiction is kept at its
+ * breakaway, so it slides in small steps and its encoder crosses code edges, instead of standing off target
+ * until the offset-free action has built up the torque to free it. The dither stays out of u~_{k-1}, so the
+ * MPC does not fight it; the estimator is handed the command applied, dither included. */
+static void finish(MpcWork *w, long k, int p, double *u) {
+    const MpcSetup *s = &w->s;
     int m;
-    memcpy(w->xt_prev, w->xt, sizeof(double) * (size_t)w->s.nx);
-    for (m = 0; m < w->s.nu; m++) w->ut_prev[m] = u[m] - w->s.u_star[k * w->s.nu + m];
+    memcpy(w->xt_prev, w->xt, sizeof(double) * (size_t)s->nx);
+    for (m = 0; m < s->nu; m++) w->ut_prev[m] = u[m] - s->u_star[k * s->nu + m];
+    if (!s->dither || !s->still || !s->still[k]) return;
+    for (m = 0; m < s->nu; m++) {
+        if (!topo_serves(&s->topo, p, m) || !(s->dither[m] > 0.0)) continue;
+        u[m] = num_clip(u[m] + w->dither_sign[m] * s->dither[m], s->u_min, s->u_max);
+        w->dither_sign[m] = -w->dither_sign[m];
+    }
 }
 
 void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) {
@@ -222,7 +240,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
         command(w, k, w->z, p, u);
         w->last_pattern = p;
         w->has_plan = 0;
-        finish(w, k, u);
+        finish(w, k, p, u);
         info->cost = NAN;
         info->status = info->solver_status = MPC_OPTIMAL;
         info->n_qp = 0;
@@ -307,7 +325,7 @@ void mpc_step(void *work, long j, const double *xhat, double *u, MpcInfo *info) 
     w->has_plan = 1;
     w->last_pattern = served;
     info->pattern = served;
-    finish(w, k, u);
+    finish(w, k, served, u);
 }
 
 int mpc_plan(const void *work, double *z, int *seq) {

@@ -1,6 +1,6 @@
 /* One sample of the offset-free LTV MPC with shared amplifiers: the velocity-form bookkeeping, the linear
  * term of the QP, the exact MIQP (qp.h), the receding-horizon command with the unserved motors at 0 V,
- * the fallbacks, and the feed-forward at standstill.
+ * the fallbacks, the feed-forward at standstill and the standstill dither.
  *
  * Everything that depends only on the reference is precomputed (controller.mpc_data.MpcData) and handed
  * over by pointer in MpcSetup; the caller keeps those arrays alive and unchanged. For a sample k the QP in
@@ -46,6 +46,8 @@ typedef struct {
     const double *x_star;        /* n_samples x nx (at least) */
     const double *u_star;        /* n_samples x nu (at least) */
     const unsigned char *quiet;  /* n_samples: the feed-forward alone (standstill), or NULL */
+    const double *dither;        /* nu: the standstill dither's amplitude per motor [V], or NULL (none) */
+    const unsigned char *still;  /* n_samples: the reference still over the horizon (where the dither acts) */
 } MpcSetup;
 
 typedef struct {

@@ -189,8 +189,10 @@ def test_solver_failure_falls_back_and_is_recorded(standstill, compiled):
         MpcOptions(N=6, Ns=2, form="standard"),
         MpcOptions(N=8, Ns=3, topology=Topology.from_sharing(False)),
         MpcOptions(N=10, Ns=1, quiet_after_s=0.02),
+        MpcOptions(N=10, Ns=3, dither_V=(0.25, 0.1)),
+        MpcOptions(N=10, Ns=1, quiet_after_s=0.02, dither_V=0.2),
     ],
-    ids=["ns3_arm", "full_bb", "standard", "no_sharing", "quiet"],
+    ids=["ns3_arm", "full_bb", "standard", "no_sharing", "quiet", "dither", "quiet_dither"],
 )
 def test_the_sample_in_c_equals_the_numpy_bookkeeping(opts):
     """The C sample (features, linear term, solve, command, fallbacks, standstill) against the numpy one around
@@ -219,6 +221,41 @@ def test_the_sample_in_c_equals_the_numpy_bookkeeping(opts):
     assert np.max(np.abs(u_c - u_p)) <= 1e-9
     if opts.quiet_after_s:
         assert any(s[1] == -1 for s in s_c)  # standstill samples were met
+
+
+def test_dither_at_standstill_only_on_the_served_motor_and_outside_the_bookkeeping():
+    """dither_V: while the reference is still over the horizon, the served motor's command is the MPC's
+    +- the amplitude, the sign turning at each service of that motor; during a move, and on the unserved
+    motor, nothing changes. The MPC's plan is the undithered one's: the dither stays out of u~_{k-1}."""
+    params = ScaraParams()
+    traj = Trajectory.extend_retract(math.radians(70), 0.0)  # the first move, then its dwell
+    ref = build_reference(traj, params, TS, 3100)
+    n, amp = 3000, (0.25, 0.1)
+    plain = MpcController(ref, params, MpcOptions(N=10, Ns=3), n)
+    dith = MpcController(ref, params, MpcOptions(N=10, Ns=3, dither_V=amp), n)
+    still = np.all(ref.dtheta == 0, axis=1) & np.all(ref.ddtheta == 0, axis=1)
+    assert dith.still.any() and not dith.still[~still[:n]].any()
+    sign = [1.0, 1.0]
+    seen = 0
+    for j in range(800, 1100):  # the end of the move, then the dwell
+        x = ref.x_star[j].copy()
+        x[2] += 1e-3 * math.sin(0.05 * j)  # the same state for both: their plans must not see the dither
+        meas = Measurement(j * TS, x[2:4], x_true=x)
+        a, b = plain.step(j, meas), dith.step(j, meas)
+        assert a.pattern == b.pattern and a.info["seq"] == b.info["seq"]
+        assert b.u[1 - b.pattern] == 0.0
+        m = b.pattern
+        want = a.u.copy()
+        if dith.still[j]:
+            want[m] = min(max(a.u[m] + sign[m] * amp[m], params.u_m), params.u_M)
+            sign[m] = -sign[m]
+            seen += 1
+        assert np.array_equal(b.u, want)
+    assert 0 < seen < 300
+    with pytest.raises(ValueError, match="dither_V"):
+        MpcOptions(dither_V=(0.1,))
+    with pytest.raises(ValueError, match="dither_V"):
+        MpcOptions(dither_V=-0.1)
 
 
 def test_branch_and_bound_equals_enumeration_of_all_1024():
