@@ -10,9 +10,10 @@ runs reuse them. Entries live under ``$SCARA_COSIM_CACHE/precompute/``
 every input *and of the source of* :mod:`controller` (a code change is a new
 key); each is written to a temporary file and renamed into place, so
 parallel workers never read a half-written entry. A damaged entry is
-rebuilt. The least recently used entries are removed once the cache holds
-more than ``SCARA_COSIM_PRECOMPUTE_MAX_MB`` (default 500 MB; ``cosim cache`` shows and
-clears it).
+rebuilt. Once the cache holds more than ``SCARA_COSIM_PRECOMPUTE_MAX_MB``
+(default 500 MB; ``cosim cache`` shows and clears it) the least recently used
+entries are removed, the large ones (references, MPC data) before any small
+one (identifications).
 ``SCARA_COSIM_PRECOMPUTE_CACHE=0`` turns the cache off.
 """
 
@@ -131,6 +132,9 @@ class _View:
         return b
 
 
+SMALL_ENTRY_BYTES = 1 << 20  # pruned only after every larger entry
+
+
 def _prune(root: Path) -> None:
     import time
 
@@ -151,7 +155,11 @@ def _prune(root: Path) -> None:
             continue
         entries.append((st.st_mtime, st.st_size, p))
     total = sum(e[1] for e in entries)
-    for _, size, p in sorted(entries):
+    # the large entries go first, least recently used first, and the small only once no large is left: a small
+    # entry (an identification: a few numbers from a minute of experiments) costs little room and much time to
+    # rebuild, while each identified plant brings its own MPC data of some 50 MB; by age alone a sweep over a
+    # dozen identified plants pushed every identification out and re-identified each plant for each variant
+    for _, _, size, p in sorted((size < SMALL_ENTRY_BYTES, mtime, size, p) for mtime, size, p in entries):
         if total <= limit:
             break
         p.unlink(missing_ok=True)

@@ -83,6 +83,27 @@ def test_the_least_recently_used_entries_go_beyond_the_size_limit(cache, monkeyp
     assert not stale.exists() and fresh.exists()
 
 
+def test_a_small_entry_outlives_larger_newer_ones(cache, monkeypatch):
+    """An identification (a few numbers, a minute to rebuild) is not pushed out by the MPC data of the plants
+    identified after it: the large entries go first, the oldest of them first."""
+    import os
+    import time
+
+    monkeypatch.setenv("SCARA_COSIM_PRECOMPUTE_MAX_MB", "3")
+    precompute.cached_arrays("identify", {"i": 0}, lambda: {"a": np.zeros(100)})
+    old = time.time() - 100
+    for p in cache.glob("*.npz"):
+        os.utime(p, (old, old))
+    for i in range(3):  # 1.2 MB each: the third goes over the limit
+        precompute.cached_arrays("mpc", {"i": i}, lambda: {"a": np.zeros(150_000)})
+        t = old + 10 * (i + 1)
+        os.utime(cache / f"mpc-{precompute._key('mpc', {'i': i})}.npz", (t, t))
+    precompute.cached_arrays("mpc", {"i": 3}, lambda: {"a": np.zeros(150_000)})
+    left = {p.name.split("-")[0] + str(i) for i in range(4) for p in cache.glob("*.npz")
+            if p.stem.split("-")[1] in (precompute._key("identify", {"i": i}), precompute._key("mpc", {"i": i}))}
+    assert "identify0" in left and "mpc0" not in left and {"mpc2", "mpc3"} <= left
+
+
 def test_parallel_writers_never_leave_a_partial_entry(tmp_path, cache):
     from concurrent.futures import ProcessPoolExecutor
 
