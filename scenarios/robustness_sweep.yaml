@@ -12,6 +12,10 @@ variants:
     base: mpc_ukf_switched_12bit.yaml
     controller: {model: {identify: true},
                  estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5}}}
+  mpc_ukf_identified_friction_dither:   # the same, with a standstill dither of 0.25 V on the served motor (docs/controllers.md)
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {model: {identify: true}, mpc: {dither_V: 0.25},
+                 estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5}}}
   mpc_ukf_identified_friction_tuned:   # the same, with the weights tuned against the LTI (docs/examples/mpc_vs_lti_12bit)
     base: mpc_ukf_switched_12bit.yaml
     controller: {model: {identify: true}, mpc: {R: [1.75e-4, 1.70e-4], Q_arm: [15.1, 22.1]},

@@ -55,6 +55,23 @@ def test_the_fmu_in_cosim_run_equals_the_python_controller_bit_for_bit(exported,
     assert a.passed == b.passed
 
 
+def test_the_fmu_with_the_standstill_dither_equals_the_python_controller_bit_for_bit(tmp_path):
+    """The dither's amplitudes and samples travel in the data file: through the first move (no dither there:
+    the same as without it) and into the dwell (where it acts)."""
+    name, sets = "mpc_ukf_switched_12bit", {"duration": 1.0, "controller.mpc.dither_V": 0.25}
+    fmu = export_controller(SCENARIOS / f"{name}.yaml", tmp_path / "d.fmu", set=sets)
+    scn = _fmu_scenario(name, fmu, tmp_path)
+    a = run(scn, set={"duration": 1.0})
+    b = run(SCENARIOS / f"{name}.yaml", set=sets)
+    c = run(SCENARIOS / f"{name}.yaml", set={"duration": 1.0})
+    ta, tb, tc = a.timeseries, b.timeseries, c.timeseries
+    for col in ("theta_m1", "theta_m2", "theta1", "theta2", "u1", "u2"):
+        assert np.array_equal(ta[col].to_numpy(), tb[col].to_numpy()), col
+    moving = tb["t"].to_numpy() < 0.85
+    assert np.array_equal(tb["u1"].to_numpy()[moving], tc["u1"].to_numpy()[moving])
+    assert not np.array_equal(tb["u1"].to_numpy(), tc["u1"].to_numpy())
+
+
 @pytest.mark.parametrize(("fmi", "payload"), [(2, False), (3, False), (2, True)])
 def test_the_four_axis_controller_fmu_equals_the_python_controller_bit_for_bit(tmp_path, fmi, payload):
     """The four-axis pick and place (the UKF on 12/12/16/16-bit encoders, two amplifiers) beside the four-axis
