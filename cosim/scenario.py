@@ -231,7 +231,7 @@ class MpcCfg(Strict):
     dither_V: NonNegFloat | list[NonNegFloat] | None = Field(
         None, description="at standstill (the reference still over the horizon): a square wave of this amplitude "
         "[V] on each served motor's command, its sign turning each time the motor is served; one for all motors "
-        "or one per motor (none: no dither)"
+        "or one per motor (none: no dither). An experiment: the MPC builds it into a chatter on one motor"
     )
 
     @model_validator(mode="after")
