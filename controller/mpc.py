@@ -84,8 +84,9 @@ class MpcController:
             raise ValueError(f"compiled: only backend fast runs in the C library, not {opts.backend!r}")
         t0 = time.perf_counter()
         self.data = data if data is not None else MpcData(ref, params, opts, n_samples)
-        self.still = self._still_samples(ref, opts.N, n_samples)
-        self.quiet = self._quiet_samples(ref, opts, n_samples, self.still)
+        still_now = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)  # no rate, no acceleration
+        self.still = self._still_samples(still_now, opts.N, n_samples)
+        self.quiet = self._quiet_samples(still_now, self.still, opts.quiet_after_s, ref.dt)
         self.dither = None if opts.dither_V is None else np.array(opts.dither_V)
         self.compiled = self.backend = None
         if compiled:  # the whole sample in the C library, as the exported FMU runs it (the library loads here)
@@ -109,26 +110,24 @@ class MpcController:
         return self._sets
 
     @staticmethod
-    def _still_samples(ref: ReferenceTable, N: int, n_samples: int) -> np.ndarray:
-        """Samples at which the reference is still (no rate, no acceleration) from there over the horizon."""
-        still = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)
+    def _still_samples(still_now: np.ndarray, N: int, n_samples: int) -> np.ndarray:
+        """Samples at which the reference is still (``still_now``) from there over the horizon."""
         ahead = np.zeros(n_samples, bool)
         for k in range(n_samples):
-            ahead[k] = bool(still[k : min(k + N + 1, len(still))].all())
+            ahead[k] = bool(still_now[k : min(k + N + 1, len(still_now))].all())
         return ahead
 
     @staticmethod
-    def _quiet_samples(ref: ReferenceTable, opts: MpcOptions, n_samples: int, ahead: np.ndarray) -> np.ndarray:
+    def _quiet_samples(still_now: np.ndarray, ahead: np.ndarray, quiet_after_s: float | None, dt: float) -> np.ndarray:
         """Samples at which the controller goes quiet (``quiet_after_s``): the reference has been still
         for that long and stays still over the whole horizon (``ahead``), so nothing is to be gained by moving."""
-        quiet = np.zeros(n_samples, bool)
-        if opts.quiet_after_s is None:
+        quiet = np.zeros(len(ahead), bool)
+        if quiet_after_s is None:
             return quiet
-        still = np.all(ref.dtheta == 0.0, axis=1) & np.all(ref.ddtheta == 0.0, axis=1)
-        need = int(round(opts.quiet_after_s / ref.dt))
+        need = int(round(quiet_after_s / dt))
         run = 0
-        for k in range(n_samples):
-            run = run + 1 if still[k] else 0
+        for k in range(len(ahead)):
+            run = run + 1 if still_now[k] else 0
             quiet[k] = run > need and ahead[k]
         return quiet
 
@@ -251,9 +250,9 @@ class MpcController:
 
     def _dithered(self, k: int, pattern: int, u: np.ndarray) -> np.ndarray:
         """The standstill dither (``dither_V``) on sample ``k``'s command, after the MPC's own bookkeeping:
-        while the reference is still, each served motor gets +-a, the sign turning each time it is served.
-        A motor held by stiction is kept at its breakaway, so it slides in small steps and its encoder crosses
-        code edges, instead of standing off target until the offset-free action frees it."""
+        while the reference is still, each served motor gets +-a, the sign turning each time it is served, to
+        keep a motor out of stiction. The MPC answers it a sample late and builds it up into a chatter on one
+        motor (docs: The controllers, the standstill dither); kept as an experiment."""
         if self.dither is None or not self.still[k]:
             return u
         u = u.copy()

@@ -192,10 +192,10 @@ static void command(MpcWork *w, long k, const double *z, int p, double *u) {
 
 /* The MPC's own bookkeeping of sample k's command u, then the standstill dither on it: while the reference is
  * still, each served motor's command gets +-a, the sign turning each time its amplifier serves it (a square
- * wave at up to half the sample rate, far above the arm's modes). A motor held by stiction is kept at its
- * breakaway, so it slides in small steps and its encoder crosses code edges, instead of standing off target
- * until the offset-free action has built up the torque to free it. The dither stays out of u~_{k-1}, so the
- * MPC does not fight it; the estimator is handed the command applied, dither included. */
+ * wave at up to half the sample rate, far above the arm's modes), to keep a standing motor out of stiction.
+ * It stays out of u~_{k-1}; the estimator is handed the command applied, dither included. The MPC still sees
+ * each step's motion a sample late and answers it, building the dither up into a chatter on one motor: an
+ * experiment, not a drive's setting (docs: The controllers). */
 static void finish(MpcWork *w, long k, int p, double *u) {
     const MpcSetup *s = &w->s;
     int m;
