@@ -46,6 +46,9 @@ class EstSetup(ctypes.Structure):
         ("nm", ctypes.c_int),
         ("q_motor", _dp),
         ("model4", _dp),
+        ("imm", ctypes.c_int),
+        ("imm_stick", ctypes.c_double),
+        ("imm_release", ctypes.c_double),
     ]
 
 
@@ -56,7 +59,8 @@ def _f64(a) -> np.ndarray:
 class CompiledEstimator:
     """One C workspace of the estimator; ``x`` and ``P`` are the filter's, read and written in place."""
 
-    def __init__(self, *, Wm, Wc, scale, Q, Q_fine, R, P0, p, ref, ref_fine, n_sub, encoder_rate, interval, q):
+    def __init__(self, *, Wm, Wc, scale, Q, Q_fine, R, P0, p, ref, ref_fine, n_sub, encoder_rate, interval, q,
+                 imm=None):  # fmt: skip
         from .ukf_model4 import Ukf4Model
 
         self.lib = library()
@@ -78,6 +82,8 @@ class CompiledEstimator:
             self.arrays["Q_fine"] = _f64(Q_fine)
             self.arrays["x_star_fine"], self.arrays["theta_m_fine"] = _f64(ref_fine.x_star), _f64(ref_fine.theta_m)
             s.n_fine, s.dt_fine = len(ref_fine.x_star), float(ref_fine.dt)
+        if imm is not None:  # the IMM over the motors' held and free modes (csrc/imm.h): (p_stick, p_release)
+            s.imm, s.imm_stick, s.imm_release = 1, float(imm[0]), float(imm[1])
         for name, a in self.arrays.items():
             setattr(s, name, a.ctypes.data)
         if four:
@@ -96,6 +102,10 @@ class CompiledEstimator:
         self._x = np.ctypeslib.as_array((ctypes.c_double * n).from_address(self.lib.est_x(self.work)))
         self._P = np.ctypeslib.as_array((ctypes.c_double * (n * n)).from_address(self.lib.est_P(self.work)))
         self._P = self._P.reshape(n, n)
+        self.mode_p = None  # the IMM's mode probabilities, read in place
+        if s.imm:
+            addr = self.lib.est_mode_p(self.work)
+            self.mode_p = np.ctypeslib.as_array((ctypes.c_double * 4).from_address(addr))
         self.xhat = np.zeros(4 * K)
         self.y, self.u = np.zeros(K), np.zeros(K)
         self.ys = np.zeros((MAX_LATCH, 2))  # the latched samples, copied in: no address lookup per sample

@@ -154,6 +154,7 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.ukf_prime.argtypes, lib.ukf_prime.restype = [p, p, p], i
     lib.ukf_update.argtypes, lib.ukf_update.restype = [p, p, p, p], i
     lib.ukf_interval_pair.argtypes, lib.ukf_interval_pair.restype = [p, p, i, p, d], None
+    lib.ukf_interval_pair_ll.argtypes, lib.ukf_interval_pair_ll.restype = [p, p, i, p, d], d
     lib.ukf_encoder_steps.argtypes = [p, p, p, p, p, p, p, p, d, p, i, d, i]
     lib.ukf_encoder_steps.restype = i
     lib.ukf_propagate.argtypes, lib.ukf_propagate.restype = [p, p, i, p, p, p, d, i, p], None
@@ -174,6 +175,7 @@ def _declare(lib: ctypes.CDLL) -> None:
     lib.est_update.argtypes, lib.est_update.restype = [p, ctypes.c_long, p, p, p, i, ctypes.c_long, p], i
     lib.est_x.argtypes, lib.est_x.restype = [p], p
     lib.est_P.argtypes, lib.est_P.restype = [p], p
+    lib.est_mode_p.argtypes, lib.est_mode_p.restype = [p], p
     lib.ref_first_order.argtypes = [d, d, d, p, ctypes.c_long, d, p]
     lib.ref_first_order.restype = None
     lib.scara_dyn_inertia.argtypes, lib.scara_dyn_inertia.restype = [d] * 15 + [p], None

@@ -52,6 +52,8 @@ def _records(controller, ratio: int, step: float, q: float, zero_offset: float) 
             rec["mpc.still"] = cm.still.astype(np.uint8)
         rec["est.dims"] = np.array([e.nz, e.n_sub, e.encoder_rate, e.interval], np.int32)
         rec["est.scalars"] = np.array([e.scale, e.Ts, e.dt_fine, e.q])
+        if e.imm:  # the IMM over the motors' held and free modes: its transition probabilities
+            rec["est.imm"] = np.array([e.imm_stick, e.imm_release])
         for name, a in est.arrays.items():
             rec[f"est.{name}"] = a
         o, prm = controller.estimator.opts, controller.estimator.params

@@ -50,7 +50,11 @@ class UkfOptions:
     n_sub: int = 5  # RK4 sub-steps per controller sample
     update_rate: str = "controller"  # or "encoder": predict and update at every latched encoder sample
     measurement: str = "point"  # or "interval": a code says the angle is inside it (truncated Gaussian)
-    friction: str = "sigmoid"  # or "karnopp": the plant's stick-slip friction in the process model
+    friction: str = "sigmoid"  # or "karnopp": the plant's stick-slip friction in the process model, or
+    # "karnopp_imm": an IMM of filters with each motor held or free (csrc/imm.h), with per encoder sample the
+    # probability that a free motor sticks and that a held one breaks away
+    stick_prob: float = 0.001
+    release_prob: float = 0.05
     estimate_friction: bool = False  # two more states: each motor's Coulomb level F_c, as a random walk
     friction_walk_std: float = 1.0e-3  # N m / sqrt(s): how fast the friction levels may drift
     friction_init_std: float = 1.0e-2  # N m: the prior's spread around the model's F_c
@@ -72,6 +76,14 @@ class UkfOptions:
             raise ValueError(f"friction: expected one of {tuple(FRICTION_MODES)}, got {self.friction!r}")
         if self.update_rate not in ("controller", "encoder"):
             raise ValueError(f"update_rate: expected controller or encoder, got {self.update_rate!r}")
+        if self.friction == "karnopp_imm":
+            need = {"impl": "compiled", "update_rate": "encoder", "measurement": "interval"}
+            for key, value in need.items():
+                if (got := getattr(self, key)) != value:
+                    raise ValueError(f"{key}: friction: karnopp_imm runs with {key}: {value}, got {got!r}")
+        for key in ("stick_prob", "release_prob"):
+            if not 0.0 <= getattr(self, key) <= 1.0:
+                raise ValueError(f"{key}: expected a probability, 0 <= p <= 1, got {getattr(self, key)}")
         q = self.resolution_rad
         if not (self.disturbance_std > 0 and self.process_std > 0 and min(q if isinstance(q, tuple) else (q,)) > 0):
             raise ValueError("disturbance_std, process_std and resolution_rad must be > 0")
@@ -199,11 +211,13 @@ def _filterpy_ukf(batched: bool):
     return BatchedUKF
 
 
-def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q, K: int = 2) -> None:
+def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q, K: int = 2) -> float:
     """:func:`controller.ukf_fast.interval_update` for every motor's code (``K`` motors, their angles from
-    state entry ``K`` on; ``q`` one resolution or one per motor), in numpy (the reference)."""
+    state entry ``K`` on; ``q`` one resolution or one per motor), in numpy (the reference). Returns the codes'
+    log-likelihood under the prior (each code's probability, floored at 1e-300, given the ones before)."""
     erf = math.erf
     qs = list(q) if np.ndim(q) else [q] * K
+    ll = 0.0
     for m in range(K):
         q = qs[m]
         i, lo, hi = K + m, z[m] - 0.5 * q, z[m] + 0.5 * q
@@ -212,6 +226,7 @@ def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q, K: int
         a, b = (lo - mu) / s, (hi - mu) / s
         Z = 0.5 * (erf(b / math.sqrt(2.0)) - erf(a / math.sqrt(2.0)))
         col = P[:, i].copy()
+        ll += math.log(max(Z, 1e-300))
         if Z < 1e-12 or not s2 > 0.0:
             g = 1.0 / (s2 + (hi - lo) ** 2 / 12.0)
             x += col * g * (0.5 * (lo + hi) - mu)
@@ -225,6 +240,7 @@ def interval_update_numpy(x: np.ndarray, P: np.ndarray, z: np.ndarray, q, K: int
         P -= np.outer(col, col) * ((s2 - v) / (s2 * s2))
     for m in range(K):
         x[K + m] = min(max(x[K + m], z[m] - 0.5 * qs[m]), z[m] + 0.5 * qs[m])
+    return ll
 
 
 def _fx_single(z, dt, p, xs0, xs1, u, h, n_sub):
@@ -309,6 +325,7 @@ class UkfEstimator:
             Q_fine=self.Q_fine if o.update_rate == "encoder" else None, R=self.R, P0=self.P0, p=self.p, ref=self.ref,
             ref_fine=self.fine, n_sub=o.n_sub, encoder_rate=o.update_rate == "encoder",
             interval=o.measurement == "interval", q=resolutions(o, 4) if self.four else o.resolution_rad,
+            imm=(o.stick_prob, o.release_prob) if o.friction == "karnopp_imm" else None,
         )  # fmt: skip
 
     def reset(self) -> None:
@@ -402,4 +419,7 @@ class UkfEstimator:
             info["friction"] = np.maximum(np.array(self.p.F_c[:]) + self.kf.x[i : i + 2], 0.0)
         if o.estimate_payload:  # [kg]
             info["payload"] = max(self.params.M_L + self.kf.x[self.payload_index], 0.0)
+        mu = getattr(self.kf, "mode_p", None)
+        if mu is not None:  # the IMM: each motor's probability of being held (mode index bit m holds motor m)
+            info["held"] = np.array([mu[1] + mu[3], mu[2] + mu[3]])
         return info

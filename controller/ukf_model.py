@@ -31,7 +31,8 @@ __all__ = ["UkfModel", "ScaraDyn", "process_model", "scara_dyn", "propagate", "p
 
 NZ = 10  # 8 plant states and 2 disturbance torques; then, when estimated, the 2 friction levels and the payload
 
-FRICTION_MODES = {"sigmoid": 0, "karnopp": 1}  # UKF_FRICTION_* in csrc/ukf_model.h
+# UKF_FRICTION_* in csrc/ukf_model.h; karnopp_imm: the IMM of held and free modes (csrc/imm.h), Karnopp in each
+FRICTION_MODES = {"sigmoid": 0, "karnopp": 1, "karnopp_imm": 1}
 
 _d2 = ctypes.c_double * 2
 
@@ -59,6 +60,7 @@ class UkfModel(ctypes.Structure):
         ("friction", ctypes.c_int),
         ("friction_index", ctypes.c_int),
         ("payload_index", ctypes.c_int),
+        ("held", ctypes.c_int),
     ]
 
     def records(self) -> dict[str, np.ndarray]:

@@ -50,7 +50,7 @@ def process_model4(p: Scara4Params, friction: str = "sigmoid", payload_index: in
     or as the plant's stick-slip (``friction``: ``sigmoid`` or ``karnopp``); ``payload_index``: where the state
     holds the payload's deviation from ``p.M_L`` (-1: not estimated)."""
     if friction not in ("sigmoid", "karnopp"):
-        raise ValueError(f"friction: expected sigmoid or karnopp, got {friction!r}")
+        raise ValueError(f"friction: expected sigmoid or karnopp (the others: two-axis only), got {friction!r}")
     m = Ukf4Model()
     m.dyn = scara4_dyn(p)
     m.F_c[:] = (p.F_c1, p.F_c2, p.F_c3, p.F_c4)

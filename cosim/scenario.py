@@ -267,9 +267,20 @@ class UkfCfg(Strict):
     measurement: Literal["point", "interval"] = Field(
         "point", description="point: a code is a noisy angle; interval: a code says the angle lies inside it"
     )
-    friction: Literal["sigmoid", "karnopp"] = Field(
-        "sigmoid", description="the filter's friction model: sigmoid (smooth) or karnopp (the plant's stick-slip)"
+    friction: Literal["sigmoid", "karnopp", "karnopp_imm"] = Field(
+        "sigmoid",
+        description=(
+            "the filter's friction model: sigmoid (smooth), karnopp (the plant's stick-slip) or karnopp_imm (an "
+            "IMM of filters with each motor held by stiction or free)"
+        ),
     )
+    stick_prob: float = Field(
+        0.001, ge=0.0, le=1.0, description="karnopp_imm: the probability per encoder sample that a free motor sticks"
+    )
+    release_prob: float = Field(
+        0.05, ge=0.0, le=1.0,
+        description="karnopp_imm: the probability per encoder sample that a held motor breaks away",
+    )  # fmt: skip
     estimate_friction: bool = Field(False, description="estimate each motor's Coulomb level as two more filter states")
     friction_walk_std: PosFloat = Field(1.0e-3, description="random walk of the friction levels [N m per sqrt(s)]")
     friction_init_std: PosFloat = Field(
@@ -287,6 +298,15 @@ class UkfCfg(Strict):
         n = 10 + 2 * self.estimate_friction + self.estimate_payload
         if not n + self.kappa > 0:
             raise KeyedError("kappa", f"expected kappa > -{n} (the filter's {n} states), got {self.kappa:g}")
+        return self
+
+    @model_validator(mode="after")
+    def _imm_needs(self):
+        # the IMM runs each mode's filter at every latched encoder sample on the codes' intervals, in the C library
+        need = {"impl": "compiled", "update_rate": "encoder", "measurement": "interval"}
+        for key, value in need.items() if self.friction == "karnopp_imm" else ():
+            if getattr(self, key) != value:
+                raise KeyedError(key, f"friction: karnopp_imm runs with {key}: {value}, got {getattr(self, key)}")
         return self
 
     @model_validator(mode="after")
@@ -600,6 +620,9 @@ class Scenario(Strict):
                 if getattr(u, key) != allowed:
                     raise KeyedError(f"controller.estimator.ukf.{key}", f"the {self.plant.model} plant's UKF runs "
                                      f"with {key}: {str(allowed).lower()} (the others are the two-axis arm's)")
+            if u is not None and u.friction not in ("sigmoid", "karnopp"):
+                raise KeyedError("controller.estimator.ukf.friction", f"the {self.plant.model} plant's UKF has "
+                                 f"sigmoid or karnopp friction ({u.friction} is the two-axis arm's)")
             if c.model.identify or c.model.from_plant:
                 key = "identify" if c.model.identify else "from_plant"
                 raise KeyedError(f"controller.model.{key}", "identification fits the two-axis arm's model")

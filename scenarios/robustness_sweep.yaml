@@ -16,6 +16,16 @@ variants:
     base: mpc_ukf_switched_12bit.yaml
     controller: {model: {identify: true}, mpc: {dither_V: 0.25},
                  estimator: {ukf: {estimate_friction: true, friction_init_std: 3.0e-4, friction_walk_std: 3.0e-5}}}
+  mpc_ukf_identified_friction_imm:   # the same, the filter an IMM of each motor held or free (docs/controllers.md)
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {model: {identify: true},
+                 estimator: {ukf: {friction: karnopp_imm, estimate_friction: true, friction_init_std: 3.0e-4,
+                                   friction_walk_std: 3.0e-5}}}
+  mpc_ukf_identified_friction_imm_dither:   # the IMM and the standstill dither together
+    base: mpc_ukf_switched_12bit.yaml
+    controller: {model: {identify: true}, mpc: {dither_V: 0.25},
+                 estimator: {ukf: {friction: karnopp_imm, estimate_friction: true, friction_init_std: 3.0e-4,
+                                   friction_walk_std: 3.0e-5}}}
   mpc_ukf_identified_friction_tuned:   # the same, with the weights tuned against the LTI (docs/examples/mpc_vs_lti_12bit)
     base: mpc_ukf_switched_12bit.yaml
     controller: {model: {identify: true}, mpc: {R: [1.75e-4, 1.70e-4], Q_arm: [15.1, 22.1]},

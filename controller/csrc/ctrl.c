@@ -251,6 +251,12 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     e->x_star = f64(c, "est.x_star", -1, err, n);
     e->theta_m = f64(c, "est.theta_m", -1, err, n);
     e->n_ref = (long)(find(c, "est.theta_m").count / (e->nm ? e->nm : 2));
+    if (find(c, "est.imm").data) { /* the IMM over the motors' held and free modes (imm.h) */
+        const double *p = f64(c, "est.imm", 2, err, n);
+        e->imm = p != NULL;
+        e->imm_stick = p ? p[0] : 0.0;
+        e->imm_release = p ? p[1] : 0.0;
+    }
     if (e->encoder_rate) {
         e->Q_fine = f64(c, "est.Q_fine", (int64_t)e->nz * e->nz, err, n);
         e->x_star_fine = f64(c, "est.x_star_fine", -1, err, n);

@@ -4,6 +4,7 @@
 
 #include <string.h>
 
+#include "imm.h"
 #include "ukf.h"
 #include "ukf_model.h"
 #include "ukf_model4.h"
@@ -12,7 +13,7 @@
 
 typedef struct {
     EstSetup s;
-    void *ukf;
+    void *ukf, *imm; /* imm: NULL without the IMM */
     double *x, *P;
     double xs[(EST_MAX_LATCH + 1) * UKF_NX], thm[EST_MAX_LATCH * 2];
     long j; /* the last sample, -1 before any */
@@ -25,7 +26,11 @@ size_t est_size(const EstSetup *s) {
     size_t u = ukf_size(s->nz);
     if (u == 0 || s->n_ref < 1 || (s->encoder_rate && (s->n_fine < 1 || s->Q_fine == NULL))) return 0;
     if (s->model4 ? (s->nx != UKF4_NX || s->nm != 4 || s->encoder_rate) : (s->nx || s->nm)) return 0;
-    return num_round8(sizeof(EstWork)) + num_round8(u) + sizeof(double) * (size_t)(s->nz + s->nz * s->nz);
+    if (s->imm && (s->model4 || !s->encoder_rate || !s->interval || !s->model ||
+                   s->model->friction != UKF_FRICTION_KARNOPP || imm_size(s->nz) == 0))
+        return 0;
+    return num_round8(sizeof(EstWork)) + num_round8(u) + num_round8(sizeof(double) * (size_t)(s->nz + s->nz * s->nz)) +
+           (s->imm ? imm_size(s->nz) : 0);
 }
 
 int est_init(void *work, const EstSetup *s) {
@@ -37,6 +42,10 @@ int est_init(void *work, const EstSetup *s) {
     if (ukf_init_meas(w->ukf, s->nz, n_meas(s), n_meas(s), s->Wm, s->Wc, s->scale, s->R) != 0) return -1;
     w->x = (double *)(void *)((char *)w->ukf + num_round8(ukf_size(s->nz)));
     w->P = w->x + s->nz;
+    if (s->imm) {
+        w->imm = (char *)w->x + num_round8(sizeof(double) * (size_t)(s->nz + s->nz * s->nz));
+        if (imm_init(w->imm, s->nz, s->model, s->imm_stick, s->imm_release) != 0) return -1;
+    }
     est_reset(work);
     return 0;
 }
@@ -46,6 +55,7 @@ void est_reset(void *work) {
     int n = w->s.nz;
     memset(w->x, 0, sizeof(double) * (size_t)n);
     memcpy(w->P, w->s.P0, sizeof(double) * (size_t)(n * n));
+    if (w->imm) imm_reset(w->imm, w->x, w->P);
     w->j = -1;
 }
 
@@ -83,8 +93,12 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
             w->thm[2 * m] = s->theta_m_fine[2 * t];
             w->thm[2 * m + 1] = s->theta_m_fine[2 * t + 1];
         }
-        st = ukf_encoder_steps(w->ukf, w->x, w->P, s->Q_fine, s->model, w->xs, w->thm, u_prev, s->dt_fine, ys,
-                               n_samples, s->q, s->interval);
+        if (w->imm)
+            st = imm_encoder_steps(w->imm, w->ukf, w->x, w->P, s->Q_fine, w->xs, w->thm, u_prev, s->dt_fine, ys,
+                                   n_samples, s->q);
+        else
+            st = ukf_encoder_steps(w->ukf, w->x, w->P, s->Q_fine, s->model, w->xs, w->thm, u_prev, s->dt_fine, ys,
+                                   n_samples, s->q, s->interval);
         if (st) return st;
         w->j = j;
         t = at_most(tick0 + n_samples - 1, lastf);
@@ -107,12 +121,16 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
     for (m = 0; m < nm; m++) z[m] = y[m] - s->theta_m[nm * k + m];
     if ((st = correct(w, z)) != 0) return st;
     ukf_symmetrise(w->P, s->nz);
+    /* the IMM's modes start from the first corrected estimate (a later controller-rate sample, with no
+     * latched samples, updates the mixture alone and restarts them from it) */
+    if (w->imm) imm_reset(w->imm, w->x, w->P);
     w->j = j;
     for (i = 0; i < nx; i++) xhat[i] = s->x_star[k * nx + i] + w->x[i];
     return 0;
 }
 
 double *est_x(void *work) { return ((EstWork *)work)->x; }
+const double *est_mode_p(void *work) { EstWork *w = (EstWork *)work; return w->imm ? imm_mu(w->imm) : NULL; }
 double *est_P(void *work) { return ((EstWork *)work)->P; }
 
 void est_set_R(void *work, const double *R) { ukf_set_R(((EstWork *)work)->ukf, R); }

@@ -36,6 +36,8 @@ typedef struct {
     int nm;               /* encoders, one per motor: 4 */
     const double *q_motor; /* nm: each encoder's resolution [rad], or NULL for q */
     const void *model4;   /* a Ukf4Model (ukf_model4.h) instead of model; controller-rate updates only */
+    int imm;              /* 1: the IMM over the motors' held and free modes (imm.h; encoder-rate intervals) */
+    double imm_stick, imm_release; /* its probabilities per encoder sample: a free motor held, a held one free */
 } EstSetup;
 
 size_t est_size(const EstSetup *s);
@@ -50,6 +52,9 @@ int est_update(void *work, long j, const double *y, const double *u_prev, const 
 
 /* New measurement noise R (nm x nm); the process noise is read from the setup's Q, Q_fine at every sample. */
 void est_set_R(void *work, const double *R);
+
+/* The IMM's mode probabilities (imm.h, IMM_MODES), or NULL without it. */
+const double *est_mode_p(void *work);
 
 /* The filter's state (nz) and covariance (nz x nz), for reading and for tests. */
 double *est_x(void *work);

@@ -211,8 +211,9 @@ int ukf_update(void *work, double *x, double *P, const double *z) {
 /* The motor angle x[i] lies in [lo, hi] (its code): moment matching. The measurement selects a state
  * component, so the predicted measurement moments are x[i] and P[i, i] exactly. The prior's marginal
  * truncated to the code has mean m and variance v; the state follows linearly:
- * x += P[:, i] (m - x[i]) / s2, P -= P[:, i] P[i, :] (s2 - v) / s2^2. */
-static void interval_update(double *x, double *P, int n, int i, double lo, double hi) {
+ * x += P[:, i] (m - x[i]) / s2, P -= P[:, i] P[i, :] (s2 - v) / s2^2. Returns log Z, Z the prior's
+ * probability of the code (floored at 1e-300): the likelihood of the measurement under this prior. */
+static double interval_update(double *x, double *P, int n, int i, double lo, double hi) {
     double col[UKF_MAX_NZ], s2 = P[i * n + i], s, mu = x[i], a, b, Z, g, dm, pa, pb, ratio, m, va, vb, v, c;
     const double rt2 = sqrt(2.0), rt2pi = sqrt(2.0 * 3.141592653589793);
     int k, l;
@@ -228,7 +229,7 @@ static void interval_update(double *x, double *P, int n, int i, double lo, doubl
         for (k = 0; k < n; k++) x[k] += col[k] * g * dm;
         for (k = 0; k < n; k++)
             for (l = 0; l < n; l++) P[k * n + l] -= col[k] * col[l] * g;
-        return;
+        return log(Z > 1e-300 ? Z : 1e-300);
     }
     pa = exp(-0.5 * a * a) / rt2pi;
     pb = exp(-0.5 * b * b) / rt2pi;
@@ -243,14 +244,21 @@ static void interval_update(double *x, double *P, int n, int i, double lo, doubl
     c = (s2 - v) / (s2 * s2);
     for (k = 0; k < n; k++)
         for (l = 0; l < n; l++) P[k * n + l] -= col[k] * col[l] * c;
+    return log(Z);
+}
+
+double ukf_interval_pair_ll(double *x, double *P, int nz, const double *z, double q) {
+    int m;
+    /* the chain rule: the second code's probability under the prior the first has updated */
+    double ll = interval_update(x, P, nz, 2, z[0] - 0.5 * q, z[0] + 0.5 * q);
+    ll += interval_update(x, P, nz, 3, z[1] - 0.5 * q, z[1] + 0.5 * q);
+    /* the second update moves the first angle through their correlation; the encoder is right */
+    for (m = 0; m < 2; m++) x[2 + m] = num_clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
+    return ll;
 }
 
 void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q) {
-    int m;
-    interval_update(x, P, nz, 2, z[0] - 0.5 * q, z[0] + 0.5 * q);
-    interval_update(x, P, nz, 3, z[1] - 0.5 * q, z[1] + 0.5 * q);
-    /* the second update moves the first angle through their correlation; the encoder is right */
-    for (m = 0; m < 2; m++) x[2 + m] = num_clip(x[2 + m], z[m] - 0.5 * q, z[m] + 0.5 * q);
+    (void)ukf_interval_pair_ll(x, P, nz, z, q);
 }
 
 void ukf_interval_codes(double *x, double *P, int nz, const double *z, const double *q, int moff, int nm) {

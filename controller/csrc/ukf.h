@@ -57,6 +57,9 @@ int ukf_update(void *work, double *x, double *P, const double *z);
  * is kept inside its code. */
 void ukf_interval_pair(double *x, double *P, int nz, const double *z, double q);
 
+/* ukf_interval_pair, returning the log-likelihood of the two codes under the prior (an IMM's mode weight). */
+double ukf_interval_pair_ll(double *x, double *P, int nz, const double *z, double q);
+
 /* Each code as an interval [z_m - q_m/2, z_m + q_m/2] for the nm angles from state entry moff on, one after
  * the other, then each measured angle kept inside its code (ukf_interval_pair: nm = 2, moff = 2, one q). */
 void ukf_interval_codes(double *x, double *P, int nz, const double *z, const double *q, int moff, int nm);

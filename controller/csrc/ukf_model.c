@@ -22,12 +22,16 @@ static void deriv_karnopp(const UkfModel *m, const double *x, const double *u, c
     if (stuck2) out[3] = out[7] = 0.0;
 }
 
-/* Whether motor i is stuck for the coming sub-step (its velocity then zeroed), and its sliding direction. The
- * filter has no stuck flag in its state: a motor counts as stuck when friction alone could stop it within the
- * sub-step and stiction holds the net torque (disturbance included). */
+/* Whether motor i is stuck for the coming sub-step (its velocity then zeroed), and its sliding direction. A
+ * point has no stuck flag of its own: a motor counts as stuck when friction alone could stop it within the
+ * sub-step and stiction holds the net torque (disturbance included). A held motor (an IMM mode) is at rest,
+ * stuck while stiction holds it and breaking away when it cannot. */
 static int mode(const UkfModel *m, double *x, const double *u, const double *d, double h, int i, double *dir) {
-    double Fc = m->F_c[i], Tn = scara_net_motor_torque(&m->dyn, x, u, d, i), v;
-    if (fabs(x[6 + i]) <= Fc * h / m->dyn.Jm[i] && scara_stiction_holds(Tn, Fc, m->stiction_ratio)) {
+    double Fc = m->F_c[i], Tn, v;
+    int held = (m->held >> i) & 1;
+    if (held) x[6 + i] = 0.0;
+    Tn = scara_net_motor_torque(&m->dyn, x, u, d, i);
+    if ((held || fabs(x[6 + i]) <= Fc * h / m->dyn.Jm[i]) && scara_stiction_holds(Tn, Fc, m->stiction_ratio)) {
         x[6 + i] = 0.0;
         *dir = 0.0;
         return 1;

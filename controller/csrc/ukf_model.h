@@ -28,6 +28,8 @@ typedef struct {
     int friction;          /* UKF_FRICTION_SIGMOID or UKF_FRICTION_KARNOPP */
     int friction_index;    /* where the state holds the friction levels' deviations (-1: not estimated) */
     int payload_index;     /* where it holds the payload's deviation (-1: not estimated) */
+    int held;              /* Karnopp: bit i set starts motor i at rest in every point, stuck while stiction holds
+                            * it (an IMM mode, imm.h); 0: each point's own rate decides */
 } UkfModel;
 
 /* Every field of UkfModel as X(name, count) (the scalars and arrays of its dyn first), so that a reader of
@@ -35,7 +37,7 @@ typedef struct {
 #define UKF_MODEL_DOUBLES(X)                                                                                    \
     X(dyn.a1, 1) X(dyn.a2, 1) X(dyn.b, 1) X(dyn.s, 1) X(dyn.j, 1) X(dyn.n, 2) X(dyn.k, 2) X(dyn.d, 2) X(dyn.Jm, 2) \
     X(dyn.bm, 2) X(dyn.K, 2) X(F_c, 2) X(v_s, 1) X(stiction_ratio, 1) X(L, 1) X(E, 1) X(M_L, 1)
-#define UKF_MODEL_INTS(X) X(friction) X(friction_index) X(payload_index)
+#define UKF_MODEL_INTS(X) X(friction) X(friction_index) X(payload_index) X(held)
 
 /* One point: out = [RK4(x*_k + z[:8]) - x*_{k+1}, z[8:nz]], with n_sub sub-steps of h [s]. */
 void ukf_propagate(const UkfModel *m, const double *z, int nz, const double *xs0, const double *xs1, const double *u,

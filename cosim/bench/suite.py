@@ -318,6 +318,12 @@ def run_bench(
         est_calls.append((j, Measurement(meas.t, meas.y, None, ticks * dt, enc(rec_u.x[ticks, 2:4])), u))
     out["estimator"], _ = time_calls(_estimator_pass(est), est_calls, repeat)
     out["estimator"]["update_rate"] = est.opts.update_rate
+    # the same as the IMM over each motor's held and free modes (friction: karnopp_imm): four filters
+    import dataclasses
+
+    est_imm = UkfEstimator(ctx_u.ref_ctrl, ctx_u.params, dataclasses.replace(est.opts, friction="karnopp_imm"),
+                           ref_fine=ctx_u.ref_plant)  # fmt: skip
+    out["estimator_imm"], _ = time_calls(_estimator_pass(est_imm), est_calls, repeat)
 
     progress("plant step through the master ...")
     out["plant_step"] = bench_plant_step()["master"]
@@ -382,6 +388,7 @@ def format_bench(b: dict) -> str:
         ("CVXPY reference (enum, CLARABEL)", b["cvxpy_reference"]),
         ("UKF step (compiled)", b["ukf"]),
         ("estimator per 1 ms sample (bundled)", b["estimator"]),
+        ("the same, friction: karnopp_imm", b["estimator_imm"]),
         ("plant step via master", b["plant_step"]),
     ]
     lines = [

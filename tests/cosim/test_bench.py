@@ -7,8 +7,8 @@ def test_bench_json_has_every_key_and_the_reference_agrees(tmp_path, capsys):
     out = tmp_path / "bench.json"
     assert main(["bench", "--json", str(out), "--repeat", "1", "--miqp-instances", "3", "--quiet"]) == 0
     b = json.loads(out.read_text())
-    for key in ("mpc_ns3", "mpc_full", "mpc_full_tight", "cvxpy_reference", "ukf", "estimator", "plant_step",
-                "mpc4", "ukf4"):
+    for key in ("mpc_ns3", "mpc_full", "mpc_full_tight", "cvxpy_reference", "ukf", "estimator", "estimator_imm",
+                "plant_step", "mpc4", "ukf4"):
         assert set(b[key]) >= {"p50_us", "p99_us", "max_us", "n"} and b[key]["n"] > 0
         assert 0 < b[key]["p50_us"] <= b[key]["p99_us"] <= b[key]["max_us"]
     assert {"scenario", "wall_s", "sim_s"} <= set(b["closed_loop"])

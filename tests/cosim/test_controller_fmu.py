@@ -72,6 +72,20 @@ def test_the_fmu_with_the_standstill_dither_equals_the_python_controller_bit_for
     assert not np.array_equal(tb["u1"].to_numpy(), tc["u1"].to_numpy())
 
 
+def test_the_fmu_with_the_imm_estimator_equals_the_python_controller_bit_for_bit(tmp_path):
+    """The IMM over held and free modes (``friction: karnopp_imm``) runs in the FMU's C as in Python's: through
+    the first move, its stop and into the dwell; the mode probabilities moved (the IMM did act)."""
+    name = "mpc_ukf_switched_12bit"
+    sets = {"duration": 1.0, "controller.estimator.ukf.friction": "karnopp_imm"}
+    fmu = export_controller(SCENARIOS / f"{name}.yaml", tmp_path / "imm.fmu", set=sets)
+    a = run(_fmu_scenario(name, fmu, tmp_path), set={"duration": 1.0})
+    b = run(SCENARIOS / f"{name}.yaml", set=sets)
+    for col in ("theta_m1", "theta_m2", "theta1", "theta2", "u1", "u2"):
+        assert np.array_equal(a.timeseries[col].to_numpy(), b.timeseries[col].to_numpy()), col
+    held = b.controller["held_0"].to_numpy()
+    assert held.min() < 1e-6 and held.max() > 0.4
+
+
 @pytest.mark.parametrize(("fmi", "payload"), [(2, False), (3, False), (2, True)])
 def test_the_four_axis_controller_fmu_equals_the_python_controller_bit_for_bit(tmp_path, fmi, payload):
     """The four-axis pick and place (the UKF on 12/12/16/16-bit encoders, two amplifiers) beside the four-axis

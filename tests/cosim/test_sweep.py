@@ -253,7 +253,7 @@ def test_the_mpc_against_lti_examples_validate_and_run_the_tuned_overlay(capsys)
 
 def test_the_held_out_robustness_seeds_are_the_bundled_distribution_at_another_seed(capsys):
     """docs/examples/robustness_held_out: seeds 2-4 of the robustness sweep's own distribution, each crossed with
-    0, 1/3 and 2/3 of a 12-bit code; their three variants are the bundled sweep's commissioned, friction-tracking
+    0, 1/3 and 2/3 of a 12-bit code; their five variants are the bundled sweep's commissioned, friction-tracking
     variants exactly, so what they measure is the seed and the offset, not another controller."""
     from pathlib import Path
 
@@ -266,7 +266,7 @@ def test_the_held_out_robustness_seeds_are_the_bundled_distribution_at_another_s
     for seed in (2, 3, 4):
         f = root / "docs" / "examples" / "robustness_held_out" / f"seed{seed}.yaml"
         assert main(["validate", str(f)]) == 0
-        assert "a valid sweep of 180 runs" in capsys.readouterr().out
+        assert "a valid sweep of 300 runs" in capsys.readouterr().out  # 5 variants x 3 offsets x 20 draws
         held = yaml.safe_load(f.read_text())
         assert held["montecarlo"]["seed"] == seed != bundled["montecarlo"]["seed"]
         assert held["montecarlo"]["vary"] == bundled["montecarlo"]["vary"]
@@ -274,6 +274,8 @@ def test_the_held_out_robustness_seeds_are_the_bundled_distribution_at_another_s
         for mine, theirs in (
             ("identified_friction", "mpc_ukf_identified_friction"),
             ("identified_friction_dither", "mpc_ukf_identified_friction_dither"),
+            ("identified_friction_imm", "mpc_ukf_identified_friction_imm"),
+            ("identified_friction_imm_dither", "mpc_ukf_identified_friction_imm_dither"),
             ("identified_friction_tuned", "mpc_ukf_identified_friction_tuned"),
         ):
             assert held["variants"][mine]["controller"] == bundled["variants"][theirs]["controller"], (f, mine)
