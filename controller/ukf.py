@@ -7,7 +7,9 @@ Process model: the nominal dynamics with sigmoid or Karnopp friction, RK4
 with 0.2 ms sub-steps between the 1 kHz updates (or one per latched encoder
 sample), the applied input held. Measurement: the two quantised motor
 angles (relative to the reference), as points of variance ``r_scale q^2 /
-12`` or as the intervals of their codes.
+12`` or as the intervals of their codes. ``friction: karnopp_imm`` runs four
+such filters in the C library, each motor held by stiction or free, as an
+interacting multiple model (``csrc/imm.h``).
 
 filterpy calls its process model once per sigma point in a Python loop
 (16-28 ms per step with this model in numpy). Here the sigma points are
