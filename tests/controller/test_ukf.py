@@ -228,8 +228,9 @@ def test_interval_measurement_paths_agree(recorded_fine, impl):
         UkfOptions(measurement="fuzzy")
 
 
-def _karnopp_numpy(params, x, u, d, h, n_sub):
-    """The Karnopp process model written again from docs/model.md (Friction) on the independent numpy model."""
+def _karnopp_numpy(params, x, u, d, h, n_sub, held=(False, False)):
+    """The Karnopp process model written again from docs/model.md (Friction) on the independent numpy model;
+    the motors in ``held`` (the IMM's held modes) put at rest at the start of each sub-step."""
     m = ind.ScaraModel(params, "none")
     Fc, Jm, Fs = (
         m.Fc + np.array([params.F_c1, params.F_c2]),
@@ -237,6 +238,7 @@ def _karnopp_numpy(params, x, u, d, h, n_sub):
         params.stiction_ratio * np.array([params.F_c1, params.F_c2]),
     )
     x = np.array(x, float)
+    held = np.asarray(held, bool)
 
     def net(x):
         return m.K * u - m.transmission_torque(x) / m.n - m.bm * x[6:8] + d
@@ -248,8 +250,9 @@ def _karnopp_numpy(params, x, u, d, h, n_sub):
         return dx
 
     for _ in range(n_sub):
+        x[6:8][held] = 0.0
         Tn = net(x)
-        stuck = (np.abs(x[6:8]) <= Fc * h / Jm) & (np.abs(Tn) <= Fs)
+        stuck = (held | (np.abs(x[6:8]) <= Fc * h / Jm)) & (np.abs(Tn) <= Fs)
         x[6:8][stuck] = 0.0
         dirn = np.where(stuck, 0.0, np.where(x[6:8] != 0.0, np.sign(x[6:8]), np.sign(Tn)))
         F = Fc * dirn

@@ -8,47 +8,9 @@ import numpy as np
 
 from controller.model import ScaraParams
 from controller.ukf_model import process_model, propagate
-from tests import independent_model as ind
+from tests.controller.test_ukf import _karnopp_numpy
 
 H, N_SUB = 2e-4, 5
-
-
-def _numpy_held(params, x, u, d, held):
-    """Karnopp sub-steps from docs/model.md (Friction) on the independent numpy model, the motors in ``held``
-    (booleans) put at rest at the start of each sub-step."""
-    m = ind.ScaraModel(params, "none")
-    Fc, Jm = m.Fc + np.array([params.F_c1, params.F_c2]), m.Jm
-    Fs = params.stiction_ratio * np.array([params.F_c1, params.F_c2])
-    x = np.array(x, float)
-
-    def net(x):
-        return m.K * u - m.transmission_torque(x) / m.n - m.bm * x[6:8] + d
-
-    def f(x, F, stuck):
-        dx = m.deriv(x, u, d - F)
-        dx[2:4][stuck] = 0.0
-        dx[6:8][stuck] = 0.0
-        return dx
-
-    for _ in range(N_SUB):
-        x[6:8][held] = 0.0
-        Tn = net(x)
-        stuck = (held | (np.abs(x[6:8]) <= Fc * H / Jm)) & (np.abs(Tn) <= Fs)
-        x[6:8][stuck] = 0.0
-        dirn = np.where(stuck, 0.0, np.where(x[6:8] != 0.0, np.sign(x[6:8]), np.sign(Tn)))
-        F = Fc * dirn
-        k1 = f(x, F, stuck)
-        k2 = f(x + 0.5 * H * k1, F, stuck)
-        k3 = f(x + 0.5 * H * k2, F, stuck)
-        k4 = f(x + H * k3, F, stuck)
-        x = x + H / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-        for i in range(2):
-            if not stuck[i] and dirn[i] != 0.0 and x[6 + i] * dirn[i] <= 0.0:
-                xz = x.copy()
-                xz[6 + i] = 0.0
-                if abs(net(xz)[i]) <= Fs[i]:
-                    x = xz
-    return x
 
 
 def test_held_motors_equal_the_numpy_rewrite_over_every_mode():
@@ -74,7 +36,7 @@ def test_held_motors_equal_the_numpy_rewrite_over_every_mode():
             out = np.empty(10)
             propagate(p, z, zeros, zeros, u, H, N_SUB, out)
             mask = np.array([held & 1, held & 2], bool)
-            ref = _numpy_held(params, x, u, d, mask)
+            ref = _karnopp_numpy(params, x, u, d, H, N_SUB, mask)
             assert np.max(np.abs(out[:8] - ref)) < 1e-12
             if held:
                 i = 0 if held & 1 else 1
