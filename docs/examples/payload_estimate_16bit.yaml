@@ -1,5 +1,6 @@
 # The 16-bit offset-and-payload sweep, with the UKF estimating the payload online beside the bundled filter
-# (which is told 0.15 kg): 32 encoder zero offsets over one code x payloads 0.15, 0 and 0.3 kg, each variant.
+# (which is told 0.15 kg) and the MPC on the plant's true state (the ceiling of output feedback): 32 encoder
+# zero offsets over one code x payloads 0.15, 0 and 0.3 kg, each variant.
 #   cosim sweep docs/examples/payload_estimate_16bit.yaml --out results/payload_estimate_16bit --workers 2
 base: ../../scenarios/mpc_ukf_switched_16bit.yaml
 variants:
@@ -7,6 +8,9 @@ variants:
   # the payload as one more state of the filter, every lumped inertia following it; a slow random walk
   estimated:
     controller.estimator.ukf: {estimate_payload: true, payload_walk_std: 0.005, payload_init_std: 0.15}
+  # the same MPC, its model still told 0.15 kg, handed the plant's true state: what is left is the estimate's
+  full_state:
+    controller.estimator: {kind: full_state, ukf: null}
 grid:
   plant.parameters.M_L: [0.15, 0.0, 0.3]
   sensors.zero_offset_rad: [0.000000e+00, 2.996100e-06, 5.992100e-06, 8.988200e-06, 1.198420e-05, 1.498030e-05, 1.797630e-05, 2.097240e-05, 2.396840e-05, 2.696450e-05, 2.996060e-05, 3.295660e-05, 3.595270e-05, 3.894870e-05, 4.194480e-05, 4.494080e-05, 4.793690e-05, 5.093300e-05, 5.392900e-05, 5.692510e-05, 5.992110e-05, 6.291720e-05, 6.591320e-05, 6.890930e-05, 7.190530e-05, 7.490140e-05, 7.789750e-05, 8.089350e-05, 8.388960e-05, 8.688560e-05, 8.988170e-05, 9.287770e-05]

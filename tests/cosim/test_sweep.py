@@ -227,12 +227,13 @@ def test_the_longest_runs_start_first():
 
 
 def test_the_payload_estimate_example_validates(capsys):
-    """docs/examples/payload_estimate_16bit.yaml: the told and the estimating filter on the same 96 cases."""
+    """docs/examples/payload_estimate_16bit.yaml: the told and the estimating filter and the true state on the
+    same 96 cases."""
     from pathlib import Path
 
     f = Path(__file__).resolve().parents[2] / "docs" / "examples" / "payload_estimate_16bit.yaml"
     assert main(["validate", str(f)]) == 0
-    assert "a valid sweep of 192 runs" in capsys.readouterr().out
+    assert "a valid sweep of 288 runs" in capsys.readouterr().out
 
 
 def test_the_mpc_against_lti_examples_validate_and_run_the_tuned_overlay(capsys):
