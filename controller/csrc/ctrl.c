@@ -11,6 +11,7 @@
 #include "est.h"
 #include "lti.h"
 #include "mpc.h"
+#include "ukf.h"
 #include "ukf_model.h"
 #include "ukf_model4.h"
 
@@ -61,8 +62,8 @@ static Rec find(const Ctrl *c, const char *name) {
         size_t bytes;
         memcpy(&type, c->blob + off + 32, 4);
         memcpy(&count, c->blob + off + 40, 8);
-        if (type < 0 || type > 3 || count < 0) break;
-        bytes = num_round8(type_size[type] * (size_t)count);
+        if (type < 0 || type > 3 || count < 0 || (uint64_t)count > (uint64_t)(c->size / type_size[type])) break;
+        bytes = num_round8(type_size[type] * (size_t)count); /* cannot wrap: count fits in the file */
         if (off + 48 + bytes > c->size) break;
         if (strncmp(nm, name, 32) == 0) {
             r.name = nm;
@@ -186,6 +187,8 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     const double *sc = f64(c, "est.scalars", 4, err, n), *ur = f64(c, "mpc.u_range", 2, err, n);
     Rec quiet = find(c, "mpc.quiet"), still = find(c, "mpc.still");
     size_t bytes;
+    double n_samples = ctrl_scalar(c, "mpc.n_samples", 0);
+    int64_t nS, nn, nc, nv, nx_est;
     if (!d || !ed || !sc || !ur) return -1;
     memset(s, 0, sizeof(*s));
     s->nx = d[0];
@@ -196,36 +199,54 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     s->velocity = d[5];
     s->full = d[6];
     s->first_pattern = d[7];
-    s->n_samples = (long)ctrl_scalar(c, "mpc.n_samples", 0);
     s->topo = c->topo;
     if (s->nu != c->n_motors) {
         snprintf(err, n, "controller data: the MPC's inputs are not the controller's motors");
         return -1;
     }
+    /* every array below is read at samples 0..n_samples-1 with strides from these: each length is checked
+     * against them, so a damaged file is refused here rather than read past its end */
+    if (s->nx < 1 || s->nx > MPC_MAX_NX || s->ny < 1 || s->ny > MPC_MAX_NY || s->N < 1 || s->N > MPC_MAX_N ||
+        !(n_samples >= 1.0 && n_samples <= 1e9)) {
+        snprintf(err, n, "controller data: dimensions out of range");
+        return -1;
+    }
+    s->n_samples = (long)n_samples;
+    nS = s->n_samples;
+    nn = (int64_t)s->nu * s->N;
+    nc = (int64_t)s->ny * s->N;
+    nv = s->velocity ? 2 * s->nx + s->nu + s->ny : s->nx;
     s->u_min = ur[0];
     s->u_max = ur[1];
-    s->G = f64(c, "mpc.G", -1, err, n);
-    s->SzQ = f64(c, "mpc.SzQ", -1, err, n);
-    s->H = f64(c, "mpc.H", -1, err, n);
-    s->DRE = f64(c, "mpc.DRE", -1, err, n);
-    s->Qbar = f64(c, "mpc.Qbar", -1, err, n);
-    s->R0 = f64(c, "mpc.R0", -1, err, n);
-    s->Q0 = f64(c, "mpc.Q0", -1, err, n);
-    s->C = f64(c, "mpc.C", -1, err, n);
-    s->lb = f64(c, "mpc.lb", -1, err, n);
-    s->ub = f64(c, "mpc.ub", -1, err, n);
-    s->u_star_stack = f64(c, "mpc.u_star_stack", -1, err, n);
-    s->x_star = f64(c, "mpc.x_star", -1, err, n);
-    s->u_star = f64(c, "mpc.u_star", -1, err, n);
+    s->G = f64(c, "mpc.G", nS * nc * nv, err, n);
+    s->SzQ = f64(c, "mpc.SzQ", nS * nn * nc, err, n);
+    s->H = f64(c, "mpc.H", nS * nn * nn, err, n);
+    s->DRE = f64(c, "mpc.DRE", nn * s->nu, err, n);
+    s->Qbar = f64(c, "mpc.Qbar", nc * nc, err, n);
+    s->R0 = f64(c, "mpc.R0", (int64_t)s->nu * s->nu, err, n);
+    s->Q0 = f64(c, "mpc.Q0", (int64_t)s->ny * s->ny, err, n);
+    s->C = f64(c, "mpc.C", (int64_t)s->ny * s->nx, err, n);
+    s->lb = f64(c, "mpc.lb", nS * nn, err, n);
+    s->ub = f64(c, "mpc.ub", nS * nn, err, n);
+    s->u_star_stack = f64(c, "mpc.u_star_stack", nS * nn, err, n);
+    s->x_star = f64(c, "mpc.x_star", nS * s->nx, err, n);
+    s->u_star = f64(c, "mpc.u_star", nS * s->nu, err, n);
     s->quiet = quiet.data ? (const unsigned char *)quiet.data : NULL;
+    if (quiet.data && (quiet.type != 3 || quiet.count < nS) && !err[0])
+        snprintf(err, n, "controller data: mpc.quiet missing or too short");
     if (still.data) { /* the standstill dither: its amplitudes and where it acts, or neither */
         s->dither = f64(c, "mpc.dither", s->nu, err, n);
         s->still = (const unsigned char *)still.data;
-        if (still.count < s->n_samples && !err[0]) snprintf(err, n, "controller data: mpc.still too short");
+        if ((still.type != 3 || still.count < nS) && !err[0])
+            snprintf(err, n, "controller data: mpc.still missing or too short");
     }
     if (err[0]) return -1;
     memset(e, 0, sizeof(*e));
     e->nz = ed[0];
+    if (e->nz < 1 || e->nz > UKF_MAX_NZ) {
+        snprintf(err, n, "controller data: dimensions out of range");
+        return -1;
+    }
     e->n_sub = ed[1];
     e->encoder_rate = ed[2];
     e->interval = ed[3];
@@ -248,9 +269,10 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
         if (read_model(c, &c->model, err, n) != 0) return -1;
         e->model = &c->model;
     }
-    e->x_star = f64(c, "est.x_star", -1, err, n);
+    nx_est = e->nx ? e->nx : UKF_NX;
     e->theta_m = f64(c, "est.theta_m", -1, err, n);
     e->n_ref = (long)(find(c, "est.theta_m").count / (e->nm ? e->nm : 2));
+    e->x_star = f64(c, "est.x_star", (int64_t)e->n_ref * nx_est, err, n);
     if (find(c, "est.imm").data) { /* the IMM over the motors' held and free modes (imm.h) */
         const double *p = f64(c, "est.imm", 2, err, n);
         e->imm = p != NULL;
@@ -259,9 +281,9 @@ static int setup_mpc(Ctrl *c, char *err, size_t n) {
     }
     if (e->encoder_rate) {
         e->Q_fine = f64(c, "est.Q_fine", (int64_t)e->nz * e->nz, err, n);
-        e->x_star_fine = f64(c, "est.x_star_fine", -1, err, n);
         e->theta_m_fine = f64(c, "est.theta_m_fine", -1, err, n);
         e->n_fine = (long)(find(c, "est.theta_m_fine").count / 2);
+        e->x_star_fine = f64(c, "est.x_star_fine", (int64_t)e->n_fine * UKF_NX, err, n);
     }
     if (err[0]) return -1;
     bytes = mpc_size(s);
@@ -342,15 +364,15 @@ static int setup_lti(Ctrl *c, char *err, size_t n) {
     const double *b, *a;
     size_t bytes;
     if (!d || !ur) return -1;
-    b = f64(c, "lti.b", (int64_t)d[0] * d[1] * 3, err, n);
-    a = f64(c, "lti.a", (int64_t)d[0] * d[1] * 3, err, n);
-    c->lti_theta_m = f64(c, "lti.theta_m", -1, err, n);
-    c->lti_u_star = f64(c, "lti.u_star", -1, err, n);
-    if (err[0]) return -1;
-    if (d[0] != c->n_motors || (bytes = lti_size(d[0], d[1])) == 0) {
+    if (d[0] != c->n_motors || (bytes = lti_size(d[0], d[1])) == 0) { /* before any length is taken from them */
         snprintf(err, n, "controller data: LTI dimensions out of range");
         return -1;
     }
+    b = f64(c, "lti.b", (int64_t)d[0] * d[1] * 3, err, n);
+    a = f64(c, "lti.a", (int64_t)d[0] * d[1] * 3, err, n);
+    c->lti_theta_m = f64(c, "lti.theta_m", c->n_motors, err, n);
+    c->lti_u_star = f64(c, "lti.u_star", find(c, "lti.theta_m").count, err, n); /* one per reference value */
+    if (err[0]) return -1;
     c->lti = malloc(bytes);
     if (!c->lti || lti_init(c->lti, d[0], d[1], b, a, ur[0], ur[1], &c->topo) != 0) {
         snprintf(err, n, "controller: could not set up the LTI");

@@ -7,10 +7,6 @@
 
 #include "qp.h"
 
-#define MPC_MAX_N 64
-#define MPC_MAX_NX 32
-#define MPC_MAX_NU 16
-#define MPC_MAX_NY 32
 #define MPC_MAX_SET_ROWS 65536 /* rows of a switching set S(N, Ns), Ns < N */
 #define MPC_TREE_MIN_ROWS 64   /* from this many rows on a set is searched by branch and bound */
 

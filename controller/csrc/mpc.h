@@ -18,6 +18,12 @@
 
 #include "topology.h"
 
+/* The largest dimensions a setup may have (mpc_size is 0 beyond them). */
+#define MPC_MAX_N 64
+#define MPC_MAX_NX 32
+#define MPC_MAX_NU 16
+#define MPC_MAX_NY 32
+
 /* Status codes, as controller.status.SolverStatus. */
 #define MPC_OPTIMAL 0
 #define MPC_FALLBACK_SHIFTED 1

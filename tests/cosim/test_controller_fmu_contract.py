@@ -5,7 +5,9 @@ its ``sources/`` build with a C compiler alone."""
 import os
 import re
 import shutil
+import struct
 import subprocess
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -151,3 +153,89 @@ def test_the_sources_build_with_a_c_compiler_alone(fmus, version, tmp_path):
     shipped.close()
     built.close()
     assert np.array_equal(a, b) and np.any(a[:, :2] != 0.0)
+
+
+# -- a damaged data file ---------------------------------------------------------------------------------------------
+def _records(blob: bytes) -> list[list]:
+    """The data file's records (controller.export_data's layout): [name, type, count, data] each."""
+    out, off = [], 8
+    while off < len(blob):
+        name = blob[off : off + 32].rstrip(b"\0").decode()
+        typ, _, count = struct.unpack("<iiq", blob[off + 32 : off + 48])
+        size = (8, 4, 1, 1)[typ] * count
+        out.append([name, typ, count, blob[off + 48 : off + 48 + size]])
+        off += 48 + size + (-size % 8)
+    return out
+
+
+def _blob(records, magic=b"SCTRL001") -> bytes:
+    parts = [magic]
+    for name, typ, count, data in records:
+        parts += [name.encode().ljust(32, b"\0"), struct.pack("<iiq", typ, 0, count), data, b"\0" * (-len(data) % 8)]
+    return b"".join(parts)
+
+
+def _instantiate(fmu: Path, blob: bytes, tmp_path: Path) -> list[str]:
+    """Instantiate ``fmu`` with ``blob`` as its controller data; the error messages it logged (it must refuse)."""
+    from fmpy import extract, read_model_description
+
+    from cosim.fmu.controller import _Fmu
+
+    md = read_model_description(str(fmu))
+    unzip = extract(str(fmu), unzipdir=str(tmp_path / f"x{len(list(tmp_path.iterdir()))}"))
+    (Path(unzip) / "resources" / "controller.bin").write_bytes(blob)
+    log: list[tuple[int, str]] = []
+    with pytest.raises(Exception, match="instantiate"):
+        _Fmu(fmu, md, log=lambda st, msg: log.append((st, msg)), unzip=unzip)
+    return [m for st, m in log if st == 3]
+
+
+@pytest.fixture(scope="module")
+def lti_fmu(tmp_path_factory):
+    d = tmp_path_factory.mktemp("lti")
+    return export_controller(ROOT / "scenarios" / "lti_switched_12bit.yaml", d / "lti.fmu", set={"duration": 0.05})
+
+
+@pytest.mark.parametrize("kind", ["mpc", "lti"])
+def test_a_short_or_damaged_data_record_is_refused_by_name(fmus, lti_fmu, kind, tmp_path):
+    """Every array the controller reads at a sample's stride, one element short (the record's layout otherwise
+    whole), is refused at instantiation with its name; so are a negative dimension and a count that would wrap
+    the reader's arithmetic. Until then a short array was read past its end."""
+    fmu = fmus[2] if kind == "mpc" else lti_fmu
+    with zipfile.ZipFile(fmu) as z:
+        blob = z.read("resources/controller.bin")
+    records = _records(blob)
+    assert _blob(records) == blob  # the layout read back exactly
+    names = [r[0] for r in records]
+    short = [n for n in names if n.startswith(("mpc.", "est.x_star", "est.theta_m", "lti.theta_m", "lti.u_star",
+                                               "lti.a", "lti.b"))]  # fmt: skip
+    short = [n for n in short if n not in ("mpc.dims", "mpc.n_samples", "mpc.u_range")]
+    expected = {"mpc": {"mpc.G", "mpc.SzQ", "mpc.H", "mpc.DRE", "mpc.Qbar", "mpc.R0", "mpc.Q0", "mpc.C", "mpc.lb",
+                        "mpc.ub", "mpc.u_star_stack", "mpc.x_star", "mpc.u_star", "mpc.quiet", "est.x_star",
+                        "est.x_star_fine"},
+                "lti": {"lti.a", "lti.b", "lti.u_star"}}[kind]  # fmt: skip
+    assert expected <= set(short)
+    n_samples = int(np.frombuffer(records[names.index("mpc.n_samples")][3], "<f8")[0]) if kind == "mpc" else 0
+    for name in sorted(expected):
+        i = names.index(name)
+        damaged = [list(r) for r in records]
+        width = (8, 4, 1, 1)[damaged[i][1]]
+        keep = damaged[i][2] - 1
+        if name in ("mpc.x_star", "mpc.u_star"):  # padded beyond the last sample: one short of that sample's row
+            keep = n_samples * (8 if name == "mpc.x_star" else 2) - 1
+        damaged[i][2] = keep
+        damaged[i][3] = damaged[i][3][: keep * width]
+        errors = _instantiate(fmu, _blob(damaged), tmp_path)
+        assert errors and f"controller data: {name} missing or too short" in errors[0], (name, errors)
+    dims = names.index(f"{kind}.dims")
+    damaged = [list(r) for r in records]
+    d = np.frombuffer(records[dims][3], "<i4").copy()
+    d[2 if kind == "mpc" else 1] = -3  # the cost's outputs (MPC), the sections per motor (LTI)
+    damaged[dims][3] = d.tobytes()
+    errors = _instantiate(fmu, _blob(damaged), tmp_path)
+    assert errors and "out of range" in errors[0], errors
+    wrap = bytearray(blob)
+    first = 8 + 32 + 8  # the first record's count
+    wrap[first : first + 8] = struct.pack("<q", (1 << 63) // 8 + 1)  # 8 x count wraps to a small size
+    errors = _instantiate(fmu, bytes(wrap), tmp_path)
+    assert errors and errors[0].startswith("controller data:"), errors
