@@ -156,13 +156,16 @@ def test_the_sources_build_with_a_c_compiler_alone(fmus, version, tmp_path):
 
 
 # -- a damaged data file ---------------------------------------------------------------------------------------------
+WIDTH = (8, 4, 1, 1)  # bytes per element of each record type: float64, int32, int8, uint8
+
+
 def _records(blob: bytes) -> list[list]:
     """The data file's records (controller.export_data's layout): [name, type, count, data] each."""
     out, off = [], 8
     while off < len(blob):
         name = blob[off : off + 32].rstrip(b"\0").decode()
         typ, _, count = struct.unpack("<iiq", blob[off + 32 : off + 48])
-        size = (8, 4, 1, 1)[typ] * count
+        size = WIDTH[typ] * count
         out.append([name, typ, count, blob[off + 48 : off + 48 + size]])
         off += 48 + size + (-size % 8)
     return out
@@ -207,27 +210,27 @@ def test_a_short_or_damaged_data_record_is_refused_by_name(fmus, lti_fmu, kind, 
     records = _records(blob)
     assert _blob(records) == blob  # the layout read back exactly
     names = [r[0] for r in records]
-    short = [n for n in names if n.startswith(("mpc.", "est.x_star", "est.theta_m", "lti.theta_m", "lti.u_star",
-                                               "lti.a", "lti.b"))]  # fmt: skip
-    short = [n for n in short if n not in ("mpc.dims", "mpc.n_samples", "mpc.u_range")]
     expected = {"mpc": {"mpc.G", "mpc.SzQ", "mpc.H", "mpc.DRE", "mpc.Qbar", "mpc.R0", "mpc.Q0", "mpc.C", "mpc.lb",
                         "mpc.ub", "mpc.u_star_stack", "mpc.x_star", "mpc.u_star", "mpc.quiet", "est.x_star",
                         "est.x_star_fine"},
                 "lti": {"lti.a", "lti.b", "lti.u_star"}}[kind]  # fmt: skip
-    assert expected <= set(short)
-    n_samples = int(np.frombuffer(records[names.index("mpc.n_samples")][3], "<f8")[0]) if kind == "mpc" else 0
+    assert expected <= set(names)
+    dims = names.index(f"{kind}.dims")
+    if kind == "mpc":  # the reference rows go past the last sample: those two are cut to one short of it
+        n_samples = int(np.frombuffer(records[names.index("mpc.n_samples")][3], "<f8")[0])
+        nx, nu = np.frombuffer(records[dims][3], "<i4")[:2]
+        row = {"mpc.x_star": int(nx), "mpc.u_star": int(nu)}
     for name in sorted(expected):
         i = names.index(name)
         damaged = [list(r) for r in records]
-        width = (8, 4, 1, 1)[damaged[i][1]]
+        width = WIDTH[damaged[i][1]]
         keep = damaged[i][2] - 1
-        if name in ("mpc.x_star", "mpc.u_star"):  # padded beyond the last sample: one short of that sample's row
-            keep = n_samples * (8 if name == "mpc.x_star" else 2) - 1
+        if name in ("mpc.x_star", "mpc.u_star"):
+            keep = n_samples * row[name] - 1
         damaged[i][2] = keep
         damaged[i][3] = damaged[i][3][: keep * width]
         errors = _instantiate(fmu, _blob(damaged), tmp_path)
         assert errors and f"controller data: {name} missing or too short" in errors[0], (name, errors)
-    dims = names.index(f"{kind}.dims")
     damaged = [list(r) for r in records]
     d = np.frombuffer(records[dims][3], "<i4").copy()
     d[2 if kind == "mpc" else 1] = -3  # the cost's outputs (MPC), the sections per motor (LTI)

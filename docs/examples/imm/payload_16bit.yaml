@@ -4,17 +4,16 @@
 base: ../../../scenarios/mpc_ukf_switched_16bit.yaml
 variants:
   ukf:
-    controller.estimator.ukf: {estimate_payload: true, payload_walk_std: 0.005, payload_init_std: 0.15}
+    controller.estimator.ukf: &ukf {estimate_payload: true, payload_walk_std: 0.005, payload_init_std: 0.15}
   imm:
-    controller.estimator.ukf: {friction: karnopp_imm, estimate_payload: true, payload_walk_std: 0.005,
-                               payload_init_std: 0.15}
+    controller.estimator.ukf: &imm {friction: karnopp_imm, estimate_payload: true, payload_walk_std: 0.005,
+                                    payload_init_std: 0.15}
   # each with a small standstill dither (at 16 bits a code moves the load by half a micrometre)
   ukf_dither:
-    controller.estimator.ukf: {estimate_payload: true, payload_walk_std: 0.005, payload_init_std: 0.15}
+    controller.estimator.ukf: *ukf
     controller.mpc.dither_V: 0.03
   imm_dither:
-    controller.estimator.ukf: {friction: karnopp_imm, estimate_payload: true, payload_walk_std: 0.005,
-                               payload_init_std: 0.15}
+    controller.estimator.ukf: *imm
     controller.mpc.dither_V: 0.03
 grid:
   plant.parameters.M_L: [0.15, 0.0, 0.3]
